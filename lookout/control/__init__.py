@@ -1,0 +1,1 @@
+"""Control system for framing actors (paper section "Control system for framing actors")."""

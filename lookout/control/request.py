@@ -1,0 +1,42 @@
+"""What a behavior asks of the controller at one instant: the contract between behaviors and control."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+RequestKind = Literal["frame", "pan", "bank", "hold"]
+
+
+@dataclass(frozen=True, slots=True)
+class FramingTarget:
+    """Frame `actor` with its tracked point at required point `at`, lenient within radii `leniency`.
+
+    Both are screen fractions of the guide camera (x right, y down); leniency is (r_x, r_y).
+    """
+
+    actor: str
+    at: tuple[float, float]
+    leniency: tuple[float, float] = (0.05, 0.05)
+
+
+@dataclass(frozen=True, slots=True)
+class PanMotion:
+    """Turn the camera by (yaw_deg, pitch_deg) from where the step began, at `speed_dps`."""
+
+    yaw_deg: float
+    pitch_deg: float
+    speed_dps: float
+
+
+@dataclass(frozen=True, slots=True)
+class ControlRequest:
+    """The controller's instruction for now: framing targets, or a pan, bank or hold motion."""
+
+    kind: RequestKind
+    targets: tuple[FramingTarget, ...] = ()
+    pan: PanMotion | None = None
+    bank_gain: float = 0.0
+    zoom: float = 1.0
+    shake: float = 0.0
+    transition_s: float = 1.0

@@ -1,0 +1,63 @@
+"""Data that flows through a frame: detections, per-actor observations and the tracked point."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Literal
+
+Box = tuple[float, float, float, float]
+"""A box as (x, y, w, h): top-left corner plus size, in frame pixels."""
+
+TRACKED_POINT_BELOW_TOP = 0.20
+"""The tracked point sits this fraction of the box height below the box top (paper, Impl. Details)."""
+
+TrackState = Literal["tracked", "recovering", "lost"]
+
+
+@dataclass(frozen=True, slots=True)
+class Detection:
+    """One detector output: a box in frame pixels, its score and its class label."""
+
+    box: Box
+    score: float
+    label: str = "person"
+
+
+@dataclass(frozen=True, slots=True)
+class ActorObservation:
+    """What the tracker says of one enrolled actor in one frame; `box` is None unless visible."""
+
+    actor: str
+    box: Box | None
+    state: TrackState = "tracked"
+
+    @property
+    def visible(self) -> bool:
+        """True when the tracker gives a box for the actor (tracked, not lost or recovering)."""
+        return self.box is not None and self.state == "tracked"
+
+
+@dataclass(frozen=True, slots=True)
+class FrameObservation:
+    """Every enrolled actor's observation at time `t` (seconds) in a frame of `frame_size` (w, h)."""
+
+    t: float
+    frame_size: tuple[int, int]
+    actors: Mapping[str, ActorObservation] = field(default_factory=dict)
+
+    def actor(self, actor_id: str) -> ActorObservation:
+        """The observation of `actor_id`; an actor the tracker does not know is lost."""
+        return self.actors.get(actor_id, ActorObservation(actor_id, None, "lost"))
+
+
+def tracked_point(box: Box, frame_size: tuple[int, int]) -> tuple[float, float]:
+    """The actor's tracked point in screen fractions: box centre x, 20 % of its height below the top."""
+    x, y, w, h = box
+    fw, fh = frame_size
+    return ((x + w / 2.0) / fw, (y + TRACKED_POINT_BELOW_TOP * h) / fh)
+
+
+def height_fraction(box: Box, frame_size: tuple[int, int]) -> float:
+    """Box height as a fraction of the frame height."""
+    return box[3] / frame_size[1]

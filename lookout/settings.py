@@ -1,0 +1,101 @@
+"""Settings: a pydantic model read from flags, then LOOKOUT_* variables, then a TOML file."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Any
+
+from pydantic import BaseModel, Field, ValidationError
+from pydantic_settings import (
+    BaseSettings,
+    PydanticBaseSettingsSource,
+    SettingsConfigDict,
+    TomlConfigSettingsSource,
+)
+
+from lookout.errors import ConfigError
+
+REPO_ROOT = Path(__file__).resolve().parents[1]
+"""The checkout this package runs from (meaningful for a development install)."""
+
+
+def default_config_file() -> Path:
+    """The TOML file read when no other is named: $LOOKOUT_CONFIG, else ./lookout.toml if present."""
+    env = os.environ.get("LOOKOUT_CONFIG")
+    if env:
+        return Path(env)
+    local = Path("lookout.toml")
+    if local.exists():
+        return local
+    return Path.home() / ".config" / "lookout" / "lookout.toml"
+
+
+class GimbalSettings(BaseModel):
+    """How to reach and drive the gimbal."""
+
+    port: str | None = Field(None, description="Serial port of the gimbal, e.g. /dev/ttyUSB0")
+    baud: int = Field(115200, gt=0)
+    control_hz: float = Field(80.0, gt=0, le=200)
+    max_speed_dps: float = Field(180.0, gt=0)
+    max_accel_dps2: float = Field(720.0, gt=0)
+    watchdog_ms: float = Field(100.0, gt=0)
+
+
+class VisionSettings(BaseModel):
+    """Detector and embedder settings."""
+
+    threads: int = Field(2, ge=1, description="onnxruntime intra-op threads")
+    detector_input: int = Field(416, ge=32, multiple_of=32)
+    score_threshold: float = Field(0.25, ge=0, le=1)
+
+
+class Settings(BaseSettings):
+    """Every setting of LookOut; precedence: flags > LOOKOUT_* environment > TOML file > defaults."""
+
+    model_config = SettingsConfigDict(
+        env_prefix="LOOKOUT_", env_nested_delimiter="__", extra="forbid", validate_default=True
+    )
+
+    data: Path = Field(REPO_ROOT.parent / "shared" / "data", description="Shared footage root")
+    cache: Path = Field(Path.home() / ".cache" / "lookout", description="Downloads and caches")
+    models: Path = Field(REPO_ROOT / "models", description="Built model files and manifest")
+    log_level: str = "INFO"
+    gimbal: GimbalSettings = GimbalSettings()
+    vision: VisionSettings = VisionSettings()
+
+    @classmethod
+    def settings_customise_sources(
+        cls,
+        settings_cls: type[BaseSettings],
+        init_settings: PydanticBaseSettingsSource,
+        env_settings: PydanticBaseSettingsSource,
+        dotenv_settings: PydanticBaseSettingsSource,
+        file_secret_settings: PydanticBaseSettingsSource,
+    ) -> tuple[PydanticBaseSettingsSource, ...]:
+        """Flags (init kwargs) win over the environment, which wins over the TOML file."""
+        toml_file = _CONFIG_FILE_OVERRIDE or default_config_file()
+        return (init_settings, env_settings, TomlConfigSettingsSource(settings_cls, toml_file))
+
+
+_CONFIG_FILE_OVERRIDE: Path | None = None
+
+
+def load_settings(config_file: Path | None = None, **overrides: Any) -> Settings:
+    """Settings from `config_file` (or the default one), the environment and `overrides`."""
+    global _CONFIG_FILE_OVERRIDE
+    if config_file is not None and not config_file.exists():
+        raise ConfigError(f"{config_file}: no such settings file")
+    _CONFIG_FILE_OVERRIDE = config_file
+    try:
+        return Settings(**overrides)
+    except ValidationError as exc:
+        where = str(config_file or default_config_file())
+        details = "; ".join(
+            f"{'.'.join(str(p) for p in err['loc'])}: {err['msg']}" for err in exc.errors()
+        )
+        raise ConfigError(f"invalid settings ({where} or LOOKOUT_* variables): {details}") from exc
+    except Exception as exc:  # a TOML syntax error surfaces as a decoder error
+        raise ConfigError(f"{config_file or default_config_file()}: {exc}") from exc
+    finally:
+        _CONFIG_FILE_OVERRIDE = None

@@ -1,0 +1,1 @@
+"""Vision: model building, the person detector and appearance embedders."""
