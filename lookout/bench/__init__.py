@@ -1,0 +1,1 @@
+"""Benchmarks: each module with a `register(subparsers)` adds one `lookout bench NAME` command."""

@@ -1,0 +1,1 @@
+"""The gimbal layer: the Gimbal interface, the SimpleBGC codec and driver, and an emulator."""
