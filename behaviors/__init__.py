@@ -1,0 +1,1 @@
+"""Camera behaviors: one module per behavior type."""

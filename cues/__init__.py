@@ -1,0 +1,1 @@
+"""Cues: one module per cue type."""
