@@ -4,10 +4,10 @@ from __future__ import annotations
 
 from typing import Annotated, Any
 
-from pydantic import AfterValidator, Field
+from pydantic import AfterValidator, ConfigDict, Field
 
 from lookout.control.request import ControlRequest, RequestKind
-from lookout.script.fields import ScriptPart
+from lookout.script.fields import ScriptPart, require_type
 
 ZOOM_LEVELS = (1.0, 1.5, 2.0)
 """The star camera's attainable zoom levels (paper, Camera Zoom)."""
@@ -25,6 +25,8 @@ Zoom = Annotated[float, AfterValidator(_check_zoom), Field(json_schema_extra={"e
 
 class Behavior(ScriptPart):
     """A camera behavior of one step; subclasses fix `type` and say what they ask of the controller."""
+
+    model_config = ConfigDict(json_schema_extra=require_type)
 
     type: str
     zoom: Zoom = Field(1.0, description="Star camera zoom level")

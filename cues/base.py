@@ -6,10 +6,10 @@ from abc import ABC, abstractmethod
 from dataclasses import dataclass
 from typing import ClassVar
 
-from pydantic import Field
+from pydantic import ConfigDict, Field
 
 from lookout.observations import FrameObservation
-from lookout.script.fields import ScriptPart, Seconds
+from lookout.script.fields import ScriptPart, Seconds, require_type
 
 TIME_EPSILON_S = 1e-9
 """Slack on time comparisons, so 0.1 + 0.2 seconds counts as 0.3."""
@@ -34,6 +34,8 @@ class CueWatcher(ABC):
 
 class Cue(ScriptPart):
     """A cue ending one step; subclasses fix `type` and make the watcher."""
+
+    model_config = ConfigDict(json_schema_extra=require_type)
 
     type: str
 

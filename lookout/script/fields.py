@@ -13,6 +13,7 @@ from pydantic import (
     ValidationInfo,
     WithJsonSchema,
 )
+from pydantic.config import JsonDict
 
 from lookout.script.phrases import normalise_phrase
 
@@ -21,6 +22,13 @@ class ScriptPart(BaseModel):
     """Base of every script model object: frozen, unknown fields rejected."""
 
     model_config = ConfigDict(frozen=True, extra="forbid")
+
+
+def require_type(schema: JsonDict) -> None:
+    """JSON Schema hook for behaviors and cues: `type` has a default in Python but is required in files."""
+    required = schema.setdefault("required", [])
+    if isinstance(required, list) and "type" not in required:
+        required.insert(0, "type")
 
 
 def _unit_number_schema() -> dict[str, Any]:

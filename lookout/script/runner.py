@@ -100,12 +100,15 @@ class ScriptRunner:
 
     def start(self, t: float) -> RunnerOutput:
         """(Re)start in manual mode on the first script's first step."""
+        self._reset(t)
+        return self._output(t)
+
+    def _reset(self, t: float) -> None:
         self._started, self._t = True, t
         self._mode, self._script, self._step, self._step_t = "manual", self._file.scripts[0], 0, t
         self._watcher, self._ended = None, False
         say = self._file.commands.automatic
         self._say(t, "mode", f"Manual mode. {self._where()}. Say {say} for automatic.")
-        return self._output(t)
 
     def observe(self, observation: FrameObservation) -> RunnerOutput:
         """Feed one frame's tracker observations; condition and time cues are judged on them."""
@@ -191,7 +194,7 @@ class ScriptRunner:
 
     def _begin(self, t: float) -> float:
         if not self._started:
-            self.start(t)
+            self._reset(t)
         self._t = max(self._t, t)
         return self._t
 
