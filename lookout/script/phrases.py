@@ -37,7 +37,6 @@ MAX_PRONUNCIATIONS = 32
 """At most this many alternate pronunciations of one phrase are compared (the first ones)."""
 
 _SEPARATORS = re.compile(r"[^a-z0-9']+")
-_ALTERNATE = re.compile(r"^(.+)\((\d+)\)$")
 
 Pronunciation = tuple[str, ...]
 
@@ -58,42 +57,44 @@ def dictionary_path() -> Path:
 
 
 @functools.cache
-def pronouncing_dictionary() -> dict[str, tuple[Pronunciation, ...]]:
-    """Every word's pronunciations (stress digits stripped), read once from dictionary_path()."""
+def _dictionary() -> tuple[list[str], dict[str, int]]:
+    """The dictionary's lines and, for each entry ("word" or "word(2)"), its line number; read once."""
     path = dictionary_path()
     try:
-        text = path.read_text(encoding="utf-8", errors="replace")
+        lines = path.read_text(encoding="utf-8", errors="replace").splitlines()
     except OSError as exc:
         raise ConfigError(f"cannot read the pronouncing dictionary {path}: {exc}") from exc
-    entries: dict[str, list[Pronunciation]] = {}
-    for line in text.splitlines():
-        fields = line.split("#", 1)[0].split()
-        if len(fields) < 2:
-            continue
-        word = fields[0].lower()
-        alternate = _ALTERNATE.match(word)
-        if alternate:
-            word = alternate.group(1)
-        phones = tuple(phone.rstrip("012") for phone in fields[1:])
-        variants = entries.setdefault(word, [])
-        if phones not in variants:
-            variants.append(phones)
-    return {word: tuple(variants) for word, variants in entries.items()}
+    return lines, dict(
+        zip((line.partition(" ")[0].lower() for line in lines), range(len(lines)), strict=True)
+    )
+
+
+@functools.cache
+def word_pronunciations(word: str) -> tuple[Pronunciation, ...]:
+    """Every pronunciation of one lower-case word (alternates "word(2)"... included, no stress digits)."""
+    lines, index = _dictionary()
+    found: list[Pronunciation] = []
+    entry, alternate = word, 1
+    while entry in index:
+        phones = tuple(phone.rstrip("012") for phone in lines[index[entry]].split("#", 1)[0].split()[1:])
+        if phones and phones not in found:
+            found.append(phones)
+        alternate += 1
+        entry = f"{word}({alternate})"
+    return tuple(found)
 
 
 def unknown_words(phrase: str) -> list[str]:
     """The words of `phrase` the pronouncing dictionary does not know, in order."""
-    known = pronouncing_dictionary()
-    return [word for word in normalise_phrase(phrase).split() if word not in known]
+    return [word for word in normalise_phrase(phrase).split() if not word_pronunciations(word)]
 
 
 def pronunciations(phrase: str) -> tuple[Pronunciation, ...]:
     """Every phoneme sequence `phrase` may be spoken as (up to MAX_PRONUNCIATIONS); () for unknown words."""
-    known = pronouncing_dictionary()
-    words = normalise_phrase(phrase).split()
-    if not words or any(word not in known for word in words):
+    sounds = [word_pronunciations(word) for word in normalise_phrase(phrase).split()]
+    if not sounds or not all(sounds):
         return ()
-    combos = itertools.islice(itertools.product(*(known[word] for word in words)), MAX_PRONUNCIATIONS)
+    combos = itertools.islice(itertools.product(*sounds), MAX_PRONUNCIATIONS)
     return tuple(tuple(itertools.chain.from_iterable(combo)) for combo in combos)
 
 

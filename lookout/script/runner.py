@@ -29,6 +29,7 @@ from typing import Literal
 from behaviors.base import Behavior
 from cues.base import Cue, CueInput, CueWatcher
 from lookout.control.request import ControlRequest
+from lookout.errors import ScriptError
 from lookout.observations import FrameObservation
 from lookout.script.model import COMMAND_NAMES, CommandName, Script, ScriptFile
 from lookout.script.phrases import normalise_phrase
@@ -85,6 +86,7 @@ class ScriptRunner:
         commands = script_file.commands
         self._commands: dict[str, CommandName] = {commands.phrase(name): name for name in COMMAND_NAMES}
         self._calls = {s.call_phrase: s.id for s in script_file.scripts if s.call_phrase}
+        self._script_ids = {s.id for s in script_file.scripts}
         cues = [step.until for s in script_file.scripts for step in s.steps if step.until is not None]
         self._cue_phrases = {phrase for cue in cues for phrase in cue.phrases()}
         self._started = False
@@ -99,16 +101,9 @@ class ScriptRunner:
         self._feedback: list[Feedback] = []
 
     def start(self, t: float) -> RunnerOutput:
-        """(Re)start in manual mode on the first script's first step."""
+        """(Re)start in manual mode on the first script's first step; the first input does it implicitly."""
         self._reset(t)
         return self._output(t)
-
-    def _reset(self, t: float) -> None:
-        self._started, self._t = True, t
-        self._mode, self._script, self._step, self._step_t = "manual", self._file.scripts[0], 0, t
-        self._watcher, self._ended = None, False
-        say = self._file.commands.automatic
-        self._say(t, "mode", f"Manual mode. {self._where()}. Say {say} for automatic.")
 
     def observe(self, observation: FrameObservation) -> RunnerOutput:
         """Feed one frame's tracker observations; condition and time cues are judged on them."""
@@ -140,7 +135,7 @@ class ScriptRunner:
         return self._output(t)
 
     def command(self, t: float, name: CommandName) -> RunnerOutput:
-        """Carry out command `name` (automatic, manual, next, restart) at `t`."""
+        """Carry out command `name` (automatic, manual, next or restart; ScriptError otherwise) at `t`."""
         t = self._begin(t)
         if name == "automatic":
             if self._mode == "automatic":
@@ -161,14 +156,20 @@ class ScriptRunner:
             else:
                 self._enter(t, self._script, self._step + 1)
                 self._say(t, "step", f"Next. {self._where()}{self._manual_note()}.")
-        else:
+        elif name == "restart":
             self._enter(t, self._script, 0)
             self._say(t, "step", f"Restart. {self._where()}{self._manual_note()}.")
+        else:
+            raise ScriptError(
+                [("commands", f"unknown command {name!r}; use one of {', '.join(COMMAND_NAMES)}")]
+            )
         return self._output(t)
 
     def call(self, t: float, script_id: str) -> RunnerOutput:
-        """Jump to the first step of script `script_id` (as its call phrase does)."""
+        """Jump to the first step of script `script_id`, as its call phrase does (ScriptError if none)."""
         t = self._begin(t)
+        if script_id not in self._script_ids:
+            raise ScriptError([("scripts", f"no script with id {script_id!r}")])
         self._enter(t, self._file.script(script_id), 0)
         self._say(t, "script", f"Script {self._where()}{self._manual_note()}.")
         return self._output(t)
@@ -191,6 +192,13 @@ class ScriptRunner:
     @property
     def _cue(self) -> Cue | None:
         return self._script.steps[self._step].until
+
+    def _reset(self, t: float) -> None:
+        self._started, self._t = True, t
+        self._mode, self._script, self._step, self._step_t = "manual", self._file.scripts[0], 0, t
+        self._watcher, self._ended = None, False
+        say = self._file.commands.automatic
+        self._say(t, "mode", f"Manual mode. {self._where()}. Say {say} for automatic.")
 
     def _begin(self, t: float) -> float:
         if not self._started:

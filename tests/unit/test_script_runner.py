@@ -7,6 +7,7 @@ from typing import Any
 import pytest
 
 from lookout.control.request import PanMotion
+from lookout.errors import ScriptError
 from lookout.script.loader import parse_script
 from lookout.script.model import all_phrases
 from lookout.script.runner import RunnerOutput, ScriptRunner, Transition
@@ -289,3 +290,12 @@ def test_all_phrases_lists_commands_calls_and_cues_once() -> None:
         "cut to blue",
         "lookout wide",
     ]
+
+
+def test_unknown_command_or_script_is_a_script_error() -> None:
+    runner = _runner()
+    with pytest.raises(ScriptError, match="unknown command 'jump'"):
+        runner.command(1.0, "jump")  # type: ignore[arg-type]
+    with pytest.raises(ScriptError, match="no script with id 'nope'"):
+        runner.call(1.0, "nope")
+    assert runner.tick(2.0).step_index == 0
