@@ -19,9 +19,9 @@ from lookout.script.phrases import normalise_phrase
 
 
 class ScriptPart(BaseModel):
-    """Base of every script model object: frozen, unknown fields rejected."""
+    """Base of every script model object: frozen; unknown fields, NaN and infinities rejected."""
 
-    model_config = ConfigDict(frozen=True, extra="forbid")
+    model_config = ConfigDict(frozen=True, extra="forbid", allow_inf_nan=False)
 
 
 def require_type(schema: JsonDict) -> None:

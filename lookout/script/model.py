@@ -72,7 +72,6 @@ class Script(ScriptPart):
 
 def _schema_header(schema: JsonDict) -> None:
     schema["$schema"] = "https://json-schema.org/draft/2020-12/schema"
-    schema["$id"] = "https://lookout.invalid/schema/script-v1.json"
 
 
 class ScriptFile(ScriptPart):

@@ -250,11 +250,13 @@ def test_phrases_are_checked_even_when_other_fields_fail() -> None:
     assert _paths(data) == ["scripts[0].steps[1].until.loud", "scripts[0].steps[1].until.phrase"]
 
 
-def test_numbers_given_as_strings_or_booleans_are_rejected() -> None:
+def test_numbers_given_as_strings_booleans_or_nan_are_rejected() -> None:
     data = script_data(
         {"behavior": {"type": "bank", "gain": True}}, {"behavior": {"type": "hold", "shake": "0.1"}}
     )
     assert _paths(data) == ["scripts[0].steps[0].behavior.gain", "scripts[0].steps[1].behavior.shake"]
+    with pytest.raises(ScriptError, match="finite number"):
+        load_script(json.dumps(script_data({"behavior": {"type": "bank", "gain": float("nan")}})))
 
 
 def test_text_syntax_errors_carry_line_and_column() -> None:
