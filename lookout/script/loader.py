@@ -1,9 +1,10 @@
 """Load and validate a script file, collecting every problem with its JSON path.
 
 Validation is in two passes over the same JSON. The model pass (pydantic, strict: no numbers as
-strings) reports every structural error. The cross-field pass works on the raw JSON, so it runs even
-where the model pass failed: duplicate actor and script ids, actors referred to but not declared, and
-the phrase check (unknown words, phrases too alike; see lookout.script.phrases).
+strings) reports every structural error, and every actor referred to but not declared (the declared
+ids go in as validation context). The cross-field pass works on the raw JSON, so it runs even where
+the model pass failed: duplicate actor and script ids, and the phrase check (unknown words, phrases too
+alike; see lookout.script.phrases).
 """
 
 from __future__ import annotations
@@ -52,7 +53,11 @@ def load_script(source: Path | str, name: str | None = None) -> ScriptFile:
 
 def parse_script(data: Any, name: str = "<data>") -> ScriptFile:
     """A validated script file from already-parsed JSON data; raises ScriptError like load_script."""
-    return _validate(json.dumps(data), data, name)
+    try:
+        text = json.dumps(data)
+    except (TypeError, ValueError) as exc:
+        raise ScriptError([("$", f"not JSON data: {exc}")], name) from exc
+    return _validate(text, data, name)
 
 
 def json_path(loc: Sequence[int | str]) -> str:

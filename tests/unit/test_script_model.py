@@ -303,3 +303,10 @@ def test_schema_is_draft_2020_12_with_every_kind() -> None:
     at = schema["$defs"]["FrameTarget"]["properties"]["at"]
     assert at["prefixItems"][0] == {"type": "number", "minimum": 0.0, "maximum": 1.0}
     json.dumps(schema)  # serialisable as published
+
+
+def test_data_that_is_not_json_is_an_error() -> None:
+    with pytest.raises(ScriptError, match="not JSON data"):
+        parse_script({"name": {1, 2}})
+    nan = script_data({"behavior": {"type": "bank", "gain": float("nan")}})
+    assert _paths(nan) == ["scripts[0].steps[0].behavior.gain"]
