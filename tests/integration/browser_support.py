@@ -51,7 +51,8 @@ class Page:
             elif data.get("method") == "Runtime.exceptionThrown":
                 self.errors.append(json.dumps(data["params"]["exceptionDetails"])[:2000])
             elif data.get("method") == "Runtime.consoleAPICalled" and data["params"]["type"] == "error":
-                self.errors.append(" ".join(str(a.get("value", a.get("description"))) for a in data["params"]["args"]))
+                args = data["params"]["args"]
+                self.errors.append(" ".join(str(a.get("value", a.get("description"))) for a in args))
             elif data.get("method") == "Log.entryAdded" and data["params"]["entry"]["level"] == "error":
                 self.errors.append(data["params"]["entry"]["text"])
         for future in self._waiting.values():
@@ -104,10 +105,10 @@ class Page:
         await self.mouse("mousePressed", x, y)
         await self.mouse("mouseReleased", x, y)
 
-    async def screenshot(self, path: Path) -> None:
-        """Save a PNG of the viewport."""
+    async def screenshot(self) -> bytes:
+        """A PNG of the viewport."""
         result = await self.send("Page.captureScreenshot", format="png")
-        path.write_bytes(base64.b64decode(result["data"]))
+        return base64.b64decode(result["data"])
 
     async def close(self) -> None:
         """Stop reading and close the tab's connection."""
@@ -167,9 +168,8 @@ class Chromium:
         for domain in ("Page", "Runtime", "Log"):
             await page.send(f"{domain}.enable")
         width, height = self._size
-        await page.send(
-            "Emulation.setDeviceMetricsOverride", width=width, height=height, deviceScaleFactor=1, mobile=False
-        )
+        metrics = {"width": width, "height": height, "deviceScaleFactor": 1, "mobile": False}
+        await page.send("Emulation.setDeviceMetricsOverride", **metrics)
         await page.send("Page.navigate", url=url)
         return page
 

@@ -179,12 +179,32 @@
       return 'Drag the yellow dot to place the actor; drag the red handles to size the leniency ellipse.';
     }
 
+    /** The other targets of the same frame behavior, drawn faintly so actors can be placed relative to them. */
+    siblings() {
+      const block = this.getSourceBlock();
+      const frame = block && block.getSurroundParent();
+      if (!frame) return [];
+      const others = [];
+      for (let b = frame.getInputTargetBlock('TARGETS'); b; b = b.getNextBlock()) {
+        if (b !== block && b.type === block.type) others.push({ actor: b.getFieldValue('ACTOR'), ...b.getFieldValue(this.name) });
+      }
+      return others;
+    }
+
     draw(pad, { at, leniency }) {
+      for (const other of this.siblings()) {
+        const [ox, oy] = px(other.at);
+        svg('ellipse', { cx: ox, cy: oy, rx: other.leniency[0] * PAD_W, ry: other.leniency[1] * PAD_H, class: 'lo-ellipse lo-other' }, pad);
+        svg('circle', { cx: ox, cy: oy, r: 5, class: 'lo-dot lo-other' }, pad);
+        svg('text', { x: ox + 8, y: oy - 8, class: 'lo-label lo-other' }, pad).textContent = other.actor;
+      }
+      const block = this.getSourceBlock();
       const [cx, cy] = px(at);
       svg('ellipse', { cx, cy, rx: leniency[0] * PAD_W, ry: leniency[1] * PAD_H, class: 'lo-ellipse', 'data-role': 'move' }, pad);
       handle(pad, [at[0] + leniency[0], at[1]], 'rx');
       handle(pad, [at[0], at[1] + leniency[1]], 'ry');
       dot(pad, at, 'move');
+      if (block) svg('text', { x: cx + 8, y: cy - 8, class: 'lo-label' }, pad).textContent = block.getFieldValue('ACTOR');
     }
 
     press(_p, role, _index, value) {
