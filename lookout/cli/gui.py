@@ -7,17 +7,18 @@ import asyncio
 from pathlib import Path
 from typing import Any
 
-from lookout.web.app import DEFAULT_BLOCKLY_DIR, DEFAULT_EXAMPLES_DIR, GuiConfig, read_initial_script
-from lookout.web.server import serve
-
 
 def _gui(args: argparse.Namespace) -> int:
-    initial = read_initial_script(Path(args.script)) if args.script else None
+    # aiohttp is imported here, not at start-up, so other commands do not pay for it.
+    from lookout.web.app import DEFAULT_BLOCKLY_DIR, DEFAULT_EXAMPLES_DIR, GuiConfig, read_initial_script
+    from lookout.web.server import serve
+
+    script = Path(args.script) if args.script else None
     config = GuiConfig(
-        blockly_dir=Path(args.blockly),
-        examples_dir=Path(args.examples),
-        initial=initial,
-        initial_name=Path(args.script).name if args.script else None,
+        blockly_dir=Path(args.blockly) if args.blockly else DEFAULT_BLOCKLY_DIR,
+        examples_dir=Path(args.examples) if args.examples else DEFAULT_EXAMPLES_DIR,
+        initial=read_initial_script(script) if script else None,
+        initial_name=script.name if script else None,
     )
 
     def ready(url: str) -> None:
@@ -39,10 +40,8 @@ def register(subparsers: Any) -> None:
     parser.add_argument("--host", default="127.0.0.1", help="address to listen on (default 127.0.0.1)")
     parser.add_argument("--port", type=int, default=8765, help="port (default 8765; 0 picks a free one)")
     parser.add_argument("--script", metavar="FILE", help="script JSON file to open in the editor")
+    parser.add_argument("--examples", metavar="DIR", help="folder of example scripts (default examples/)")
     parser.add_argument(
-        "--examples", default=str(DEFAULT_EXAMPLES_DIR), metavar="DIR", help="folder of example scripts"
-    )
-    parser.add_argument(
-        "--blockly", default=str(DEFAULT_BLOCKLY_DIR), metavar="DIR", help="Blockly npm package folder"
+        "--blockly", metavar="DIR", help="Blockly npm package (default lookout/web/node_modules/blockly)"
     )
     parser.set_defaults(func=_gui)

@@ -51,6 +51,7 @@ async def page() -> AsyncIterator[Page]:
             tab = await browser.new_page(f"http://127.0.0.1:{port}/")
             await tab.wait_for("window.LOOKOUT_READY || window.LOOKOUT_ERROR", 30.0)
             assert await tab.js("window.LOOKOUT_ERROR || null") is None
+            assert await tab.js("window.lookout.result") == {"ok": True, "issues": []}, "starting template"
             yield tab
             assert tab.errors == []
     finally:
@@ -125,6 +126,27 @@ async def test_every_example_round_trips_through_blocks(page: Page) -> None:
             assert counts["lo_target"] == 7
             assert counts["lo_path"] == 2
             assert counts["lo_landing_zone"] == 1
+
+
+async def test_what_blocks_cannot_show_is_reported_not_lost_silently(page: Page) -> None:
+    data = json.loads((DEFAULT_EXAMPLES_DIR / "demo-walker.json").read_text(encoding="utf-8"))
+    data["scripts"][0]["steps"][0]["behavior"] = {"type": "dolly", "speed": 2}
+    result = await load(page, data)
+    paths = [issue["path"] for issue in result["issues"]]
+    assert paths == ["scripts[0].steps[0].behavior"]
+    notes = await page.js("[...document.querySelectorAll('#issues li.note')].map((li) => li.textContent)")
+    assert any('unknown behavior type "dolly"' in note for note in notes)
+    step = await page.js("document.querySelector('#issues li.error').dataset.block")
+    assert await page.js(f"window.lookout.workspace.getBlockById('{step}').type") == "lo_step"
+    # A block left unconnected is marked and kept out of the file.
+    before = await page.js("window.lookout.toScript()")
+    await page.js(
+        "(() => { const b = window.lookout.workspace.newBlock('lo_elapsed'); b.initSvg(); b.render(); "
+        "return window.lookout.validate(); })()"
+    )
+    assert await page.js("window.lookout.toScript()") == before
+    notes = await page.js("[...document.querySelectorAll('#issues li.note')].map((li) => li.textContent)")
+    assert any("elapsed block is not connected" in note for note in notes)
 
 
 BUILD = """(() => {
