@@ -88,14 +88,15 @@ async def open_pad(page: Page, field_js: str) -> dict[str, float]:
     )
     await page.click(rect["x"] + rect["w"] / 2, rect["y"] + rect["h"] / 2)
     await page.wait_for(f"{field_js}.padElement() !== null")
-    # The drop-down animates in: wait until the pad stops moving.
+    # The drop-down slides and fades in: wait until the pad stops moving and is opaque.
     return dict(
         await page.js(f"""new Promise((resolve) => {{
         let last = '';
         const tick = () => {{
             const r = {field_js}.padElement().getBoundingClientRect();
             const now = JSON.stringify([r.x, r.y, r.width, r.height]);
-            if (now === last) resolve({{x: r.x, y: r.y, w: r.width, h: r.height}});
+            const shown = getComputedStyle(document.querySelector('.blocklyDropDownDiv')).opacity === '1';
+            if (now === last && shown) resolve({{x: r.x, y: r.y, w: r.width, h: r.height}});
             else {{ last = now; setTimeout(tick, 100); }}
         }};
         tick();
@@ -220,6 +221,11 @@ async def test_build_a_script_place_a_point_and_see_phrase_errors(page: Page) ->
     steps = exported["scripts"][0]["steps"]
     assert steps[0]["behavior"]["targets"][0]["at"] == pytest.approx([0.25, 0.3], abs=0.011)
     assert steps[1]["until"]["zone"] == zone
+
+    # A disabled step is left out of the file.
+    await page.js("window.built.path.getSurroundParent().setDisabledReason(true, 'test')")
+    assert len((await page.js("window.lookout.toScript()"))["scripts"][0]["steps"]) == 1
+    await page.js("window.built.path.getSurroundParent().setDisabledReason(false, 'test')")
 
     # A call phrase that sounds like the manual command: live validation marks the script block.
     await page.js("window.built.script.setFieldValue('lookout start', 'CALL')")

@@ -49,7 +49,15 @@
     $('json').textContent = body;
     lastSent = body;
     const mine = ++sequence;
-    const result = await (await post('/api/validate', data)).json();
+    let result;
+    try {
+      result = await (await post('/api/validate', data)).json();
+    } catch (err) {
+      lastSent = null;
+      $('status').textContent = 'cannot reach the LookOut server';
+      $('status').className = 'bad';
+      return lastResult;
+    }
     if (mine !== sequence) return lastResult;
     lastResult = result;
     show(result, paths, orphans);
@@ -75,6 +83,17 @@
     return null;
   }
 
+  /** Text broken into lines of at most `width` characters, for Blockly's warning bubbles. */
+  function wrap(text, width = 64) {
+    const lines = [];
+    for (const word of text.split(' ')) {
+      const last = lines.length - 1;
+      if (last >= 0 && lines[last].length + word.length < width) lines[last] += ` ${word}`;
+      else lines.push(word);
+    }
+    return lines.join('\n');
+  }
+
   function show(result, paths, orphans) {
     const byBlock = new Map();
     const add = (id, text) => byBlock.set(id, [...(byBlock.get(id) || []), text]);
@@ -92,7 +111,7 @@
     for (const note of notes) list.appendChild(item('(loaded file)', note, null, 'note'));
     for (const block of ws.getAllBlocks(false)) {
       const texts = byBlock.get(block.id);
-      block.setWarningText(texts ? texts.join('\n') : null);
+      block.setWarningText(texts ? texts.map((t) => wrap(t)).join('\n\n') : null);
       block.getSvgRoot().classList.toggle('lo-has-issue', Boolean(texts));
     }
     const status = $('status');

@@ -63,11 +63,17 @@
   const CUE_BLOCKS = byBlock(CUES);
   const isNum = (v) => typeof v === 'number' && Number.isFinite(v);
 
+  /** The enabled blocks of a stack, first to last (a disabled block is left out of the file). */
   function chainOf(first) {
     const out = [];
-    for (let b = first; b; b = b.getNextBlock()) out.push(b);
+    for (let b = first; b; b = b.getNextBlock()) if (b.isEnabled()) out.push(b);
     return out;
   }
+
+  const child = (block, name) => {
+    const b = block.getInputTargetBlock(name);
+    return b && b.isEnabled() ? b : null;
+  };
 
   /** Script JSON from the workspace: {data, paths (json path -> {id, field}), orphans (block ids)}. */
   function toScript(ws, schema) {
@@ -83,13 +89,13 @@
       data.name = file.getFieldValue('NAME');
       mark('name', file, 'NAME');
       mark('actors', file);
-      data.actors = chainOf(file.getInputTargetBlock('ACTORS')).map((b, i) => {
+      data.actors = chainOf(child(file, 'ACTORS')).map((b, i) => {
         mark(`actors[${i}]`, b);
         mark(`actors[${i}].id`, b, 'ID');
         mark(`actors[${i}].kind`, b, 'KIND');
         return { id: b.getFieldValue('ID'), kind: b.getFieldValue('KIND') };
       });
-      const commands = file.getInputTargetBlock('COMMANDS');
+      const commands = child(file, 'COMMANDS');
       mark('commands', commands || file);
       if (commands) {
         data.commands = {};
@@ -106,7 +112,7 @@
       mark(`${path}.call_phrase`, s, 'CALL');
       const out = { id: s.getFieldValue('ID') };
       if (s.getFieldValue('CALL').trim()) out.call_phrase = s.getFieldValue('CALL');
-      out.steps = chainOf(s.getInputTargetBlock('STEPS')).map((step, j) => stepJson(step, `${path}.steps[${j}]`, mark, schema));
+      out.steps = chainOf(child(s, 'STEPS')).map((step, j) => stepJson(step, `${path}.steps[${j}]`, mark, schema));
       return out;
     });
     return { data, paths, orphans };
@@ -115,9 +121,9 @@
   function stepJson(step, path, mark, schema) {
     mark(path, step);
     const out = {};
-    const behavior = step.getInputTargetBlock('BEHAVIOR');
+    const behavior = child(step, 'BEHAVIOR');
     if (behavior) out.behavior = partJson(behavior, BEHAVIOR_BLOCKS[behavior.type], `${path}.behavior`, mark, schema);
-    const cue = step.getInputTargetBlock('UNTIL');
+    const cue = child(step, 'UNTIL');
     if (cue) out.until = partJson(cue, CUE_BLOCKS[cue.type], `${path}.until`, mark, schema);
     return out;
   }
@@ -133,7 +139,7 @@
       if (value !== undefined && (required || JSON.stringify(value) !== JSON.stringify(fallback))) out[p.key] = value;
     }
     if (spec.targets) {
-      out.targets = chainOf(block.getInputTargetBlock('TARGETS')).map((t, i) => {
+      out.targets = chainOf(child(block, 'TARGETS')).map((t, i) => {
         const tp = `${path}.targets[${i}]`;
         mark(tp, t);
         mark(`${tp}.actor`, t, 'ACTOR');

@@ -90,6 +90,7 @@
       this.redraw_();
       Blockly.DropDownDiv.setColour('#ffffff', '#9aa7b8');
       Blockly.DropDownDiv.showPositionedByField(this, () => {
+        if (this.drag_) Blockly.Events.setGroup(false);
         this.pad_ = null;
         this.drag_ = null;
       });
