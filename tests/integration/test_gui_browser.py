@@ -239,6 +239,9 @@ async def test_build_a_script_place_a_point_and_see_phrase_errors(page: Page) ->
     assert await page.js("document.querySelector('#issues li').dataset.block") == await page.js(
         "window.built.script.id"
     )
+    assert await page.js(
+        "window.built.script.getField('CALL').getSvgRoot().classList.contains('lo-field-issue')"
+    )
     assert await page.js("document.getElementById('export').disabled") is True
     assert (await page.screenshot()).startswith(PNG_MAGIC)
 

@@ -97,11 +97,14 @@
   function show(result, paths, orphans) {
     const byBlock = new Map();
     const add = (id, text) => byBlock.set(id, [...(byBlock.get(id) || []), text]);
+    for (const el of document.querySelectorAll('.lo-field-issue')) el.classList.remove('lo-field-issue');
     const list = $('issues');
     list.replaceChildren();
     for (const issue of result.issues) {
       const where = locate(issue.path, paths);
       if (where) add(where.id, `${issue.path}: ${issue.message}`);
+      const field = where && where.field && ws.getBlockById(where.id).getField(where.field);
+      if (field && field.getSvgRoot()) field.getSvgRoot().classList.add('lo-field-issue');
       list.appendChild(item(issue.path, issue.message, where && where.id, 'error'));
     }
     for (const id of orphans) {
