@@ -216,7 +216,11 @@
     const examples = (await (await api('/api/examples')).json()).examples;
     const select = $('examples');
     for (const name of examples) select.appendChild(Object.assign(document.createElement('option'), { value: name, textContent: name }));
-    select.addEventListener('change', () => select.value && loadExample(select.value));
+    select.addEventListener('change', () => {
+      const name = select.value;
+      select.value = '';
+      if (name) loadExample(name);
+    });
     $('new').addEventListener('click', () => loadScript(TEMPLATE));
     $('open').addEventListener('change', (e) => e.target.files[0] && openFile(e.target.files[0]));
     $('export').addEventListener('click', download);
