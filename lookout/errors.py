@@ -67,3 +67,7 @@ class ModelBuildError(ModelError):
 
 class InferenceStalledError(VisionError):
     """Inference took longer than its deadline."""
+
+
+class ChannelClosedError(LookOutError):
+    """A value was put into a runtime channel that has been closed."""
