@@ -6,7 +6,7 @@ import os
 from pathlib import Path
 from typing import Any
 
-from pydantic import BaseModel, Field, ValidationError
+from pydantic import BaseModel, Field, SecretStr, ValidationError
 from pydantic_settings import (
     BaseSettings,
     PydanticBaseSettingsSource,
@@ -50,6 +50,26 @@ class VisionSettings(BaseModel):
     score_threshold: float = Field(0.25, ge=0, le=1)
 
 
+class AudioSettings(BaseModel):
+    """Microphone, recogniser and speech feedback."""
+
+    voice: str = Field("en-us", description="espeak-ng voice of the speech feedback")
+    words_per_minute: int = Field(160, ge=80, le=450)
+    input_device: str | None = Field(None, description="sounddevice input: index or name; None: default")
+    output_device: str | None = Field(None, description="sounddevice output: index or name; None: default")
+    porcupine_access_key: SecretStr | None = Field(None, description="Picovoice AccessKey; enables Porcupine")
+    porcupine_keywords: list[Path] = Field(default_factory=list, description="Porcupine .ppn keyword files")
+
+
+class CameraSettings(BaseModel):
+    """The guide camera."""
+
+    source: str = Field("0", description="device index, device path, stream URL, video file or image folder")
+    fps: float | None = Field(None, gt=0, description="requested rate; replays default to 30 or the file's")
+    width: int | None = Field(None, gt=0)
+    height: int | None = Field(None, gt=0)
+
+
 class Settings(BaseSettings):
     """Every setting of LookOut; precedence: flags > LOOKOUT_* environment > TOML file > defaults."""
 
@@ -63,6 +83,8 @@ class Settings(BaseSettings):
     log_level: str = "INFO"
     gimbal: GimbalSettings = GimbalSettings()
     vision: VisionSettings = VisionSettings()
+    audio: AudioSettings = AudioSettings()
+    camera: CameraSettings = CameraSettings()
 
     @classmethod
     def settings_customise_sources(

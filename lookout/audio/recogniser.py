@@ -1,0 +1,194 @@
+"""Speech command recognition: the Recogniser interface, PocketSphinx with a command grammar, and `listen`."""
+
+from __future__ import annotations
+
+import asyncio
+import logging
+import os
+import re
+from collections.abc import AsyncIterator, Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+import numpy as np
+
+from lookout.audio.microphone import SAMPLE_RATE, AudioBlock, Microphone
+from lookout.errors import AudioError
+
+log = logging.getLogger(__name__)
+
+DEFAULT_FILLERS: tuple[str, ...] = (
+    "the", "a", "and", "to", "it", "is", "me", "at", "of", "you", "that", "in", "for", "look",
+)  # fmt: skip
+"""Short common words that speech which is not a command can be decoded as, instead of a command."""
+
+
+DECODER_OPTIONS: dict[str, Any] = {"beam": 1e-20, "wbeam": 1e-15, "pbeam": 1e-20}
+"""PocketSphinx settings unlike its defaults: narrower beams decode ~10x faster (docs/benchmarks.md)."""
+
+
+@dataclass(frozen=True, slots=True)
+class Heard:
+    """A command phrase that ended an utterance at clock time `t` (s); `text` is the whole utterance."""
+
+    t: float
+    phrase: str
+    text: str
+
+
+class Recogniser(Protocol):
+    """Turns a stream of audio blocks into heard command phrases."""
+
+    phrases: tuple[str, ...]
+
+    def feed(self, block: AudioBlock) -> list[Heard]:
+        """Take the next block; returns the commands of the utterances that ended in it."""
+        ...
+
+    def finish(self) -> list[Heard]:
+        """End of the stream: returns the command of an utterance still open."""
+        ...
+
+
+def normalise_phrase(phrase: str) -> str:
+    """Lower case, single spaces, letters, digits and apostrophes only."""
+    return " ".join(re.sub(r"[^a-z0-9' ]+", " ", phrase.lower()).split())
+
+
+def build_grammar(phrases: Sequence[str], fillers: Sequence[str]) -> str:
+    """A JSGF grammar: optional filler words then a command, or filler words alone."""
+    commands = " | ".join(f"( {p} )" for p in phrases)
+    lines = ["#JSGF V1.0;", "grammar lookout;", f"<command> = {commands};"]
+    if fillers:
+        lines.append(f"<filler> = {' | '.join(fillers)};")
+        lines.append("public <utterance> = <filler>* <command> | <filler>+;")
+    else:
+        lines.append("public <utterance> = <command>;")
+    return "\n".join(lines) + "\n"
+
+
+def match_command(words: Sequence[str], phrases: Sequence[str]) -> str | None:
+    """The longest phrase the word sequence ends with, or None."""
+    best: str | None = None
+    for phrase in phrases:
+        tail = phrase.split()
+        if list(words[-len(tail) :]) == tail and (best is None or len(tail) > len(best.split())):
+            best = phrase
+    return best
+
+
+class PocketSphinxRecogniser:
+    """PocketSphinx 5 (its bundled US-English model) with a grammar of the command phrases plus fillers."""
+
+    def __init__(
+        self,
+        phrases: Sequence[str],
+        fillers: Sequence[str] = DEFAULT_FILLERS,
+        noise_floor: float = 20.0,
+        seed: int = 0,
+        decoder_options: Mapping[str, Any] | None = None,
+    ) -> None:
+        self.phrases = tuple(dict.fromkeys(normalise_phrase(p) for p in phrases if normalise_phrase(p)))
+        if not self.phrases:
+            raise AudioError("speech recogniser: no command phrases given")
+        try:
+            import pocketsphinx
+        except ImportError as exc:
+            raise AudioError(f"speech recogniser unavailable: {exc}") from exc
+        self._ps: Any = pocketsphinx
+        options = {**DECODER_OPTIONS, **(decoder_options or {})}
+        self._decoder = pocketsphinx.Decoder(lm=None, logfn=os.devnull, samprate=SAMPLE_RATE, **options)
+        self._check_words(self.phrases, "command phrase")
+        self.fillers = tuple(f for f in (normalise_phrase(w) for w in fillers) if f)
+        self._check_words(self.fillers, "filler word")
+        self.grammar = build_grammar(self.phrases, self.fillers)
+        try:
+            self._decoder.add_jsgf_string("lookout", self.grammar)
+            self._decoder.activate_search("lookout")
+        except (RuntimeError, ValueError) as exc:
+            raise AudioError(f"speech recogniser: the command grammar was refused ({exc})") from exc
+        # PocketSphinx fails on digital silence (exact zeros, as in synthetic or muted audio); a faint
+        # noise floor, far below any real microphone's, makes such input decode like a real room.
+        self._noise_floor = noise_floor
+        self._rng = np.random.default_rng(seed)
+        self._endpointer = pocketsphinx.Endpointer(sample_rate=SAMPLE_RATE)
+        self._frame_bytes: int = self._endpointer.frame_bytes
+        self._pending = b""
+        self._stream_s = 0.0  # audio fed to the endpointer, in seconds
+        self._clock_offset = 0.0  # clock time minus endpointer time, from the latest block
+
+    def feed(self, block: AudioBlock) -> list[Heard]:
+        """Take the next block; returns the commands of the utterances that ended in it."""
+        if block.sample_rate != SAMPLE_RATE:
+            raise AudioError(f"speech recogniser needs {SAMPLE_RATE} Hz audio, got {block.sample_rate} Hz")
+        samples = block.samples
+        if self._noise_floor > 0:
+            noisy = samples + self._rng.normal(0.0, self._noise_floor, samples.shape)
+            samples = np.clip(noisy, -32768, 32767).astype(np.int16)
+        data = self._pending + samples.tobytes()
+        self._clock_offset = block.t_end - (self._stream_s + len(data) / (2 * SAMPLE_RATE))
+        heard: list[Heard] = []
+        n = len(data) - len(data) % self._frame_bytes
+        for start in range(0, n, self._frame_bytes):
+            result = self._process(data[start : start + self._frame_bytes])
+            if result is not None:
+                heard.append(result)
+        self._pending = data[n:]
+        return heard
+
+    def finish(self) -> list[Heard]:
+        """End of the stream: returns the command of an utterance still open."""
+        if not self._endpointer.in_speech:
+            return []
+        speech = self._endpointer.end_stream(self._pending)
+        self._pending = b""
+        if speech is not None:
+            self._decoder.process_raw(speech)
+        result = self._end_utterance(self._stream_s)
+        return [result] if result is not None else []
+
+    def _process(self, frame: bytes) -> Heard | None:
+        was_in_speech = self._endpointer.in_speech
+        speech = self._endpointer.process(frame)
+        self._stream_s += len(frame) / (2 * SAMPLE_RATE)
+        if speech is None:
+            return None
+        if not was_in_speech:
+            self._decoder.start_utt()
+        self._decoder.process_raw(speech)
+        if self._endpointer.in_speech:
+            return None
+        return self._end_utterance(self._endpointer.speech_end)
+
+    def _end_utterance(self, end_s: float) -> Heard | None:
+        self._decoder.end_utt()
+        hyp = self._decoder.hyp()
+        text = hyp.hypstr if hyp is not None else ""
+        phrase = match_command(text.split(), self.phrases)
+        log.debug("utterance ending at %.2f s: %r -> %s", end_s, text, phrase)
+        if phrase is None:
+            return None
+        return Heard(t=end_s + self._clock_offset, phrase=phrase, text=text)
+
+    def _check_words(self, words: Sequence[str], what: str) -> None:
+        for phrase in words:
+            unknown = [w for w in phrase.split() if self._decoder.lookup_word(w) is None]
+            if unknown:
+                raise AudioError(
+                    f"{what} {phrase!r}: {', '.join(map(repr, unknown))} not in the recogniser's dictionary"
+                )
+
+
+async def listen(microphone: Microphone, recogniser: Recogniser) -> AsyncIterator[Heard]:
+    """Every command heard from the microphone, decoding off the event loop."""
+    blocks = microphone.blocks()
+    try:
+        async for block in blocks:
+            for heard in await asyncio.to_thread(recogniser.feed, block):
+                yield heard
+    finally:
+        aclose = getattr(blocks, "aclose", None)
+        if aclose is not None:
+            await aclose()
+    for heard in await asyncio.to_thread(recogniser.finish):
+        yield heard

@@ -1,0 +1,1 @@
+"""The guide camera: a real one through OpenCV, replays of footage, and a fake."""

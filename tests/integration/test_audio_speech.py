@@ -1,0 +1,122 @@
+"""Real speech through the real recogniser: espeak-ng voices rendered at test time, fed as one WAV stream."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+import wave
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from lookout.audio.microphone import SAMPLE_RATE, WavMicrophone, read_wav
+from lookout.audio.recogniser import Heard, PocketSphinxRecogniser, listen
+from lookout.cli import main
+from lookout.runtime.clock import FakeClock
+
+COMMANDS = ["lookout go", "lookout next", "cut to blue", "lookout stop", "lookout main", "lookout again"]
+NEAR_MISSES = ["look at me", "cut the glue", "the weather is nice today", "cut it out"]
+WARM_UP = "testing the microphone"  # a live stream never starts cold: the cepstral mean adapts first
+PAD_BEFORE_S, PAD_AFTER_S = 0.3, 0.5
+
+
+@pytest.fixture(scope="module")
+def speech_tools() -> None:
+    """espeak-ng and sox (scripts/debian-packages.txt); fail under CI, skip elsewhere when missing."""
+    missing = [tool for tool in ("espeak-ng", "sox") if shutil.which(tool) is None]
+    if missing:
+        message = f"{', '.join(missing)} not installed (see scripts/debian-packages.txt)"
+        if os.environ.get("CI"):
+            pytest.fail(message)
+        pytest.skip(message)
+
+
+def speak(text: str, voice: str, wpm: int, folder: Path) -> np.ndarray:
+    """`text` spoken by espeak-ng, at 16 kHz mono 16-bit, padded with silence like the project's recipe."""
+    stem = f"{voice}_{wpm}_{abs(hash(text))}"
+    raw, out = folder / f"{stem}.raw.wav", folder / f"{stem}.wav"
+    subprocess.run(["espeak-ng", "-v", voice, "-s", str(wpm), "-w", str(raw), text], check=True)
+    subprocess.run(
+        ["sox", str(raw), "-r", "16000", "-c", "1", "-b", "16", str(out), "pad", str(PAD_BEFORE_S), str(PAD_AFTER_S)],
+        check=True,
+    )
+    return read_wav(out)
+
+
+def write_stream(texts: list[str], voice: str, wpm: int, folder: Path) -> tuple[Path, list[float]]:
+    """One WAV of the texts in a row; returns it and the time each text's speech ends."""
+    clips = [speak(t, voice, wpm, folder) for t in texts]
+    ends, offset = [], 0
+    for clip in clips:
+        offset += len(clip)
+        ends.append(offset / SAMPLE_RATE - PAD_AFTER_S)
+    path = folder / f"stream_{voice}_{wpm}.wav"
+    with wave.open(str(path), "wb") as out:
+        out.setnchannels(1)
+        out.setsampwidth(2)
+        out.setframerate(SAMPLE_RATE)
+        out.writeframes(np.concatenate(clips).tobytes())
+    return path, ends
+
+
+async def heard_in(path: Path, phrases: list[str]) -> list[Heard]:
+    recogniser = PocketSphinxRecogniser(phrases)
+    return [h async for h in listen(WavMicrophone(path, FakeClock()), recogniser)]
+
+
+# What each espeak-ng voice at 160 wpm reliably gets through (measured; docs/benchmarks.md "Speech"):
+# synthetic voices are harder than natural ones, en-us the hardest.
+HEARD = {
+    "en-gb-x-rp": COMMANDS,
+    "en-us+f3": COMMANDS,
+    "en-us": ["lookout go", "lookout stop", "lookout again"],
+}
+SILENT = {
+    "en-gb-x-rp": NEAR_MISSES,
+    "en-us+f3": ["look at me", "the weather is nice today", "cut it out"],
+    "en-us": NEAR_MISSES,
+}
+
+
+@pytest.mark.usefixtures("speech_tools")
+@pytest.mark.parametrize("voice", sorted(HEARD))
+async def test_commands_are_heard_once_at_the_end_of_their_utterance(voice: str, tmp_path: Path) -> None:
+    path, ends = write_stream([WARM_UP, *HEARD[voice]], voice, 160, tmp_path)
+    heard = await heard_in(path, COMMANDS)
+    assert [h.phrase for h in heard] == HEARD[voice]
+    for h, end in zip(heard, ends[1:], strict=True):
+        assert end - 0.3 <= h.t <= end + 0.6, (h, end)
+
+
+@pytest.mark.usefixtures("speech_tools")
+@pytest.mark.parametrize("voice", sorted(SILENT))
+async def test_near_misses_are_not_taken_for_commands(voice: str, tmp_path: Path) -> None:
+    path, _ = write_stream([WARM_UP, *SILENT[voice]], voice, 160, tmp_path)
+    assert await heard_in(path, COMMANDS) == []
+
+
+@pytest.mark.usefixtures("speech_tools")
+def test_cli_listen_prints_each_phrase_with_its_time(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    texts = [WARM_UP, "cut to blue", "look at me", "lookout go"]
+    path, ends = write_stream(texts, "en-gb-x-rp", 160, tmp_path)
+    argv = ["speech", "listen", "--wav", str(path), "--phrase", "lookout go", "--phrase", "cut to blue"]
+    assert main(argv) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert [line.split(maxsplit=1)[1] for line in lines] == ["cut to blue", "lookout go"]
+    times = [float(line.split()[0]) for line in lines]
+    assert times[0] == pytest.approx(ends[1], abs=0.6)
+    assert times[1] == pytest.approx(ends[3], abs=0.6)
+
+
+@pytest.mark.usefixtures("speech_tools")
+def test_cli_say_writes_speech_the_recogniser_understands(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    said = tmp_path / "said.wav"
+    assert main(["speech", "say", "--wav-out", str(said), "lookout", "stop"]) == 0
+    samples = read_wav(said)
+    assert len(samples) > SAMPLE_RATE // 2
+    assert np.abs(samples).max() > 1000
+    assert "wrote" in capsys.readouterr().out
