@@ -35,13 +35,11 @@ def speech_tools() -> None:
 
 def speak(text: str, voice: str, wpm: int, folder: Path) -> np.ndarray:
     """`text` spoken by espeak-ng, at 16 kHz mono 16-bit, padded with silence like the project's recipe."""
-    stem = f"{voice}_{wpm}_{abs(hash(text))}"
+    stem = f"{voice}_{wpm}_{text.replace(' ', '-')}"
     raw, out = folder / f"{stem}.raw.wav", folder / f"{stem}.wav"
     subprocess.run(["espeak-ng", "-v", voice, "-s", str(wpm), "-w", str(raw), text], check=True)
-    subprocess.run(
-        ["sox", str(raw), "-r", "16000", "-c", "1", "-b", "16", str(out), "pad", str(PAD_BEFORE_S), str(PAD_AFTER_S)],
-        check=True,
-    )
+    pad = ["pad", str(PAD_BEFORE_S), str(PAD_AFTER_S)]
+    subprocess.run(["sox", str(raw), "-r", "16000", "-c", "1", "-b", "16", str(out), *pad], check=True)
     return read_wav(out)
 
 
@@ -98,7 +96,9 @@ async def test_near_misses_are_not_taken_for_commands(voice: str, tmp_path: Path
 
 
 @pytest.mark.usefixtures("speech_tools")
-def test_cli_listen_prints_each_phrase_with_its_time(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+def test_cli_listen_prints_each_phrase_with_its_time(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     texts = [WARM_UP, "cut to blue", "look at me", "lookout go"]
     path, ends = write_stream(texts, "en-gb-x-rp", 160, tmp_path)
     argv = ["speech", "listen", "--wav", str(path), "--phrase", "lookout go", "--phrase", "cut to blue"]
