@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import asyncio
-import wave
 from pathlib import Path
 from typing import Any
 
@@ -14,6 +13,7 @@ from scipy.signal import resample_poly
 from lookout.audio.microphone import SAMPLE_RATE, Microphone, SoundDeviceMicrophone, WavMicrophone
 from lookout.audio.recogniser import PocketSphinxRecogniser, Recogniser, listen
 from lookout.audio.speaker import EspeakSpeaker
+from lookout.audio.synth import write_wav
 from lookout.cli.config import settings_from_args
 from lookout.runtime.clock import FakeClock, MonotonicClock
 
@@ -68,11 +68,7 @@ async def _say(args: argparse.Namespace, settings: Any) -> int:
         if rate != SAMPLE_RATE:  # written at the microphone rate so `speech listen --wav` takes it
             resampled = resample_poly(samples.astype(np.float64), SAMPLE_RATE, rate)
             samples, rate = np.clip(resampled, -32768, 32767).astype(np.int16), SAMPLE_RATE
-        with wave.open(args.wav_out, "wb") as out:
-            out.setnchannels(1)
-            out.setsampwidth(2)
-            out.setframerate(rate)
-            out.writeframes(samples.tobytes())
+        write_wav(Path(args.wav_out), samples)
         print(f"wrote {args.wav_out} ({len(samples) / rate:.2f} s at {rate} Hz)")
     else:
         await speaker.say(text)

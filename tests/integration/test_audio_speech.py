@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import os
 import shutil
-import subprocess
-import wave
 from pathlib import Path
 
 import numpy as np
@@ -13,13 +11,13 @@ import pytest
 
 from lookout.audio.microphone import SAMPLE_RATE, WavMicrophone, read_wav
 from lookout.audio.recogniser import Heard, PocketSphinxRecogniser, listen
+from lookout.audio.synth import synthesise_stream, write_wav
 from lookout.cli import main
 from lookout.runtime.clock import FakeClock
 
 COMMANDS = ["lookout go", "lookout next", "cut to blue", "lookout stop", "lookout main", "lookout again"]
 NEAR_MISSES = ["look at me", "cut the glue", "the weather is nice today", "cut it out"]
 WARM_UP = "testing the microphone"  # a live stream never starts cold: the cepstral mean adapts first
-PAD_BEFORE_S, PAD_AFTER_S = 0.3, 0.5
 
 
 @pytest.fixture(scope="module")
@@ -33,30 +31,10 @@ def speech_tools() -> None:
         pytest.skip(message)
 
 
-def speak(text: str, voice: str, wpm: int, folder: Path) -> np.ndarray:
-    """`text` spoken by espeak-ng, at 16 kHz mono 16-bit, padded with silence like the project's recipe."""
-    stem = f"{voice}_{wpm}_{text.replace(' ', '-')}"
-    raw, out = folder / f"{stem}.raw.wav", folder / f"{stem}.wav"
-    subprocess.run(["espeak-ng", "-v", voice, "-s", str(wpm), "-w", str(raw), text], check=True)
-    pad = ["pad", str(PAD_BEFORE_S), str(PAD_AFTER_S)]
-    subprocess.run(["sox", str(raw), "-r", "16000", "-c", "1", "-b", "16", str(out), *pad], check=True)
-    return read_wav(out)
-
-
 def write_stream(texts: list[str], voice: str, wpm: int, folder: Path) -> tuple[Path, list[float]]:
     """One WAV of the texts in a row; returns it and the time each text's speech ends."""
-    clips = [speak(t, voice, wpm, folder) for t in texts]
-    ends, offset = [], 0
-    for clip in clips:
-        offset += len(clip)
-        ends.append(offset / SAMPLE_RATE - PAD_AFTER_S)
-    path = folder / f"stream_{voice}_{wpm}.wav"
-    with wave.open(str(path), "wb") as out:
-        out.setnchannels(1)
-        out.setsampwidth(2)
-        out.setframerate(SAMPLE_RATE)
-        out.writeframes(np.concatenate(clips).tobytes())
-    return path, ends
+    samples, ends = synthesise_stream(texts, voice, wpm)
+    return write_wav(folder / f"stream_{voice}_{wpm}.wav", samples), ends
 
 
 async def heard_in(path: Path, phrases: list[str]) -> list[Heard]:
