@@ -84,6 +84,7 @@ class Supervisor:
         self._reason: str | None = None
         self._stopping = False
         self._closed = False
+        self._closed_event = asyncio.Event()
         self._safe_stop_task: asyncio.Task[None] | None = None
         self._safe_stop_reason: str | None = None
         self._signals: list[tuple[signal.Signals, Any]] = []
@@ -155,7 +156,8 @@ class Supervisor:
 
     async def shutdown(self) -> None:
         """Finish the safe stop if one runs, then stop every task in reverse start order; idempotent."""
-        if self._closed or self._stopping:
+        if self._stopping:
+            await self._closed_event.wait()  # a second caller waits for the first to finish
             return
         self._stopping = True
         if self._reason is None:
@@ -170,6 +172,7 @@ class Supervisor:
         finally:
             self._remove_signal_handlers()
             self._closed = True
+            self._closed_event.set()
 
     def install_signal_handlers(
         self, signals: Sequence[signal.Signals] = (signal.SIGINT, signal.SIGTERM)

@@ -318,3 +318,16 @@ async def test_sigterm_and_sigint_request_shutdown_and_handlers_are_restored() -
             assert await asyncio.wait_for(sup.wait(), timeout=5.0) == f"signal {sig.name}"
         assert sup.info("a").status == "stopped"
     assert {sig: signal.getsignal(sig) for sig in previous} == previous
+
+
+async def test_concurrent_shutdowns_both_wait_for_the_end() -> None:
+    clock = FakeClock()
+    sup = Supervisor(clock, stop_timeout_s=1.0)
+    sup.start("stubborn", lambda: forever(clock), stop=lambda: None)
+    await settle()
+    first, second = asyncio.ensure_future(sup.shutdown()), asyncio.ensure_future(sup.shutdown())
+    await settle()
+    assert not second.done()
+    await clock.advance(1.5, step=0.1)
+    await asyncio.gather(first, second)
+    assert sup.info("stubborn").status == "stopped"
