@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 from pydantic import BaseModel, Field, ValidationError
 from pydantic_settings import (
@@ -46,8 +46,14 @@ class VisionSettings(BaseModel):
     """Detector and embedder settings."""
 
     threads: int = Field(2, ge=1, description="onnxruntime intra-op threads")
-    detector_input: int = Field(416, ge=32, multiple_of=32)
+    spinning: bool = Field(False, description="let onnxruntime threads spin while waiting for work")
+    detector_input: int = Field(416, ge=32, multiple_of=32, description="full-frame pass input (long side)")
+    roi_input: int = Field(416, ge=32, multiple_of=32, description="region-of-interest pass input side")
+    roi_scale: float = Field(3.0, gt=1, description="ROI side in box heights around a predicted actor")
     score_threshold: float = Field(0.25, ge=0, le=1)
+    nms_iou: float = Field(0.45, gt=0, le=1)
+    embedder: Literal["histogram", "cnn", "fused"] = Field("histogram", description="appearance embedder")
+    embedder_input: tuple[int, int] = Field((128, 64), description="CNN embedder crop size (height, width)")
 
 
 class Settings(BaseSettings):

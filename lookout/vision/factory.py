@@ -1,0 +1,44 @@
+"""Load the default detector and embedder that Settings describe, from the built model files."""
+
+from __future__ import annotations
+
+from lookout.settings import Settings
+from lookout.vision.base import Embedder
+from lookout.vision.build import model_file
+from lookout.vision.detector import YoloDetector
+from lookout.vision.embedders import CnnEmbedder, FusedEmbedder, HistogramEmbedder
+
+DETECTOR_MODEL = "yolov3-tiny"
+EMBEDDER_MODEL = "mobilenetv2-embedder"
+FUSED_WEIGHTS = (0.5, 0.5)
+"""(histogram, CNN) weights of the fused embedder."""
+
+
+def load_detector(settings: Settings) -> YoloDetector:
+    """The tiny-YOLOv3 detector with the vision settings; ModelError when the model is not built."""
+    v = settings.vision
+    return YoloDetector(
+        model_file(settings, DETECTOR_MODEL),
+        input_size=v.detector_input,
+        roi_input_size=v.roi_input,
+        threads=v.threads,
+        score_threshold=v.score_threshold,
+        nms_iou=v.nms_iou,
+        spinning=v.spinning,
+    )
+
+
+def load_embedder(settings: Settings, kind: str | None = None) -> Embedder:
+    """The appearance embedder `kind` (default: settings.vision.embedder): histogram, cnn or fused."""
+    v = settings.vision
+    kind = kind or v.embedder
+    if kind == "histogram":
+        return HistogramEmbedder()
+    cnn = CnnEmbedder(model_file(settings, EMBEDDER_MODEL), v.embedder_input, v.threads, v.spinning)
+    if kind == "cnn":
+        return cnn
+    if kind == "fused":
+        return FusedEmbedder([HistogramEmbedder(), cnn], FUSED_WEIGHTS)
+    from lookout.errors import ConfigError
+
+    raise ConfigError(f"vision.embedder: unknown embedder {kind!r} (histogram, cnn or fused)")

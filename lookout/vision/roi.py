@@ -1,0 +1,73 @@
+"""Region-of-interest planning: square crops around predicted actor boxes, for closer detector passes."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from lookout.observations import Box
+
+ROI_SCALE = 3.0
+"""A crop is this many box heights (or widths, when wider) on a side."""
+
+MIN_ROI_SIDE = 64.0
+MERGE_OVERLAP = 0.5
+"""Two crops whose intersection covers this fraction of the smaller one become one crop."""
+
+
+def square_around(box: Box, frame_size: tuple[int, int], scale: float = ROI_SCALE) -> Box:
+    """The square crop `scale` box sizes wide centred on `box`, shifted to lie inside the frame."""
+    x, y, w, h = box
+    cx, cy = x + w / 2.0, y + h / 2.0
+    return _square_at(cx, cy, max(w, h, 1.0) * scale, frame_size)
+
+
+def plan_rois(boxes: Sequence[Box], frame_size: tuple[int, int], scale: float = ROI_SCALE) -> list[Box]:
+    """One square crop per predicted box, overlapping crops merged into their bounding square."""
+    rois = [square_around(b, frame_size, scale) for b in boxes if b[2] > 0 and b[3] > 0]
+    merged = True
+    while merged:
+        merged = False
+        for i in range(len(rois)):
+            for j in range(i + 1, len(rois)):
+                if _overlap_of_smaller(rois[i], rois[j]) >= MERGE_OVERLAP:
+                    rois[i] = _bounding_square(rois[i], rois[j], frame_size)
+                    del rois[j]
+                    merged = True
+                    break
+            if merged:
+                break
+    return rois
+
+
+def touches_inner_edge(box: Box, roi: Box, frame_size: tuple[int, int], margin: float) -> bool:
+    """True when `box` comes within `margin` of an edge of `roi` that is not a frame edge (a cut-off box)."""
+    x, y, w, h = box
+    rx, ry, rw, rh = roi
+    fw, fh = frame_size
+    return bool(
+        (rx > 0 and x <= rx + margin)
+        or (ry > 0 and y <= ry + margin)
+        or (rx + rw < fw and x + w >= rx + rw - margin)
+        or (ry + rh < fh and y + h >= ry + rh - margin)
+    )
+
+
+def _square_at(cx: float, cy: float, side: float, frame_size: tuple[int, int]) -> Box:
+    fw, fh = frame_size
+    side = min(max(side, MIN_ROI_SIDE), float(min(fw, fh)))
+    x0 = min(max(cx - side / 2.0, 0.0), fw - side)
+    y0 = min(max(cy - side / 2.0, 0.0), fh - side)
+    return (round(x0), round(y0), round(side), round(side))
+
+
+def _overlap_of_smaller(a: Box, b: Box) -> float:
+    ix = max(0.0, min(a[0] + a[2], b[0] + b[2]) - max(a[0], b[0]))
+    iy = max(0.0, min(a[1] + a[3], b[1] + b[3]) - max(a[1], b[1]))
+    smaller = min(a[2] * a[3], b[2] * b[3])
+    return ix * iy / smaller if smaller > 0 else 0.0
+
+
+def _bounding_square(a: Box, b: Box, frame_size: tuple[int, int]) -> Box:
+    x0, y0 = min(a[0], b[0]), min(a[1], b[1])
+    x1, y1 = max(a[0] + a[2], b[0] + b[2]), max(a[1] + a[3], b[1] + b[3])
+    return _square_at((x0 + x1) / 2.0, (y0 + y1) / 2.0, max(x1 - x0, y1 - y0), frame_size)
