@@ -67,9 +67,10 @@ class YoloDetector:
         self,
         model_path: Path,
         input_size: int = 416,
-        roi_input_size: int = 416,
+        roi_input_size: int = 224,
         threads: int = 2,
         score_threshold: float = 0.25,
+        roi_score_threshold: float = 0.1,
         nms_iou: float = 0.45,
         classes: Sequence[str] = DEFAULT_CLASSES,
         spinning: bool = False,
@@ -80,6 +81,7 @@ class YoloDetector:
         self.input_size = input_size
         self.roi_input_size = roi_input_size
         self.score_threshold = score_threshold
+        self.roi_score_threshold = roi_score_threshold
         self.nms_iou = nms_iou
         self.session = make_session(model_path, threads, spinning)
         meta = self.session.get_modelmeta().custom_metadata_map
@@ -156,7 +158,8 @@ class YoloDetector:
     ) -> None:
         fh, fw = frame.shape[:2]
         for i, place in enumerate(places):
-            b, s, k = self._decode([o[i] for o in outputs], input_height)
+            threshold = self.score_threshold if place.roi is None else self.roi_score_threshold
+            b, s, k = self._decode([o[i] for o in outputs], input_height, threshold)
             if not len(s):
                 continue
             b[:, 0] = (b[:, 0] - place.pad[0]) / place.scale + place.origin[0]
@@ -179,7 +182,7 @@ class YoloDetector:
             labels.append(k)
 
     def _decode(
-        self, heads: list[FloatArray], input_height: int
+        self, heads: list[FloatArray], input_height: int, threshold: float
     ) -> tuple[FloatArray, FloatArray, npt.NDArray[np.int64]]:
         """Boxes (x, y, w, h in input pixels), scores and label indices above threshold, over all heads."""
         out_b, out_s, out_k = [], [], []
@@ -191,7 +194,7 @@ class YoloDetector:
             objectness = _sigmoid(t[:, 4])
             class_prob = _sigmoid(t[:, 5 + self._class_ids])
             score = objectness[:, None] * class_prob  # (A, K, gh, gw)
-            a, k, gy, gx = np.nonzero(score > self.score_threshold)
+            a, k, gy, gx = np.nonzero(score > threshold)
             if not len(a):
                 continue
             cx = (_sigmoid(t[a, 0, gy, gx]) + gx) * stride
@@ -207,7 +210,7 @@ class YoloDetector:
 
     def _merge(self, boxes: FloatArray, scores: FloatArray, labels: npt.NDArray[np.int64]) -> list[Detection]:
         keep = cv2.dnn.NMSBoxesBatched(
-            boxes.tolist(), scores.tolist(), labels.tolist(), self.score_threshold, self.nms_iou
+            boxes.tolist(), scores.tolist(), labels.tolist(), 0.0, self.nms_iou
         )
         order = sorted((int(i) for i in np.asarray(keep).reshape(-1)), key=lambda i: -float(scores[i]))
         return [

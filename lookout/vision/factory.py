@@ -23,6 +23,7 @@ def load_detector(settings: Settings) -> YoloDetector:
         roi_input_size=v.roi_input,
         threads=v.threads,
         score_threshold=v.score_threshold,
+        roi_score_threshold=v.roi_score_threshold,
         nms_iou=v.nms_iou,
         spinning=v.spinning,
     )

@@ -6,8 +6,8 @@ from collections.abc import Sequence
 
 from lookout.observations import Box
 
-ROI_SCALE = 3.0
-"""A crop is this many box heights (or widths, when wider) on a side."""
+ROI_SCALE = 1.5
+"""A crop is this many box heights (or widths, when wider) on a side (chosen by `lookout bench detect`)."""
 
 MIN_ROI_SIDE = 64.0
 MERGE_OVERLAP = 0.5

@@ -85,7 +85,7 @@ def test_roi_pass_finds_the_walker_the_full_frame_misses(
     for frame, gt in samples:
         size = (frame.shape[1], frame.shape[0])
         full_hits += any(_iou(d.box, gt) >= 0.5 for d in detector.detect(frame) if d.label == "person")
-        merged = detector.detect(frame, [square_around(gt, size)])
+        merged = detector.detect(frame, [square_around(gt, size, built_settings.vision.roi_scale)])
         roi_hits += any(_iou(d.box, gt) >= 0.5 for d in merged if d.label == "person")
     assert roi_hits >= 3
     assert roi_hits > full_hits
@@ -130,3 +130,37 @@ def test_embedders_give_unit_rows_closer_for_the_same_person(
     np.testing.assert_allclose(np.linalg.norm(a, axis=1), 1.0, atol=1e-5)
     assert float(a[0] @ b[0]) > float(a[1] @ b[0])
     assert embedder.embed(f1, []).shape == (0, embedder.dim)
+
+
+@pytest.mark.slow
+def test_bench_detect_reports_recall_per_sequence(built_settings: Settings, tracking_root: Path) -> None:
+    done = subprocess.run(
+        [
+            sys.executable,
+            "-m",
+            "lookout",
+            "bench",
+            "detect",
+            "--json",
+            "--every",
+            "80",
+            "--configs",
+            "full 416 + roi 224 x1.5",
+            "--data",
+            str(tracking_root),
+        ],
+        capture_output=True,
+        text=True,
+        check=True,
+        env={
+            "PYTHONPATH": str(REPO_ROOT),
+            "PATH": "/usr/bin:/bin",
+            "LOOKOUT_MODELS": str(built_settings.models),
+        },
+    )
+    report = json.loads(done.stdout)
+    result = report["configs"]["full 416 + roi 224 x1.5"]
+    assert set(result["recall"]) == {"Skating1", "Subway", "Crossing", "Human3_f0001-0199", "group3_2"}
+    assert all(0.0 <= r <= 1.0 for r in result["recall"].values())
+    assert result["mean_recall"] > 0.3
+    assert result["ms_mean"] > 0

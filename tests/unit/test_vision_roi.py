@@ -8,24 +8,24 @@ FRAME = (640, 360)
 
 
 def test_square_is_three_box_heights_centred_on_the_box() -> None:
-    assert square_around((300, 150, 20, 40), FRAME) == (250, 110, 120, 120)
+    assert square_around((300, 150, 20, 40), FRAME, 3.0) == (250, 110, 120, 120)
 
 
 def test_square_is_shifted_inside_the_frame_and_capped_at_its_short_side() -> None:
-    x, y, w, h = square_around((0, 300, 20, 50), FRAME)
+    x, y, w, h = square_around((0, 300, 20, 50), FRAME, 3.0)
     assert (x, w, h) == (0, 150, 150)
     assert y + h == 360
-    assert square_around((100, 0, 100, 300), FRAME) == (0, 0, 360, 360)
+    assert square_around((100, 0, 100, 300), FRAME, 3.0) == (0, 0, 360, 360)
 
 
 def test_overlapping_rois_merge_and_distant_ones_do_not() -> None:
-    near = plan_rois([(300, 150, 20, 40), (310, 152, 20, 40)], FRAME)
+    near = plan_rois([(300, 150, 20, 40), (310, 152, 20, 40)], FRAME, 3.0)
     assert len(near) == 1
     x, _y, w, h = near[0]
     assert x <= 250
     assert x + w >= 380
     assert w == h
-    far = plan_rois([(50, 150, 20, 40), (500, 150, 20, 40)], FRAME)
+    far = plan_rois([(50, 150, 20, 40), (500, 150, 20, 40)], FRAME, 3.0)
     assert len(far) == 2
 
 
