@@ -53,7 +53,9 @@ class VisionSettings(BaseModel):
     score_threshold: float = Field(0.25, ge=0, le=1, description="full-frame pass score threshold")
     roi_score_threshold: float = Field(0.1, ge=0, le=1, description="ROI pass score threshold")
     nms_iou: float = Field(0.45, gt=0, le=1)
-    embedder: Literal["histogram", "cnn", "fused"] = Field("histogram", description="appearance embedder")
+    embedder: Literal["histogram", "cnn", "fused"] = Field(
+        "fused", description="appearance embedder (fused: histogram and CNN, chosen by `lookout bench embed`)"
+    )
     embedder_input: tuple[int, int] = Field((128, 64), description="CNN embedder crop size (height, width)")
 
 

@@ -168,7 +168,10 @@ def bench(args: argparse.Namespace) -> int:
         raise DataError(f"{root}: footage folder not found (set --data or LOOKOUT_DATA)")
     threads = args.threads or settings.vision.threads
     detector = YoloDetector(
-        model_file(settings, DETECTOR_MODEL), threads=threads, score_threshold=settings.vision.score_threshold
+        model_file(settings, DETECTOR_MODEL),
+        threads=threads,
+        score_threshold=settings.vision.score_threshold,
+        spinning=args.spinning,
     )
     configs = [c for c in CONFIGS if not args.configs or c.name in args.configs.split(",")]
     console = Console(stderr=True)
@@ -198,6 +201,7 @@ def bench(args: argparse.Namespace) -> int:
         }
     report = {
         "threads": threads,
+        "spinning": args.spinning,
         "every": args.every,
         "frames": {k: len(v) for k, v in samples.items()},
         "configs": results,
@@ -242,5 +246,6 @@ def register(subparsers: Any) -> None:
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("--every", type=int, default=5, help="use every N-th visible frame")
     parser.add_argument("--threads", type=int, default=None, help="onnxruntime threads (default: settings)")
+    parser.add_argument("--spinning", action="store_true", help="let onnxruntime threads spin")
     parser.add_argument("--configs", default=None, help="comma-separated configuration names (default: all)")
     parser.set_defaults(func=bench)

@@ -24,6 +24,9 @@ PAD_VALUE = 127
 EDGE_MARGIN = 0.01
 """An ROI detection within this fraction of the crop side of an inner crop edge is cut off: dropped."""
 
+MAX_LOG_SCALE = 8.0
+"""Box size logits are capped here (a box at most e^8 anchors wide) so exp cannot overflow."""
+
 FloatArray = npt.NDArray[np.float32]
 
 
@@ -199,8 +202,8 @@ class YoloDetector:
                 continue
             cx = (_sigmoid(t[a, 0, gy, gx]) + gx) * stride
             cy = (_sigmoid(t[a, 1, gy, gx]) + gy) * stride
-            w = np.exp(t[a, 2, gy, gx]) * head.anchors[a, 0]
-            h = np.exp(t[a, 3, gy, gx]) * head.anchors[a, 1]
+            w = np.exp(np.minimum(t[a, 2, gy, gx], MAX_LOG_SCALE)) * head.anchors[a, 0]
+            h = np.exp(np.minimum(t[a, 3, gy, gx], MAX_LOG_SCALE)) * head.anchors[a, 1]
             out_b.append(np.stack([cx - w / 2, cy - h / 2, w, h], axis=1).astype(np.float32))
             out_s.append(score[a, k, gy, gx].astype(np.float32))
             out_k.append(k.astype(np.int64))
@@ -209,15 +212,14 @@ class YoloDetector:
         return np.concatenate(out_b), np.concatenate(out_s), np.concatenate(out_k)
 
     def _merge(self, boxes: FloatArray, scores: FloatArray, labels: npt.NDArray[np.int64]) -> list[Detection]:
-        keep = cv2.dnn.NMSBoxesBatched(
-            boxes.tolist(), scores.tolist(), labels.tolist(), 0.0, self.nms_iou
-        )
+        keep = cv2.dnn.NMSBoxesBatched(boxes.tolist(), scores.tolist(), labels.tolist(), 0.0, self.nms_iou)
         order = sorted((int(i) for i in np.asarray(keep).reshape(-1)), key=lambda i: -float(scores[i]))
-        return [
-            Detection(tuple(float(v) for v in boxes[i]), float(scores[i]), self.labels[int(labels[i])])  # type: ignore[arg-type]
-            for i in order
-        ]
+        out = []
+        for i in order:
+            x, y, w, h = (float(v) for v in boxes[i])
+            out.append(Detection((x, y, w, h), float(scores[i]), self.labels[int(labels[i])]))
+        return out
 
 
 def _sigmoid(x: FloatArray) -> FloatArray:
-    return np.asarray(1.0 / (1.0 + np.exp(-x)), dtype=np.float32)
+    return np.asarray(1.0 / (1.0 + np.exp(-np.clip(x, -60.0, 60.0))), dtype=np.float32)

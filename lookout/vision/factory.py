@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from lookout.errors import ConfigError
 from lookout.settings import Settings
 from lookout.vision.base import Embedder
 from lookout.vision.build import model_file
@@ -11,7 +12,7 @@ from lookout.vision.embedders import CnnEmbedder, FusedEmbedder, HistogramEmbedd
 DETECTOR_MODEL = "yolov3-tiny"
 EMBEDDER_MODEL = "mobilenetv2-embedder"
 FUSED_WEIGHTS = (0.5, 0.5)
-"""(histogram, CNN) weights of the fused embedder."""
+"""(histogram, CNN) weights of the fused embedder, chosen by `lookout bench embed`."""
 
 
 def load_detector(settings: Settings) -> YoloDetector:
@@ -33,13 +34,9 @@ def load_embedder(settings: Settings, kind: str | None = None) -> Embedder:
     """The appearance embedder `kind` (default: settings.vision.embedder): histogram, cnn or fused."""
     v = settings.vision
     kind = kind or v.embedder
+    if kind not in ("histogram", "cnn", "fused"):
+        raise ConfigError(f"vision.embedder: unknown embedder {kind!r} (histogram, cnn or fused)")
     if kind == "histogram":
         return HistogramEmbedder()
     cnn = CnnEmbedder(model_file(settings, EMBEDDER_MODEL), v.embedder_input, v.threads, v.spinning)
-    if kind == "cnn":
-        return cnn
-    if kind == "fused":
-        return FusedEmbedder([HistogramEmbedder(), cnn], FUSED_WEIGHTS)
-    from lookout.errors import ConfigError
-
-    raise ConfigError(f"vision.embedder: unknown embedder {kind!r} (histogram, cnn or fused)")
+    return cnn if kind == "cnn" else FusedEmbedder([HistogramEmbedder(), cnn], FUSED_WEIGHTS)
