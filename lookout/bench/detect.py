@@ -67,7 +67,9 @@ CONFIGS = (
     Config("roi 224 x1.5 only", 0, 1, 224, 1.5),
     Config("full 416 /3 + roi 224 x1.5", 416, 3, 224, 1.5),
     Config("full 416 /3 + 3 actors roi 224 x1.5", 416, 3, 224, 1.5, actors=3),
-    Config("full 320 + 3 actors roi 224 x1.5", 320, 1, 224, 1.5, actors=3),
+    Config("full 320 /3 + 3 actors roi 224 x1.5", 320, 3, 224, 1.5, actors=3),
+    Config("full 320 /3 + 3 actors roi 192 x1.5", 320, 3, 192, 1.5, actors=3),
+    Config("full 416 + 3 actors roi 224 x1.5", 416, 1, 224, 1.5, actors=3),
 )
 
 

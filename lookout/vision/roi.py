@@ -11,7 +11,9 @@ ROI_SCALE = 1.5
 
 MIN_ROI_SIDE = 64.0
 MERGE_OVERLAP = 0.5
-"""Two crops whose intersection covers this fraction of the smaller one become one crop."""
+"""Two crops whose intersection covers this fraction of the smaller one may become one crop ..."""
+MERGE_MAX_GROWTH = 1.25
+"""... if their bounding square is at most this much wider than the larger (else people shrink in it)."""
 
 
 def square_around(box: Box, frame_size: tuple[int, int], scale: float = ROI_SCALE) -> Box:
@@ -22,15 +24,20 @@ def square_around(box: Box, frame_size: tuple[int, int], scale: float = ROI_SCAL
 
 
 def plan_rois(boxes: Sequence[Box], frame_size: tuple[int, int], scale: float = ROI_SCALE) -> list[Box]:
-    """One square crop per predicted box, overlapping crops merged into their bounding square."""
+    """One square crop per predicted box; two that nearly coincide are merged into their bounding square."""
     rois = [square_around(b, frame_size, scale) for b in boxes if b[2] > 0 and b[3] > 0]
     merged = True
     while merged:
         merged = False
         for i in range(len(rois)):
             for j in range(i + 1, len(rois)):
-                if _overlap_of_smaller(rois[i], rois[j]) >= MERGE_OVERLAP:
-                    rois[i] = _bounding_square(rois[i], rois[j], frame_size)
+                union = _bounding_square(rois[i], rois[j], frame_size)
+                larger = max(rois[i][2], rois[j][2])
+                if (
+                    _overlap_of_smaller(rois[i], rois[j]) >= MERGE_OVERLAP
+                    and union[2] <= MERGE_MAX_GROWTH * larger
+                ):
+                    rois[i] = union
                     del rois[j]
                     merged = True
                     break

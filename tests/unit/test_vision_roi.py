@@ -27,6 +27,8 @@ def test_overlapping_rois_merge_and_distant_ones_do_not() -> None:
     assert w == h
     far = plan_rois([(50, 150, 20, 40), (500, 150, 20, 40)], FRAME, 3.0)
     assert len(far) == 2
+    half_overlap = plan_rois([(300, 150, 20, 40), (360, 150, 20, 40)], FRAME, 3.0)
+    assert len(half_overlap) == 2  # one square over both would shrink the people in it
 
 
 def test_degenerate_boxes_get_no_roi() -> None:
