@@ -46,6 +46,24 @@ class Gimbal(Protocol):
         """Every telemetry sample from now on, as an async stream."""
         ...
 
+    def events(self) -> AsyncIterator[GimbalEvent]:
+        """Every operator-facing event (errors, reconnects, watchdog stops) from now on."""
+        ...
+
     async def close(self) -> None:
         """Send zero speed, then release control, then disconnect."""
         ...
+
+
+@dataclass(frozen=True, slots=True)
+class GimbalEvent:
+    """Something the operator should hear about: a reconnect, a watchdog stop, a board error.
+
+    `kind` is one of: connected, disconnected, reconnected, watchdog, watchdog_recovered,
+    telemetry_lost, telemetry_recovered, board_error, link_errors, fatal.
+    """
+
+    t: float
+    kind: str
+    message: str
+    fatal: bool = False

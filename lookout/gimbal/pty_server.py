@@ -1,0 +1,120 @@
+"""Serve an Emulator on a pseudo-terminal in real time, from a background thread."""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import select
+import threading
+import time
+import tty
+from pathlib import Path
+from types import TracebackType
+
+from lookout.errors import GimbalConnectionError
+from lookout.gimbal.emulator import Emulator, EmulatorConfig
+
+
+class PtyServer:
+    """Runs `emulator` in real time on a new pty; `path` is the device a driver opens.
+
+    With `link`, a symlink at that path points at the pty, so a restarted server keeps the
+    same port name (the pty itself gets a new number each time).
+    """
+
+    def __init__(
+        self, emulator: Emulator | None = None, link: Path | None = None, tick_s: float = 0.001
+    ) -> None:
+        self.emulator = emulator or Emulator(EmulatorConfig())
+        self.link = link
+        self.tick_s = tick_s
+        self.lock = threading.Lock()  # held while the emulator steps; take it to inspect state
+        self._master = -1
+        self._slave = -1
+        self._tty_path = ""
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+
+    @property
+    def path(self) -> str:
+        """The port to open: the link when there is one, else the pty slave."""
+        return str(self.link) if self.link is not None else self._tty_path
+
+    @property
+    def tty_path(self) -> str:
+        """The pty slave device, e.g. /dev/pts/7."""
+        return self._tty_path
+
+    def start(self) -> str:
+        """Open the pty, start serving and return the port path."""
+        try:
+            self._master, self._slave = os.openpty()
+        except OSError as exc:
+            raise GimbalConnectionError(f"cannot open a pseudo-terminal: {exc}") from exc
+        tty.setraw(self._slave)  # no echo, no line discipline: a serial line
+        os.set_blocking(self._master, False)
+        self._tty_path = os.ttyname(self._slave)
+        if self.link is not None:
+            tmp = self.link.with_name(f".{self.link.name}.{os.getpid()}")
+            with contextlib.suppress(FileNotFoundError):
+                tmp.unlink()
+            tmp.symlink_to(self._tty_path)
+            tmp.replace(self.link)
+        self._stop.clear()
+        self._thread = threading.Thread(target=self._run, name="gimbal-emulator", daemon=True)
+        self._thread.start()
+        return self.path
+
+    def stop(self) -> None:
+        """Stop serving and close the pty; a connected driver sees the port go away."""
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=2.0)
+            self._thread = None
+        if self.link is not None:
+            with contextlib.suppress(OSError):
+                if os.readlink(self.link) == self._tty_path:
+                    self.link.unlink()
+        for fd in (self._master, self._slave):
+            if fd >= 0:
+                with contextlib.suppress(OSError):
+                    os.close(fd)
+        self._master = self._slave = -1
+
+    def wait(self) -> None:
+        """Block until stop() is called from elsewhere (e.g. a signal handler)."""
+        self._stop.wait()
+
+    def __enter__(self) -> PtyServer:
+        self.start()
+        return self
+
+    def __exit__(
+        self, exc_type: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
+    ) -> None:
+        self.stop()
+
+    def _run(self) -> None:
+        last = time.perf_counter()
+        next_tick = last + self.tick_s
+        while not self._stop.is_set():
+            timeout = max(0.0, next_tick - time.perf_counter())
+            try:
+                readable, _, _ = select.select([self._master], [], [], timeout)
+                data = os.read(self._master, 4096) if readable else b""
+            except BlockingIOError:
+                data = b""
+            except OSError:
+                return
+            now = time.perf_counter()
+            with self.lock:
+                if data:
+                    self.emulator.feed(data)
+                if now >= next_tick:
+                    self.emulator.step(now - last)
+                    last = now
+                    next_tick = max(next_tick + self.tick_s, now)
+                out = self.emulator.read()
+            if out:
+                with contextlib.suppress(BlockingIOError, OSError):
+                    os.write(self._master, out)  # a full line (nobody reading) drops bytes, like a UART

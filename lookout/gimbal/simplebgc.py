@@ -1,0 +1,423 @@
+"""The SimpleBGC driver: serial link, handshake, telemetry stream, 80 Hz control loop, reconnects."""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import logging
+import os
+import termios
+import threading
+from collections.abc import AsyncIterator
+from dataclasses import dataclass, field
+from typing import Literal
+
+import serial
+import serial_asyncio
+
+from lookout.errors import GimbalConnectionError, GimbalError, GimbalProtocolError, GimbalTimeoutError
+from lookout.gimbal import commands as c
+from lookout.gimbal import realtime as rt
+from lookout.gimbal.codec import Frame, FrameParser, encode_v2
+from lookout.gimbal.commands import Cmd, Vec3
+from lookout.gimbal.interface import GimbalEvent, SpeedCommand, Telemetry
+from lookout.gimbal.safety import ControlCore, MotionLimits
+from lookout.gimbal.streams import Fanout
+from lookout.gimbal.ticker import AsyncTicker, ThreadTicker, TickStats
+from lookout.runtime.clock import Clock, MonotonicClock
+
+log = logging.getLogger(__name__)
+
+STREAM_FLAGS = c.CustomFlag.IMU_ANGLES | c.CustomFlag.FRAME_CAM_ANGLE | c.CustomFlag.GYRO | c.CustomFlag.ACC
+
+
+@dataclass(frozen=True, slots=True)
+class DriverConfig:
+    """How the driver talks to the board and how fast it may move it."""
+
+    baud: int = 115200
+    control_hz: float = 80.0
+    limits: MotionLimits = field(default_factory=MotionLimits)
+    watchdog_s: float = 0.1  # host-side: zero speed when no fresh request for this long
+    board_timeout_ms: int = 250  # board-side CONTROL_CONFIG TIMEOUT_MS (0 disables it)
+    telemetry_hz: float = 50.0
+    telemetry_timeout_s: float = 0.5  # no telemetry for this long: stop, soft limits are blind
+    signs: Vec3 = (1.0, 1.0, 1.0)  # roll, pitch, yaw: LookOut convention -> board convention
+    loop: Literal["thread", "asyncio"] = "thread"
+    spin_s: float = 0.002
+    high_res_speed: bool = False  # 0.001 deg/s units for slow axes; needs firmware support (unverified)
+    reply_timeout_s: float = 0.5
+    retries: int = 3
+    reconnect_initial_s: float = 0.1
+    reconnect_max_s: float = 2.0
+
+
+class _Link(asyncio.Protocol):
+    def __init__(self, owner: SimpleBGCGimbal) -> None:
+        self.owner = owner
+        self.lost = asyncio.Event()
+
+    def data_received(self, data: bytes) -> None:
+        self.owner._on_bytes(data)
+
+    def connection_lost(self, exc: Exception | None) -> None:
+        self.lost.set()
+
+
+class SimpleBGCGimbal:
+    """A BaseCam SimpleBGC board on a serial port, behind the Gimbal interface."""
+
+    def __init__(self, port: str, config: DriverConfig | None = None, clock: Clock | None = None) -> None:
+        self.port = port
+        self.config = config or DriverConfig()
+        self.clock: Clock = clock or MonotonicClock()
+        self.board: c.BoardInfo | None = None
+        self.core = ControlCore(self.config.limits, self.config.watchdog_s, self.config.telemetry_timeout_s)
+        self.parser = FrameParser()
+        self.ticker: ThreadTicker | AsyncTicker | None = None
+        self._telemetry: Fanout[Telemetry] = Fanout()
+        self._events: Fanout[GimbalEvent] = Fanout()
+        self._latest: Telemetry | None = None
+        self._waiters: dict[tuple[int, int], asyncio.Future[Frame]] = {}
+        self._write_lock = threading.Lock()
+        self._fd: int | None = None
+        self._transport: asyncio.BaseTransport | None = None
+        self._link: _Link | None = None
+        self._loop: asyncio.AbstractEventLoop | None = None
+        self._supervisor: asyncio.Task[None] | None = None
+        self._homing: c.Control | None = None
+        self._poll_every = 0
+        self._ticks = 0
+        self._closing = False
+        self.write_drops = 0
+        self._last_rate_limited: dict[str, float] = {}
+
+    # ------------------------------------------------------------ Gimbal interface
+
+    async def open(self) -> None:
+        """Connect, handshake, configure, start the telemetry stream, the control loop and reconnects."""
+        self._loop = asyncio.get_running_loop()
+        self._closing = False
+        await self._connect()
+        self._emit("connected", f"gimbal connected: board {self._board_str()}")
+        period = 1.0 / self.config.control_hz
+        if self.config.loop == "thread":
+            self.ticker = ThreadTicker(period, self._tick, self.config.spin_s, name="gimbal-control")
+        else:
+            self.ticker = AsyncTicker(period, self._tick)
+        self.ticker.start()
+        self._supervisor = self._loop.create_task(self._supervise(), name="gimbal-supervisor")
+
+    def set_speed(self, command: SpeedCommand) -> None:
+        """Request camera speeds; the control loop sends them (clamped) until they go stale."""
+        self.core.request(command, self.clock.now())
+
+    def latest(self) -> Telemetry | None:
+        """The newest telemetry sample, or None before the first one."""
+        return self._latest
+
+    def telemetry(self) -> AsyncIterator[Telemetry]:
+        """Every telemetry sample from now on."""
+        return self._telemetry.subscribe()
+
+    def events(self) -> AsyncIterator[GimbalEvent]:
+        """Every operator-facing event from now on."""
+        return self._events.subscribe()
+
+    async def close(self) -> None:
+        """Stop the control loop, send zero speed, then NO_CONTROL, stop the stream and disconnect."""
+        self._closing = True
+        await self._stop_ticker()
+        if self._supervisor is not None:
+            self._supervisor.cancel()
+            with contextlib.suppress(asyncio.CancelledError):
+                await self._supervisor
+            self._supervisor = None
+        if self._fd is not None:
+            self._send_safe_stop()
+            self._write(
+                Cmd.DATA_STREAM_INTERVAL,
+                rt.build_stream_interval(rt.StreamInterval(Cmd.REALTIME_DATA_CUSTOM, 0)),
+            )
+            with contextlib.suppress(OSError):
+                await asyncio.to_thread(termios.tcdrain, self._fd)
+        self._disconnect()
+        self._telemetry.close()
+        self._events.close()
+
+    # ------------------------------------------------------------ extras
+
+    async def home(
+        self, angles: Vec3 = (0.0, 0.0, 0.0), speed_dps: float = 30.0, timeout_s: float = 10.0
+    ) -> bool:
+        """Move to joint `angles` (roll, pitch, yaw) in ANGLE mode; True once within 1 deg of them."""
+        s = self.config.signs
+        self._homing = c.Control.angles(angles[0] * s[0], angles[1] * s[1], angles[2] * s[2], speed_dps)
+        try:
+            end = self.clock.now() + timeout_s
+            while self.clock.now() < end:
+                tel = self._latest
+                if tel is not None and all(
+                    abs(j - a) < 1.0 for j, a in zip(tel.joint_angles, angles, strict=True)
+                ):
+                    return True
+                await self.clock.sleep(0.02)
+            return False
+        finally:
+            self.core.reset()
+            self._homing = None
+
+    async def board_info(self) -> c.BoardInfo:
+        """Ask the board for BOARD_INFO again."""
+        reply = await self._ask(Cmd.BOARD_INFO, c.build_board_info_request(), (Cmd.BOARD_INFO, -1))
+        return c.parse_board_info(reply.payload)
+
+    async def motors(self, on: bool) -> None:
+        """Switch the motors on or off (normal mode); waits for CONFIRM."""
+        cmd = Cmd.MOTORS_ON if on else Cmd.MOTORS_OFF
+        await self._ask(cmd, b"" if on else c.build_motors_off(), (Cmd.CONFIRM, cmd))
+
+    @property
+    def connected(self) -> bool:
+        """True while the serial link is up."""
+        return self._fd is not None
+
+    @property
+    def tick_stats(self) -> TickStats | None:
+        """Timing of the control loop's ticks."""
+        return self.ticker.stats if self.ticker is not None else None
+
+    # ------------------------------------------------------------ connection
+
+    async def _connect(self) -> None:
+        loop = asyncio.get_running_loop()
+        try:
+            transport, link = await serial_asyncio.create_serial_connection(
+                loop, lambda: _Link(self), self.port, baudrate=self.config.baud
+            )
+        except (serial.SerialException, OSError, ValueError) as exc:
+            raise GimbalConnectionError(f"{self.port}: cannot open: {exc}") from exc
+        self._transport, self._link = transport, link
+        with self._write_lock:
+            self._fd = transport.serial.fd
+        try:
+            await self._handshake()
+        except BaseException:
+            self._disconnect()
+            raise
+
+    async def _handshake(self) -> None:
+        self.board = await self.board_info()
+        lim = self.config.limits
+        accel = min(65535, round(lim.max_accel_dps2))
+        config = c.ControlConfig(
+            timeout_ms=self.config.board_timeout_ms, acc_limit_dps2=(accel, accel, accel), no_confirm=True
+        )
+        await self._ask(Cmd.CONTROL_CONFIG, c.build_control_config(config), (Cmd.CONFIRM, Cmd.CONTROL_CONFIG))
+        interval = max(1, round(1000.0 / self.config.telemetry_hz))
+        stream = rt.StreamInterval(Cmd.REALTIME_DATA_CUSTOM, interval, STREAM_FLAGS)
+        try:
+            await self._ask(
+                Cmd.DATA_STREAM_INTERVAL,
+                rt.build_stream_interval(stream),
+                (Cmd.CONFIRM, Cmd.DATA_STREAM_INTERVAL),
+            )
+            self._poll_every = 0
+        except GimbalError as exc:  # older firmware: ask for each sample from the control loop
+            log.warning("%s: no telemetry stream (%s); polling instead", self.port, exc)
+            self._poll_every = max(1, round(self.config.control_hz / self.config.telemetry_hz))
+        self.core.reset()
+
+    def _disconnect(self) -> None:
+        with self._write_lock:
+            self._fd = None
+        if self._transport is not None:
+            self._transport.close()
+            self._transport = None
+        for fut in self._waiters.values():
+            if not fut.done():
+                fut.set_exception(GimbalConnectionError(f"{self.port}: link lost"))
+        self._waiters.clear()
+
+    async def _supervise(self) -> None:
+        while not self._is_closing():
+            assert self._link is not None
+            await self._link.lost.wait()
+            if self._is_closing():
+                return
+            self._disconnect()
+            self._emit("disconnected", f"gimbal link lost on {self.port}; reconnecting")
+            delay = self.config.reconnect_initial_s
+            while not self._is_closing():
+                await self.clock.sleep(delay)
+                try:
+                    await self._connect()
+                except (GimbalError, OSError) as exc:
+                    log.debug("reconnect to %s failed: %s", self.port, exc)
+                    delay = min(delay * 2.0, self.config.reconnect_max_s)
+                    continue
+                self._emit("reconnected", f"gimbal reconnected: board {self._board_str()}")
+                break
+
+    def _is_closing(self) -> bool:
+        return self._closing
+
+    async def _stop_ticker(self) -> None:
+        if isinstance(self.ticker, ThreadTicker):
+            await asyncio.to_thread(self.ticker.stop)
+        elif isinstance(self.ticker, AsyncTicker):
+            await self.ticker.stop_async()
+
+    # ------------------------------------------------------------ wire
+
+    def _write(self, cmd: int, payload: bytes) -> bool:
+        data = encode_v2(cmd, payload)
+        with self._write_lock:
+            if self._fd is None:
+                return False
+            try:
+                written = os.write(self._fd, data)
+            except BlockingIOError:
+                written = 0
+            except OSError:
+                return False  # the reader side reports the lost link
+        if written < len(data):
+            self.write_drops += 1  # never block the control loop; the next tick resends
+            return False
+        return True
+
+    async def _ask(self, cmd: int, payload: bytes, key: tuple[int, int]) -> Frame:
+        loop = asyncio.get_running_loop()
+        for _ in range(self.config.retries):
+            fut: asyncio.Future[Frame] = loop.create_future()
+            self._waiters[key] = fut
+            if not self._write(cmd, payload):
+                raise GimbalConnectionError(f"{self.port}: cannot write {Cmd(cmd).name}")
+            try:
+                return await asyncio.wait_for(fut, self.config.reply_timeout_s)
+            except TimeoutError:
+                continue
+            finally:
+                if self._waiters.get(key) is fut:
+                    del self._waiters[key]
+        raise GimbalTimeoutError(
+            f"{self.port}: no reply to {Cmd(cmd).name} after {self.config.retries} tries"
+        )
+
+    def _resolve(self, key: tuple[int, int], frame: Frame | None, error: Exception | None = None) -> bool:
+        fut = self._waiters.get(key)
+        if fut is None or fut.done():
+            return False
+        if error is not None:
+            fut.set_exception(error)
+        else:
+            fut.set_result(frame)  # type: ignore[arg-type]
+        return True
+
+    def _on_bytes(self, data: bytes) -> None:
+        before = self.parser.stats.errors
+        for frame in self.parser.feed(data):
+            try:
+                self._on_frame(frame)
+            except GimbalProtocolError as exc:
+                log.debug("bad frame from %s: %s", self.port, exc)
+                self._emit_rate_limited("link_errors", f"gimbal sent a malformed reply: {exc}")
+        if self.parser.stats.errors - before > 0:
+            self._emit_rate_limited("link_errors", f"gimbal link errors: {self.parser.stats.errors} so far")
+
+    def _on_frame(self, frame: Frame) -> None:
+        if frame.cmd == Cmd.REALTIME_DATA_CUSTOM:
+            self._publish(rt.parse_realtime_custom(frame.payload, STREAM_FLAGS))
+        elif frame.cmd == Cmd.REALTIME_DATA_4:
+            self._publish(rt.parse_realtime_data_4(frame.payload))
+        elif frame.cmd == Cmd.CONFIRM:
+            confirm = c.parse_confirm(frame.payload)
+            self._resolve((Cmd.CONFIRM, confirm.cmd), frame)
+        elif frame.cmd == Cmd.ERROR:
+            err = c.parse_error(frame.payload)
+            failed = err.cmd if err.cmd is not None else err.data[0]
+            exc = GimbalProtocolError(f"board answered ERROR {err.code} to command {failed}")
+            keys = ((int(Cmd.CONFIRM), failed), (failed, -1))
+            if not any([self._resolve(key, None, exc) for key in keys]):
+                self._emit("board_error", f"gimbal board reported error {err.code} for command {failed}")
+        else:
+            self._resolve((frame.cmd, -1), frame)
+
+    def _publish(self, data: rt.RealtimeData) -> None:
+        s = self.config.signs
+
+        def signed(v: Vec3) -> Vec3:
+            return (v[0] * s[0], v[1] * s[1], v[2] * s[2])
+
+        sample = Telemetry(
+            self.clock.now(),
+            signed(data.imu_angles),
+            signed(data.frame_cam_angles),
+            signed(data.gyro),
+            data.acc,
+        )
+        self._latest = sample
+        self._telemetry.publish(sample)
+
+    # ------------------------------------------------------------ control loop (ticker thread or task)
+
+    def _tick(self) -> bool:
+        try:
+            self._ticks += 1
+            decision = self.core.tick(self.clock.now(), self._latest)
+            for kind in decision.events:
+                self._emit_threadsafe(kind, _EVENT_TEXT[kind].format(ms=round(self.config.watchdog_s * 1000)))
+            if self._homing is not None:
+                control = self._homing
+            else:
+                s, v = self.config.signs, decision.speeds
+                control = c.Control.speeds(v[0] * s[0], v[1] * s[1], v[2] * s[2], self.config.high_res_speed)
+            self._write(Cmd.CONTROL, c.build_control(control))
+            if self._poll_every and self._ticks % self._poll_every == 0:
+                self._write(Cmd.REALTIME_DATA_CUSTOM, rt.build_realtime_custom_request(STREAM_FLAGS))
+            return True
+        except Exception as exc:  # a bug must not leave the gimbal turning
+            log.exception("gimbal control loop failed")
+            self._send_safe_stop()
+            self._emit_threadsafe(
+                "fatal", f"gimbal control stopped after an internal error: {exc}", fatal=True
+            )
+            return False
+
+    def _send_safe_stop(self) -> None:
+        self._write(Cmd.CONTROL, c.build_control(c.Control.speeds(0.0, 0.0, 0.0)))
+        self._write(Cmd.CONTROL, c.build_control(c.Control.release()))
+
+    # ------------------------------------------------------------ events
+
+    def _emit(self, kind: str, message: str, fatal: bool = False) -> None:
+        log.log(logging.ERROR if fatal else logging.INFO, "%s", message)
+        self._events.publish(GimbalEvent(self.clock.now(), kind, message, fatal))
+
+    def _emit_threadsafe(self, kind: str, message: str, fatal: bool = False) -> None:
+        loop = self._loop
+        if loop is None or loop.is_closed():
+            return
+        with contextlib.suppress(RuntimeError):
+            loop.call_soon_threadsafe(self._emit, kind, message, fatal)
+
+    def _emit_rate_limited(self, kind: str, message: str, every_s: float = 5.0) -> None:
+        now = self.clock.now()
+        if now - self._last_rate_limited.get(kind, -1e9) >= every_s:
+            self._last_rate_limited[kind] = now
+            self._emit(kind, message)
+
+    def _board_str(self) -> str:
+        b = self.board
+        return f"{b.board_str} firmware {b.firmware_str}" if b else "unknown"
+
+    def __repr__(self) -> str:
+        return f"SimpleBGCGimbal({self.port!r})"
+
+
+_EVENT_TEXT: dict[str, str] = {
+    "watchdog": "gimbal stopped: no fresh speed request for {ms} ms",
+    "watchdog_recovered": "gimbal control resumed",
+    "telemetry_lost": "gimbal stopped: no telemetry",
+    "telemetry_recovered": "gimbal telemetry back",
+}

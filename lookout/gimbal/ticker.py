@@ -1,0 +1,145 @@
+"""Fixed-rate tick runners for the control loop (dedicated thread or asyncio task) and their timing stats."""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import logging
+import threading
+import time
+from collections import deque
+from collections.abc import Callable
+
+import numpy as np
+
+log = logging.getLogger(__name__)
+
+
+class TickStats:
+    """Timestamps (perf_counter) of the last ticks, summarised as period figures."""
+
+    def __init__(self, period_s: float, keep: int = 200_000) -> None:
+        self.period_s = period_s
+        self.times: deque[float] = deque(maxlen=keep)
+        self.skipped = 0  # deadlines the runner gave up on because it was more than a period late
+
+    def record(self, t: float) -> None:
+        """One tick happened at perf_counter time `t`."""
+        self.times.append(t)
+
+    def clear(self) -> None:
+        """Forget everything recorded so far."""
+        self.times.clear()
+        self.skipped = 0
+
+    def summary(self) -> dict[str, float | int]:
+        """period_mean_ms, period_p99_abs_error_ms, period_max_abs_error_ms, missed_ticks, ticks."""
+        t = np.asarray(self.times, dtype=np.float64)
+        if t.size < 2:
+            return {"ticks": int(t.size), "missed_ticks": 0}
+        periods = np.diff(t)
+        error = np.abs(periods - self.period_s)
+        missed = np.maximum(np.rint(periods / self.period_s) - 1.0, 0.0)
+        return {
+            "ticks": int(t.size),
+            "period_target_ms": self.period_s * 1e3,
+            "period_mean_ms": float(periods.mean() * 1e3),
+            "period_p99_abs_error_ms": float(np.percentile(error, 99) * 1e3),
+            "period_max_abs_error_ms": float(error.max() * 1e3),
+            "missed_ticks": int(missed.sum()),
+        }
+
+
+class ThreadTicker:
+    """Calls `fn` every `period_s` from its own thread: sleep until `spin_s` before the deadline, then spin.
+
+    Deadlines are absolute (no drift); a tick more than one period late skips the deadlines it
+    missed rather than bursting to catch up.
+    """
+
+    def __init__(
+        self, period_s: float, fn: Callable[[], bool], spin_s: float = 0.002, name: str = "tick"
+    ) -> None:
+        self.period_s = period_s
+        self.fn = fn
+        self.spin_s = spin_s
+        self.stats = TickStats(period_s)
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name=name, daemon=True)
+
+    def start(self) -> None:
+        """Start ticking."""
+        self._thread.start()
+
+    def stop(self) -> None:
+        """Stop ticking and wait for the thread to end."""
+        self._stop.set()
+        if self._thread.is_alive() and threading.current_thread() is not self._thread:
+            self._thread.join(timeout=2.0)
+
+    @property
+    def running(self) -> bool:
+        """True while the thread runs."""
+        return self._thread.is_alive() and not self._stop.is_set()
+
+    def _run(self) -> None:
+        period = self.period_s
+        deadline = time.perf_counter() + period
+        while not self._stop.is_set():
+            remaining = deadline - time.perf_counter()
+            if remaining > self.spin_s and self._stop.wait(remaining - self.spin_s):
+                return
+            while time.perf_counter() < deadline:
+                pass
+            self.stats.record(time.perf_counter())
+            if not self.fn():
+                return
+            deadline += period
+            late = time.perf_counter() - deadline
+            if late > 0:
+                skip = int(late // period) + 1
+                self.stats.skipped += skip
+                deadline += skip * period
+
+
+class AsyncTicker:
+    """Calls `fn` every `period_s` from an asyncio task on the running loop, on absolute deadlines."""
+
+    def __init__(self, period_s: float, fn: Callable[[], bool]) -> None:
+        self.period_s = period_s
+        self.fn = fn
+        self.stats = TickStats(period_s)
+        self._task: asyncio.Task[None] | None = None
+
+    def start(self) -> None:
+        """Start ticking on the running loop."""
+        self._task = asyncio.get_running_loop().create_task(self._run(), name="gimbal-control")
+
+    async def stop_async(self) -> None:
+        """Stop ticking and wait for the task to end."""
+        if self._task is not None:
+            self._task.cancel()
+            with contextlib.suppress(asyncio.CancelledError):
+                await self._task
+            self._task = None
+
+    @property
+    def running(self) -> bool:
+        """True while the task runs."""
+        return self._task is not None and not self._task.done()
+
+    async def _run(self) -> None:
+        loop = asyncio.get_running_loop()
+        period = self.period_s
+        deadline = loop.time() + period
+        while True:
+            await asyncio.sleep(max(0.0, deadline - loop.time()))
+            self.stats.record(time.perf_counter())
+            if not self.fn():
+                return
+            deadline += period
+            late = loop.time() - deadline
+            if late > 0:
+                skip = int(late // period) + 1
+                self.stats.skipped += skip
+                deadline += skip * period
