@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 from pydantic import BaseModel, Field, ValidationError
 from pydantic_settings import (
@@ -40,6 +40,13 @@ class GimbalSettings(BaseModel):
     max_speed_dps: float = Field(180.0, gt=0)
     max_accel_dps2: float = Field(720.0, gt=0)
     watchdog_ms: float = Field(100.0, gt=0)
+    board_timeout_ms: int = Field(250, ge=0, le=65535, description="Board-side CONTROL watchdog; 0 = off")
+    telemetry_hz: float = Field(50.0, gt=0, le=500)
+    control_loop: Literal["thread", "asyncio"] = "thread"
+    roll_limits_deg: tuple[float, float] | None = (-40.0, 40.0)
+    pitch_limits_deg: tuple[float, float] | None = (-85.0, 55.0)
+    yaw_limits_deg: tuple[float, float] | None = (-160.0, 160.0)
+    axis_signs: tuple[float, float, float] = Field((1.0, 1.0, 1.0), description="roll, pitch, yaw: +1 or -1")
 
 
 class VisionSettings(BaseModel):

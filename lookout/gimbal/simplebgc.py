@@ -6,11 +6,13 @@ import asyncio
 import contextlib
 import logging
 import os
+import sys
 import termios
 import threading
+import time
 from collections.abc import AsyncIterator
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Any, Literal
 
 import serial
 import serial_asyncio
@@ -25,6 +27,7 @@ from lookout.gimbal.safety import ControlCore, MotionLimits
 from lookout.gimbal.streams import Fanout
 from lookout.gimbal.ticker import AsyncTicker, ThreadTicker, TickStats
 from lookout.runtime.clock import Clock, MonotonicClock
+from lookout.settings import GimbalSettings
 
 log = logging.getLogger(__name__)
 
@@ -44,12 +47,36 @@ class DriverConfig:
     telemetry_timeout_s: float = 0.5  # no telemetry for this long: stop, soft limits are blind
     signs: Vec3 = (1.0, 1.0, 1.0)  # roll, pitch, yaw: LookOut convention -> board convention
     loop: Literal["thread", "asyncio"] = "thread"
-    spin_s: float = 0.002
+    spin_s: float = 0.001  # thread loop: wake this early, then spin to the deadline holding the GIL
+    rt_priority: int | None = 10  # thread loop: SCHED_FIFO priority when allowed; None = never ask
+    switch_interval_s: float | None = 0.0005  # thread loop: lower sys.setswitchinterval to this
     high_res_speed: bool = False  # 0.001 deg/s units for slow axes; needs firmware support (unverified)
     reply_timeout_s: float = 0.5
     retries: int = 3
     reconnect_initial_s: float = 0.1
     reconnect_max_s: float = 2.0
+
+
+def driver_config(settings: GimbalSettings | None = None, **overrides: Any) -> DriverConfig:
+    """A DriverConfig from the gimbal settings section, with keyword overrides."""
+    g = settings or GimbalSettings()
+    limits = MotionLimits(
+        max_speed_dps=g.max_speed_dps,
+        max_accel_dps2=g.max_accel_dps2,
+        joint_limits=(g.roll_limits_deg, g.pitch_limits_deg, g.yaw_limits_deg),
+    )
+    values: dict[str, Any] = {
+        "baud": g.baud,
+        "control_hz": g.control_hz,
+        "limits": limits,
+        "watchdog_s": g.watchdog_ms / 1000.0,
+        "board_timeout_ms": g.board_timeout_ms,
+        "telemetry_hz": g.telemetry_hz,
+        "signs": g.axis_signs,
+        "loop": g.control_loop,
+    }
+    values.update(overrides)
+    return DriverConfig(**values)
 
 
 class _Link(asyncio.Protocol):
@@ -90,19 +117,31 @@ class SimpleBGCGimbal:
         self._ticks = 0
         self._closing = False
         self.write_drops = 0
+        self.wire_stats = TickStats(1.0 / self.config.control_hz)  # when each CONTROL hit the wire
         self._last_rate_limited: dict[str, float] = {}
 
     # ------------------------------------------------------------ Gimbal interface
 
-    async def open(self) -> None:
-        """Connect, handshake, configure, start the telemetry stream, the control loop and reconnects."""
+    async def open(self, start_control: bool = True) -> None:
+        """Connect, handshake, configure, start the telemetry stream, the control loop and reconnects.
+
+        With start_control=False only the handshake runs: the board is left as it is (for `info`).
+        """
         self._loop = asyncio.get_running_loop()
         self._closing = False
-        await self._connect()
+        await self._connect(configure=start_control)
         self._emit("connected", f"gimbal connected: board {self._board_str()}")
+        if not start_control:
+            return
+        await self._first_telemetry(2.0 * self.config.telemetry_timeout_s)
         period = 1.0 / self.config.control_hz
         if self.config.loop == "thread":
-            self.ticker = ThreadTicker(period, self._tick, self.config.spin_s, name="gimbal-control")
+            if self.config.switch_interval_s is not None:
+                # How long a thread waits for the GIL another holds; process-wide, only ever lowered.
+                sys.setswitchinterval(min(sys.getswitchinterval(), self.config.switch_interval_s))
+            self.ticker = ThreadTicker(
+                period, self._tick, self.config.spin_s, "gimbal-control", self.config.rt_priority
+            )
         else:
             self.ticker = AsyncTicker(period, self._tick)
         self.ticker.start()
@@ -133,7 +172,7 @@ class SimpleBGCGimbal:
             with contextlib.suppress(asyncio.CancelledError):
                 await self._supervisor
             self._supervisor = None
-        if self._fd is not None:
+        if self._fd is not None and self.ticker is not None:
             self._send_safe_stop()
             self._write(
                 Cmd.DATA_STREAM_INTERVAL,
@@ -172,6 +211,17 @@ class SimpleBGCGimbal:
         reply = await self._ask(Cmd.BOARD_INFO, c.build_board_info_request(), (Cmd.BOARD_INFO, -1))
         return c.parse_board_info(reply.payload)
 
+    async def _first_telemetry(self, timeout_s: float) -> None:
+        samples = self._telemetry.subscribe()
+        with contextlib.suppress(TimeoutError, StopAsyncIteration):
+            await asyncio.wait_for(anext(samples), timeout_s)
+        await samples.aclose()  # type: ignore[attr-defined]
+
+    async def realtime_data(self) -> rt.RealtimeData:
+        """Ask the board for one REALTIME_DATA_4 sample."""
+        reply = await self._ask(Cmd.REALTIME_DATA_4, b"", (Cmd.REALTIME_DATA_4, -1))
+        return rt.parse_realtime_data_4(reply.payload)
+
     async def motors(self, on: bool) -> None:
         """Switch the motors on or off (normal mode); waits for CONFIRM."""
         cmd = Cmd.MOTORS_ON if on else Cmd.MOTORS_OFF
@@ -189,7 +239,7 @@ class SimpleBGCGimbal:
 
     # ------------------------------------------------------------ connection
 
-    async def _connect(self) -> None:
+    async def _connect(self, configure: bool = True) -> None:
         loop = asyncio.get_running_loop()
         try:
             transport, link = await serial_asyncio.create_serial_connection(
@@ -201,13 +251,14 @@ class SimpleBGCGimbal:
         with self._write_lock:
             self._fd = transport.serial.fd
         try:
-            await self._handshake()
+            self.board = await self.board_info()
+            if configure:
+                await self._configure()
         except BaseException:
             self._disconnect()
             raise
 
-    async def _handshake(self) -> None:
-        self.board = await self.board_info()
+    async def _configure(self) -> None:
         lim = self.config.limits
         accel = min(65535, round(lim.max_accel_dps2))
         config = c.ControlConfig(
@@ -330,6 +381,7 @@ class SimpleBGCGimbal:
             self._publish(rt.parse_realtime_custom(frame.payload, STREAM_FLAGS))
         elif frame.cmd == Cmd.REALTIME_DATA_4:
             self._publish(rt.parse_realtime_data_4(frame.payload))
+            self._resolve((frame.cmd, -1), frame)
         elif frame.cmd == Cmd.CONFIRM:
             confirm = c.parse_confirm(frame.payload)
             self._resolve((Cmd.CONFIRM, confirm.cmd), frame)
@@ -372,7 +424,9 @@ class SimpleBGCGimbal:
             else:
                 s, v = self.config.signs, decision.speeds
                 control = c.Control.speeds(v[0] * s[0], v[1] * s[1], v[2] * s[2], self.config.high_res_speed)
-            self._write(Cmd.CONTROL, c.build_control(control))
+            payload = c.build_control(control)
+            self.wire_stats.record(time.perf_counter())
+            self._write(Cmd.CONTROL, payload)
             if self._poll_every and self._ticks % self._poll_every == 0:
                 self._write(Cmd.REALTIME_DATA_CUSTOM, rt.build_realtime_custom_request(STREAM_FLAGS))
             return True

@@ -5,6 +5,7 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import logging
+import os
 import threading
 import time
 from collections import deque
@@ -58,9 +59,16 @@ class ThreadTicker:
     """
 
     def __init__(
-        self, period_s: float, fn: Callable[[], bool], spin_s: float = 0.002, name: str = "tick"
+        self,
+        period_s: float,
+        fn: Callable[[], bool],
+        spin_s: float = 0.001,
+        name: str = "tick",
+        rt_priority: int | None = None,
     ) -> None:
         self.period_s = period_s
+        self.rt_priority = rt_priority
+        self.realtime = False  # whether the thread got SCHED_FIFO
         self.fn = fn
         self.spin_s = spin_s
         self.stats = TickStats(period_s)
@@ -83,12 +91,21 @@ class ThreadTicker:
         return self._thread.is_alive() and not self._stop.is_set()
 
     def _run(self) -> None:
+        if self.rt_priority is not None:
+            try:  # pid 0 = this thread on Linux; needs root, CAP_SYS_NICE or an rtprio limit
+                os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(self.rt_priority))
+                self.realtime = True
+            except (OSError, AttributeError) as exc:
+                log.warning(
+                    "control thread runs without real-time priority (%s): expect jitter under load", exc
+                )
         period = self.period_s
         deadline = time.perf_counter() + period
         while not self._stop.is_set():
             remaining = deadline - time.perf_counter()
-            if remaining > self.spin_s and self._stop.wait(remaining - self.spin_s):
-                return
+            if remaining > self.spin_s:
+                # time.sleep, not Event.wait: one GIL hand-back on waking instead of several.
+                time.sleep(remaining - self.spin_s)
             while time.perf_counter() < deadline:
                 pass
             self.stats.record(time.perf_counter())

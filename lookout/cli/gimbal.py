@@ -1,0 +1,156 @@
+"""`lookout gimbal info|jog|emulate`: talk to a SimpleBGC gimbal, or emulate one on a pseudo-terminal."""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import contextlib
+import signal
+import sys
+import threading
+from pathlib import Path
+from typing import Any
+
+from lookout.cli.config import settings_from_args
+from lookout.errors import ConfigError
+from lookout.gimbal.emulator import Emulator, EmulatorConfig
+from lookout.gimbal.interface import SpeedCommand
+from lookout.gimbal.pty_server import PtyServer
+from lookout.gimbal.simplebgc import SimpleBGCGimbal, driver_config
+
+
+def _port(args: argparse.Namespace) -> str:
+    port: str | None = args.port or settings_from_args(args).gimbal.port
+    if not port:
+        raise ConfigError("no gimbal port: pass --port or set gimbal.port (LOOKOUT_GIMBAL__PORT)")
+    return port
+
+
+async def _info(port: str, baud: int) -> int:
+    gimbal = SimpleBGCGimbal(port, driver_config(baud=baud))
+    await gimbal.open(start_control=False)
+    try:
+        board = gimbal.board
+        assert board is not None
+        data = await gimbal.realtime_data()
+    finally:
+        await gimbal.close()
+    print(f"port: {port}")
+    print(f"board: {board.board_str}  firmware: {board.firmware_str}  features: 0x{board.features:04x}")
+    print(f"motors: {'on' if data.motors_on else 'off'}  battery: {data.battery_v:.2f} V")
+    print("imu angles (roll pitch yaw, deg): " + " ".join(f"{v:8.2f}" for v in data.imu_angles))
+    print("joint angles (roll pitch yaw, deg): " + " ".join(f"{v:8.2f}" for v in data.frame_cam_angles))
+    return 0
+
+
+async def _jog(args: argparse.Namespace, port: str) -> int:
+    settings = settings_from_args(args).gimbal
+    gimbal = SimpleBGCGimbal(port, driver_config(settings))
+    await gimbal.open()
+    try:
+        start = gimbal.latest()
+        command = SpeedCommand(yaw_dps=args.yaw, pitch_dps=args.pitch)
+        loop = asyncio.get_running_loop()
+        end = loop.time() + args.seconds
+        while loop.time() < end:
+            gimbal.set_speed(command)
+            await asyncio.sleep(0.02)
+        for _ in range(15):  # let it settle while still holding zero speed
+            gimbal.set_speed(SpeedCommand())
+            await asyncio.sleep(0.02)
+        stop = gimbal.latest()
+    finally:
+        await gimbal.close()  # zero speed, then NO_CONTROL, also when cancelled by Ctrl-C
+    if start is not None and stop is not None:
+        moved = [b - a for a, b in zip(start.joint_angles, stop.joint_angles, strict=True)]
+        print(f"moved yaw {moved[2]:+.2f} deg, pitch {moved[1]:+.2f} deg")
+    return 0
+
+
+def _run_main(coro: Any) -> int:
+    """Run `coro`; SIGTERM cancels it like Ctrl-C does, so its cleanup runs."""
+
+    async def wrapper() -> int:
+        task = asyncio.current_task()
+        assert task is not None
+        with contextlib.suppress(NotImplementedError, RuntimeError):
+            asyncio.get_running_loop().add_signal_handler(signal.SIGTERM, task.cancel)
+        try:
+            result: int = await coro
+            return result
+        except asyncio.CancelledError:
+            print("lookout: gimbal stopped and released", file=sys.stderr)
+            return 130
+
+    return asyncio.run(wrapper())
+
+
+def _cmd_info(args: argparse.Namespace) -> int:
+    return _run_main(_info(_port(args), args.baud or settings_from_args(args).gimbal.baud))
+
+
+def _cmd_jog(args: argparse.Namespace) -> int:
+    if args.seconds < 0:
+        raise ConfigError(f"--seconds must be >= 0, got {args.seconds}")
+    return _run_main(_jog(args, _port(args)))
+
+
+def _cmd_emulate(args: argparse.Namespace) -> int:
+    for name in ("drop_rate", "corrupt_rate"):
+        if not 0.0 <= getattr(args, name) <= 1.0:
+            raise ConfigError(f"--{name.replace('_', '-')} must be within [0, 1]")
+    if args.tau < 0 or args.latency_ms < 0 or args.noise < 0:
+        raise ConfigError("--tau, --latency-ms and --noise must be >= 0")
+    config = EmulatorConfig(
+        tau_s=args.tau,
+        latency_s=args.latency_ms / 1000.0,
+        accel_limit_dps2=args.accel,
+        noise_deg=args.noise,
+        drop_rate=args.drop_rate,
+        corrupt_rate=args.corrupt_rate,
+        seed=args.seed,
+    )
+    server = PtyServer(Emulator(config), link=Path(args.link) if args.link else None)
+    done = threading.Event()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: done.set())
+    server.start()
+    try:
+        print(f"PTY {server.tty_path}", flush=True)
+        if args.link:
+            print(f"LINK {args.link}", flush=True)
+        while not done.wait(0.5):
+            pass
+    finally:
+        server.stop()
+    return 0
+
+
+def register(subparsers: Any) -> None:
+    """Add the `gimbal` command group."""
+    parser = subparsers.add_parser("gimbal", help="talk to or emulate a SimpleBGC gimbal")
+    sub = parser.add_subparsers(dest="gimbal_command", metavar="SUBCOMMAND", required=True)
+
+    info = sub.add_parser("info", help="print board, firmware and current angles")
+    info.add_argument("--port", help="serial port (default: gimbal.port setting)")
+    info.add_argument("--baud", type=int, default=None)
+    info.set_defaults(func=_cmd_info)
+
+    jog = sub.add_parser("jog", help="turn at fixed speeds for a while, then stop and release")
+    jog.add_argument("--port", help="serial port (default: gimbal.port setting)")
+    jog.add_argument("--yaw", type=float, default=0.0, help="yaw speed, deg/s")
+    jog.add_argument("--pitch", type=float, default=0.0, help="pitch speed, deg/s")
+    jog.add_argument("--seconds", type=float, default=1.0)
+    jog.set_defaults(func=_cmd_jog)
+
+    emu = sub.add_parser("emulate", help="serve an emulated SimpleBGC board; prints 'PTY <path>' first")
+    emu.add_argument("--pty", action="store_true", required=True, help="serve on a new pseudo-terminal")
+    emu.add_argument("--link", help="also make this symlink point at the pty (stable name across restarts)")
+    emu.add_argument("--tau", type=float, default=0.05, help="speed response time constant, s")
+    emu.add_argument("--accel", type=float, default=1500.0, help="acceleration limit, deg/s^2")
+    emu.add_argument("--latency-ms", type=float, default=5.0)
+    emu.add_argument("--noise", type=float, default=0.0, help="IMU angle noise std, deg")
+    emu.add_argument("--drop-rate", type=float, default=0.0, help="probability of dropping a byte")
+    emu.add_argument("--corrupt-rate", type=float, default=0.0, help="probability of corrupting a byte")
+    emu.add_argument("--seed", type=int, default=0)
+    emu.set_defaults(func=_cmd_emulate)
