@@ -42,7 +42,7 @@ class GimbalSettings(BaseModel):
     watchdog_ms: float = Field(100.0, gt=0)
     board_timeout_ms: int = Field(250, ge=0, le=65535, description="Board-side CONTROL watchdog; 0 = off")
     telemetry_hz: float = Field(50.0, gt=0, le=500)
-    control_loop: Literal["thread", "asyncio"] = "thread"
+    control_loop: Literal["process", "thread", "asyncio"] = "process"
     roll_limits_deg: tuple[float, float] | None = (-40.0, 40.0)
     pitch_limits_deg: tuple[float, float] | None = (-85.0, 55.0)
     yaw_limits_deg: tuple[float, float] | None = (-160.0, 160.0)
@@ -98,9 +98,7 @@ def load_settings(config_file: Path | None = None, **overrides: Any) -> Settings
         return Settings(**overrides)
     except ValidationError as exc:
         where = str(config_file or default_config_file())
-        details = "; ".join(
-            f"{'.'.join(str(p) for p in err['loc'])}: {err['msg']}" for err in exc.errors()
-        )
+        details = "; ".join(f"{'.'.join(str(p) for p in err['loc'])}: {err['msg']}" for err in exc.errors())
         raise ConfigError(f"invalid settings ({where} or LOOKOUT_* variables): {details}") from exc
     except Exception as exc:  # a TOML syntax error surfaces as a decoder error
         raise ConfigError(f"{config_file or default_config_file()}: {exc}") from exc

@@ -89,23 +89,23 @@ async def _run_once(
             thread.start()
         loop = asyncio.get_running_loop()
         start = loop.time()
-        warmup_done = False
+        since = until = 0.0
         while (elapsed := loop.time() - start) < seconds + 0.5:
-            if not warmup_done and elapsed >= 0.5:
-                gimbal.wire_stats.clear()
-                warmup_done = True
+            if not since and elapsed >= 0.5:
+                since = time.perf_counter()  # the first half second warms up and is left out
             gimbal.set_speed(SpeedCommand(yaw_dps=20.0 * math.sin(elapsed)))
             await asyncio.sleep(1 / 30)  # the controller posts at the guide camera's frame rate
-        result: dict[str, Any] = dict(gimbal.wire_stats.summary())
-        result["write_drops"] = gimbal.write_drops
-        result["realtime_priority"] = getattr(gimbal.ticker, "realtime", False)
-        result["switch_interval_ms"] = sys.getswitchinterval() * 1000.0
+        until = time.perf_counter()
     finally:
         stop.set()
         if thread is not None:
             thread.join()
         await gimbal.close()
         sys.setswitchinterval(previous)
+    result: dict[str, Any] = dict(gimbal.wire_stats.summary(since, until))
+    result["write_drops"] = gimbal.write_drops
+    result["realtime_priority"] = bool(getattr(gimbal.process or gimbal.ticker, "realtime", False))
+    result["switch_interval_ms"] = sys.getswitchinterval() * 1000.0
     return result
 
 
@@ -146,8 +146,8 @@ def _handler(args: argparse.Namespace) -> int:
         if name not in BURNERS:
             raise GimbalError(f"--burner: unknown burner {name!r} (choose from {', '.join(BURNERS)})")
     for name in loops:
-        if name not in ("thread", "asyncio"):
-            raise GimbalError(f"--loop: unknown loop {name!r} (thread or asyncio)")
+        if name not in ("process", "thread", "asyncio"):
+            raise GimbalError(f"--loop: unknown loop {name!r} (process, thread or asyncio)")
     overrides: dict[str, Any] = {}
     if args.switch_interval_ms is not None:
         overrides["switch_interval_s"] = (
@@ -175,7 +175,9 @@ def register(subparsers: Any) -> None:
     """Add `lookout bench gimbal`."""
     parser = subparsers.add_parser("gimbal", help="control-loop timing over a pty under CPU load")
     parser.add_argument("--seconds", type=float, default=60.0, help="measured seconds per run")
-    parser.add_argument("--loop", default="thread", help="comma list of control loops: thread, asyncio")
+    parser.add_argument(
+        "--loop", default="process", help="comma list of control loops: process, thread, asyncio"
+    )
     parser.add_argument("--burner", default="python,numpy", help="comma list: none, python, numpy")
     parser.add_argument(
         "--switch-interval-ms", type=float, default=None, help="driver's GIL switch interval (0 = leave it)"

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from lookout.gimbal.commands import Vec3
+from lookout.gimbal.commands import Control, Vec3, build_control
 from lookout.gimbal.interface import SpeedCommand, Telemetry
 
 Limits = tuple[float, float]
@@ -165,3 +165,30 @@ class ControlCore:
         wanted = (cmd.roll_dps, cmd.pitch_dps, cmd.yaw_dps)
         joints = telemetry.joint_angles if telemetry is not None else None
         return TickDecision(self.shaper.shape(wanted, joints, dt), tuple(events))
+
+
+class ControlStep:
+    """One control tick without I/O: ControlCore's decision as a CONTROL payload in board signs."""
+
+    def __init__(
+        self,
+        limits: MotionLimits,
+        watchdog_s: float,
+        telemetry_timeout_s: float,
+        signs: Vec3 = (1.0, 1.0, 1.0),
+        high_res_speed: bool = False,
+    ) -> None:
+        self.core = ControlCore(limits, watchdog_s, telemetry_timeout_s)
+        self.signs = signs
+        self.high_res_speed = high_res_speed
+
+    def payload(
+        self, now: float, telemetry: Telemetry | None, homing: Control | None
+    ) -> tuple[bytes, tuple[str, ...]]:
+        """The CONTROL payload to send at `now` (the homing move when one runs) and this tick's events."""
+        decision = self.core.tick(now, telemetry)
+        if homing is not None:
+            return build_control(homing), decision.events
+        s, v = self.signs, decision.speeds
+        control = Control.speeds(v[0] * s[0], v[1] * s[1], v[2] * s[2], self.high_res_speed)
+        return build_control(control), decision.events

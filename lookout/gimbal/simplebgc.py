@@ -22,8 +22,9 @@ from lookout.gimbal import commands as c
 from lookout.gimbal import realtime as rt
 from lookout.gimbal.codec import Frame, FrameParser, encode_v2
 from lookout.gimbal.commands import Cmd, Vec3
+from lookout.gimbal.control_process import ControlProcess
 from lookout.gimbal.interface import GimbalEvent, SpeedCommand, Telemetry
-from lookout.gimbal.safety import ControlCore, MotionLimits
+from lookout.gimbal.safety import ControlStep, MotionLimits
 from lookout.gimbal.streams import Fanout
 from lookout.gimbal.ticker import AsyncTicker, ThreadTicker, TickStats
 from lookout.runtime.clock import Clock, MonotonicClock
@@ -46,7 +47,7 @@ class DriverConfig:
     telemetry_hz: float = 50.0
     telemetry_timeout_s: float = 0.5  # no telemetry for this long: stop, soft limits are blind
     signs: Vec3 = (1.0, 1.0, 1.0)  # roll, pitch, yaw: LookOut convention -> board convention
-    loop: Literal["thread", "asyncio"] = "thread"
+    loop: Literal["process", "thread", "asyncio"] = "process"  # where the control loop runs
     spin_s: float = 0.001  # thread loop: wake this early, then spin to the deadline holding the GIL
     rt_priority: int | None = 10  # thread loop: SCHED_FIFO priority when allowed; None = never ask
     switch_interval_s: float | None = 0.0005  # thread loop: lower sys.setswitchinterval to this
@@ -99,9 +100,15 @@ class SimpleBGCGimbal:
         self.config = config or DriverConfig()
         self.clock: Clock = clock or MonotonicClock()
         self.board: c.BoardInfo | None = None
-        self.core = ControlCore(self.config.limits, self.config.watchdog_s, self.config.telemetry_timeout_s)
+        cfg = self.config
+        self.step = ControlStep(
+            cfg.limits, cfg.watchdog_s, cfg.telemetry_timeout_s, cfg.signs, cfg.high_res_speed
+        )
+        self.core = self.step.core
         self.parser = FrameParser()
         self.ticker: ThreadTicker | AsyncTicker | None = None
+        self.process: ControlProcess | None = None
+        self._poller: asyncio.Task[None] | None = None
         self._telemetry: Fanout[Telemetry] = Fanout()
         self._events: Fanout[GimbalEvent] = Fanout()
         self._latest: Telemetry | None = None
@@ -114,7 +121,6 @@ class SimpleBGCGimbal:
         self._supervisor: asyncio.Task[None] | None = None
         self._homing: c.Control | None = None
         self._poll_every = 0
-        self._ticks = 0
         self._closing = False
         self.write_drops = 0
         self.wire_stats = TickStats(1.0 / self.config.control_hz)  # when each CONTROL hit the wire
@@ -135,7 +141,9 @@ class SimpleBGCGimbal:
             return
         await self._first_telemetry(2.0 * self.config.telemetry_timeout_s)
         period = 1.0 / self.config.control_hz
-        if self.config.loop == "thread":
+        if self.config.loop == "process":
+            await self._start_process()
+        elif self.config.loop == "thread":
             if self.config.switch_interval_s is not None:
                 # How long a thread waits for the GIL another holds; process-wide, only ever lowered.
                 sys.setswitchinterval(min(sys.getswitchinterval(), self.config.switch_interval_s))
@@ -144,12 +152,19 @@ class SimpleBGCGimbal:
             )
         else:
             self.ticker = AsyncTicker(period, self._tick)
-        self.ticker.start()
+        if self.ticker is not None:
+            self.ticker.start()
+        if self._poll_every:
+            self._poller = self._loop.create_task(self._poll(), name="gimbal-poll")
         self._supervisor = self._loop.create_task(self._supervise(), name="gimbal-supervisor")
 
     def set_speed(self, command: SpeedCommand) -> None:
         """Request camera speeds; the control loop sends them (clamped) until they go stale."""
-        self.core.request(command, self.clock.now())
+        t = self.clock.now()
+        if self.process is not None:
+            self.process.shared.post_request(command, t)
+        else:
+            self.core.request(command, t)
 
     def latest(self) -> Telemetry | None:
         """The newest telemetry sample, or None before the first one."""
@@ -166,13 +181,15 @@ class SimpleBGCGimbal:
     async def close(self) -> None:
         """Stop the control loop, send zero speed, then NO_CONTROL, stop the stream and disconnect."""
         self._closing = True
+        started = self.ticker is not None or self.process is not None
         await self._stop_ticker()
-        if self._supervisor is not None:
-            self._supervisor.cancel()
-            with contextlib.suppress(asyncio.CancelledError):
-                await self._supervisor
-            self._supervisor = None
-        if self._fd is not None and self.ticker is not None:
+        for task in (self._supervisor, self._poller):
+            if task is not None:
+                task.cancel()
+                with contextlib.suppress(asyncio.CancelledError):
+                    await task
+        self._supervisor = self._poller = None
+        if self._fd is not None and started:
             self._send_safe_stop()
             self._write(
                 Cmd.DATA_STREAM_INTERVAL,
@@ -191,7 +208,10 @@ class SimpleBGCGimbal:
     ) -> bool:
         """Move to joint `angles` (roll, pitch, yaw) in ANGLE mode; True once within 1 deg of them."""
         s = self.config.signs
-        self._homing = c.Control.angles(angles[0] * s[0], angles[1] * s[1], angles[2] * s[2], speed_dps)
+        board = (angles[0] * s[0], angles[1] * s[1], angles[2] * s[2])
+        self._homing = c.Control.angles(*board, speed_dps)
+        if self.process is not None:
+            self.process.shared.set_homing(board, speed_dps)
         try:
             end = self.clock.now() + timeout_s
             while self.clock.now() < end:
@@ -205,6 +225,8 @@ class SimpleBGCGimbal:
         finally:
             self.core.reset()
             self._homing = None
+            if self.process is not None:
+                self.process.shared.set_homing(None)
 
     async def board_info(self) -> c.BoardInfo:
         """Ask the board for BOARD_INFO again."""
@@ -232,11 +254,6 @@ class SimpleBGCGimbal:
         """True while the serial link is up."""
         return self._fd is not None
 
-    @property
-    def tick_stats(self) -> TickStats | None:
-        """Timing of the control loop's ticks."""
-        return self.ticker.stats if self.ticker is not None else None
-
     # ------------------------------------------------------------ connection
 
     async def _connect(self, configure: bool = True) -> None:
@@ -250,6 +267,8 @@ class SimpleBGCGimbal:
         self._transport, self._link = transport, link
         with self._write_lock:
             self._fd = transport.serial.fd
+        if self.process is not None:
+            self.process.shared.set_link(True)
         try:
             self.board = await self.board_info()
             if configure:
@@ -282,6 +301,8 @@ class SimpleBGCGimbal:
     def _disconnect(self) -> None:
         with self._write_lock:
             self._fd = None
+        if self.process is not None:
+            self.process.shared.set_link(False)
         if self._transport is not None:
             self._transport.close()
             self._transport = None
@@ -313,7 +334,46 @@ class SimpleBGCGimbal:
     def _is_closing(self) -> bool:
         return self._closing
 
+    async def _start_process(self) -> None:
+        loop = self._loop
+        assert loop is not None
+        proc = ControlProcess(self.port, self.config)
+        self.process = proc
+        proc.shared.set_link(self._fd is not None)
+        ready = loop.create_future()
+
+        def on_message() -> None:
+            for kind, value in proc.receive():
+                if kind == "ready" and not ready.done():
+                    ready.set_result(value)
+                elif kind == "event":
+                    self._emit(kind=value, message=_event_text(value, self.config))
+            if proc.ended and not self._closing:
+                loop.remove_reader(proc.fileno)
+                self._send_safe_stop()
+                self._emit("fatal", "gimbal control process died; gimbal stopped and released", fatal=True)
+
+        loop.add_reader(proc.fileno, on_message)
+        try:
+            await asyncio.wait_for(ready, 20.0)
+        except TimeoutError as exc:
+            raise GimbalError("gimbal control process did not start") from exc
+
+    async def _poll(self) -> None:
+        request = rt.build_realtime_custom_request(STREAM_FLAGS)
+        while True:
+            await asyncio.sleep(1.0 / self.config.telemetry_hz)
+            self._write(Cmd.REALTIME_DATA_CUSTOM, request)
+
     async def _stop_ticker(self) -> None:
+        if self.process is not None:
+            if self._loop is not None:
+                with contextlib.suppress(ValueError, OSError):
+                    self._loop.remove_reader(self.process.fileno)
+            await asyncio.to_thread(self.process.stop)
+            self.wire_stats.times.extend(self.process.stats.times)
+            self.wire_stats.skipped += self.process.stats.skipped
+            return
         if isinstance(self.ticker, ThreadTicker):
             await asyncio.to_thread(self.ticker.stop)
         elif isinstance(self.ticker, AsyncTicker):
@@ -409,26 +469,19 @@ class SimpleBGCGimbal:
             data.acc,
         )
         self._latest = sample
+        if self.process is not None:
+            self.process.shared.post_telemetry(sample.t, sample.joint_angles)
         self._telemetry.publish(sample)
 
     # ------------------------------------------------------------ control loop (ticker thread or task)
 
     def _tick(self) -> bool:
         try:
-            self._ticks += 1
-            decision = self.core.tick(self.clock.now(), self._latest)
-            for kind in decision.events:
-                self._emit_threadsafe(kind, _EVENT_TEXT[kind].format(ms=round(self.config.watchdog_s * 1000)))
-            if self._homing is not None:
-                control = self._homing
-            else:
-                s, v = self.config.signs, decision.speeds
-                control = c.Control.speeds(v[0] * s[0], v[1] * s[1], v[2] * s[2], self.config.high_res_speed)
-            payload = c.build_control(control)
+            payload, events = self.step.payload(self.clock.now(), self._latest, self._homing)
+            for kind in events:
+                self._emit_threadsafe(kind, _event_text(kind, self.config))
             self.wire_stats.record(time.perf_counter())
             self._write(Cmd.CONTROL, payload)
-            if self._poll_every and self._ticks % self._poll_every == 0:
-                self._write(Cmd.REALTIME_DATA_CUSTOM, rt.build_realtime_custom_request(STREAM_FLAGS))
             return True
         except Exception as exc:  # a bug must not leave the gimbal turning
             log.exception("gimbal control loop failed")
@@ -467,6 +520,10 @@ class SimpleBGCGimbal:
 
     def __repr__(self) -> str:
         return f"SimpleBGCGimbal({self.port!r})"
+
+
+def _event_text(kind: str, config: DriverConfig) -> str:
+    return _EVENT_TEXT.get(kind, kind).format(ms=round(config.watchdog_s * 1000))
 
 
 _EVENT_TEXT: dict[str, str] = {

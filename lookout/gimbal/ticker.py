@@ -33,9 +33,10 @@ class TickStats:
         self.times.clear()
         self.skipped = 0
 
-    def summary(self) -> dict[str, float | int]:
+    def summary(self, since: float = -np.inf, until: float = np.inf) -> dict[str, float | int]:
         """period_mean_ms, period_p99_abs_error_ms, period_max_abs_error_ms, missed_ticks, ticks."""
         t = np.asarray(self.times, dtype=np.float64)
+        t = t[(t >= since) & (t <= until)]
         if t.size < 2:
             return {"ticks": int(t.size), "missed_ticks": 0}
         periods = np.diff(t)
@@ -92,31 +93,43 @@ class ThreadTicker:
 
     def _run(self) -> None:
         if self.rt_priority is not None:
-            try:  # pid 0 = this thread on Linux; needs root, CAP_SYS_NICE or an rtprio limit
-                os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(self.rt_priority))
-                self.realtime = True
-            except (OSError, AttributeError) as exc:
-                log.warning(
-                    "control thread runs without real-time priority (%s): expect jitter under load", exc
-                )
-        period = self.period_s
-        deadline = time.perf_counter() + period
-        while not self._stop.is_set():
-            remaining = deadline - time.perf_counter()
-            if remaining > self.spin_s:
-                # time.sleep, not Event.wait: one GIL hand-back on waking instead of several.
-                time.sleep(remaining - self.spin_s)
-            while time.perf_counter() < deadline:
-                pass
-            self.stats.record(time.perf_counter())
-            if not self.fn():
-                return
-            deadline += period
-            late = time.perf_counter() - deadline
-            if late > 0:
-                skip = int(late // period) + 1
-                self.stats.skipped += skip
-                deadline += skip * period
+            self.realtime = set_realtime(self.rt_priority)
+        run_ticks(self.period_s, self.fn, self.spin_s, self.stats, self._stop.is_set)
+
+
+def set_realtime(priority: int) -> bool:
+    """Ask for SCHED_FIFO at `priority` for the calling thread; False (and a warning) when refused."""
+    try:  # pid 0 = this thread on Linux; needs root, CAP_SYS_NICE or an rtprio limit
+        os.sched_setscheduler(0, os.SCHED_FIFO, os.sched_param(priority))
+        return True
+    except (OSError, AttributeError) as exc:
+        log.warning("control loop runs without real-time priority (%s): expect jitter under load", exc)
+        return False
+
+
+def run_ticks(
+    period: float, fn: Callable[[], bool], spin_s: float, stats: TickStats | None, stopped: Callable[[], bool]
+) -> None:
+    """Call `fn` on absolute deadlines until it returns False or `stopped()`; late ticks skip deadlines."""
+    deadline = time.perf_counter() + period
+    while not stopped():
+        remaining = deadline - time.perf_counter()
+        if remaining > spin_s:
+            # time.sleep, not Event.wait: one GIL hand-back on waking instead of several.
+            time.sleep(remaining - spin_s)
+        while time.perf_counter() < deadline:
+            pass
+        if stats is not None:
+            stats.record(time.perf_counter())
+        if not fn():
+            return
+        deadline += period
+        late = time.perf_counter() - deadline
+        if late > 0:
+            skip = int(late // period) + 1
+            if stats is not None:
+                stats.skipped += skip
+            deadline += skip * period
 
 
 class AsyncTicker:

@@ -1,0 +1,259 @@
+"""The control loop in its own process: its own GIL and real-time priority, fed through shared memory.
+
+A GIL-holding thread that the OS preempts (a loaded machine) blocks every other thread of its
+process for milliseconds; a separate process cannot be blocked that way, and it stops the gimbal
+by itself when the host process stalls or dies.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import mmap
+import os
+import pickle
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from lookout.gimbal import commands as c
+from lookout.gimbal.codec import encode_v2
+from lookout.gimbal.commands import Cmd, Vec3
+from lookout.gimbal.interface import SpeedCommand, Telemetry
+from lookout.gimbal.safety import ControlStep
+from lookout.gimbal.ticker import TickStats, run_ticks, set_realtime
+
+if TYPE_CHECKING:
+    from lookout.gimbal.simplebgc import DriverConfig
+
+_REQ, _TEL, _HOME, _CTRL = 0, 6, 12, 18
+_SIZE = 21
+
+
+class SharedState:
+    """Seqlocked float64 slots shared with the control process: request, telemetry, homing, flags."""
+
+    SIZE_BYTES = 8 * _SIZE
+
+    def __init__(self, buffer: mmap.mmap) -> None:
+        self._mmap = buffer
+        self.array = memoryview(buffer).cast("d")
+
+    @classmethod
+    def create(cls) -> tuple[SharedState, int]:
+        """A new zeroed state in an anonymous memory file; returns it and the file's descriptor."""
+        fd = os.memfd_create("lookout-gimbal-control", 0)
+        os.ftruncate(fd, cls.SIZE_BYTES)
+        return cls(mmap.mmap(fd, cls.SIZE_BYTES)), fd
+
+    @classmethod
+    def attach(cls, fd: int) -> SharedState:
+        """The state behind a descriptor inherited from the parent."""
+        return cls(mmap.mmap(fd, cls.SIZE_BYTES))
+
+    def _put(self, base: int, values: tuple[float, ...]) -> None:
+        a = self.array
+        a[base] += 1.0  # odd: a write is in progress
+        for k, value in enumerate(values):
+            a[base + 1 + k] = value
+        a[base] += 1.0
+
+    def _get(self, base: int, n: int) -> list[float]:
+        a = self.array
+        while True:
+            seq = a[base]
+            values = [float(v) for v in a[base + 1 : base + 1 + n].tolist()]
+            if seq == a[base] and int(seq) % 2 == 0:
+                return values
+
+    def post_request(self, command: SpeedCommand, t: float) -> None:
+        """Publish the newest speed request, made at monotonic time `t`."""
+        self._put(_REQ, (1.0, t, command.roll_dps, command.pitch_dps, command.yaw_dps))
+
+    def request(self) -> tuple[SpeedCommand, float] | None:
+        """The newest request and its time, if any."""
+        has, t, roll, pitch, yaw = self._get(_REQ, 5)
+        return (SpeedCommand(yaw, pitch, roll), t) if has else None
+
+    def post_telemetry(self, t: float, joints: Vec3) -> None:
+        """Publish the newest joint angles (LookOut signs) received at monotonic time `t`."""
+        self._put(_TEL, (1.0, t, *joints))
+
+    def telemetry(self) -> Telemetry | None:
+        """The newest joint angles as a Telemetry sample (IMU fields mirror the joints)."""
+        has, t, r, p, y = self._get(_TEL, 5)
+        return Telemetry(t, (r, p, y), (r, p, y)) if has else None
+
+    def set_homing(self, angles: Vec3 | None, speed_dps: float = 0.0) -> None:
+        """Run an ANGLE-mode move to board `angles` instead of speeds, or stop doing so (None)."""
+        self._put(_HOME, (1.0, *angles, speed_dps) if angles else (0.0, 0.0, 0.0, 0.0, 0.0))
+
+    def homing(self) -> c.Control | None:
+        """The homing CONTROL to send, if one runs."""
+        active, r, p, y, speed = self._get(_HOME, 5)
+        return c.Control.angles(r, p, y, speed) if active else None
+
+    def set_link(self, connected: bool) -> None:
+        """The port was (re)opened or lost: the control process reopens its own descriptor."""
+        a = self.array
+        a[_CTRL + 1] += 1.0
+        a[_CTRL + 2] = 1.0 if connected else 0.0
+
+    def link(self) -> tuple[int, bool]:
+        """(generation, connected)."""
+        return int(self.array[_CTRL + 1]), bool(self.array[_CTRL + 2])
+
+    def stop(self) -> None:
+        """Ask the control process to end."""
+        self.array[_CTRL] = 1.0
+
+    @property
+    def stopping(self) -> bool:
+        """True once stop() was called."""
+        return bool(self.array[_CTRL])
+
+
+class ControlProcess:
+    """Starts and stops the control process; events and final tick times come back over a pipe."""
+
+    def __init__(self, port: str, config: DriverConfig) -> None:
+        self.shared, self._memfd = SharedState.create()
+        self.stats = TickStats(1.0 / config.control_hz)
+        self.realtime = False
+        self.ended = False  # the pipe closed: the process exited or died
+        self.fileno, self._child_w = os.pipe()
+        os.set_blocking(self.fileno, False)
+        self._buf = b""
+        root = str(Path(__file__).resolve().parents[2])
+        env = dict(
+            os.environ, PYTHONPATH=os.pathsep.join(p for p in (root, os.environ.get("PYTHONPATH")) if p)
+        )
+        args = [str(self._memfd), str(self._child_w), str(os.getpid()), port]
+        self._proc = subprocess.Popen(
+            [sys.executable, "-m", "lookout.gimbal.control_process", *args],
+            stdin=subprocess.PIPE,
+            pass_fds=(self._memfd, self._child_w),
+            env=env,
+        )
+        os.close(self._child_w)
+        assert self._proc.stdin is not None
+        self._proc.stdin.write(pickle.dumps(config))
+        self._proc.stdin.close()
+
+    @property
+    def alive(self) -> bool:
+        """True while the process runs."""
+        return self._proc.poll() is None
+
+    def receive(self) -> list[tuple[str, Any]]:
+        """Every message waiting on the pipe: ('ready', realtime), ('event', kind), ('stats', n)."""
+        while not self.ended:
+            try:
+                chunk = os.read(self.fileno, 65536)
+            except BlockingIOError:
+                break
+            except OSError:
+                chunk = b""
+            if not chunk:
+                self.ended = True
+                break
+            self._buf += chunk
+        *lines, self._buf = self._buf.split(b"\n")
+        messages: list[tuple[str, Any]] = []
+        for line in lines:
+            kind, value = json.loads(line)
+            if kind == "ready":
+                self.realtime = bool(value)
+            elif kind == "stats":
+                self.stats.times.extend(value[0])
+                self.stats.skipped += value[1]
+            messages.append((kind, value))
+        return messages
+
+    def stop(self, timeout_s: float = 2.0) -> None:
+        """Ask the process to end and wait for it (blocking); kill it if it does not."""
+        self.shared.stop()
+        os.set_blocking(self.fileno, True)
+        self.receive()  # reads to end of file: the final stats may exceed the pipe's buffer
+        try:
+            self._proc.wait(timeout_s)
+        except subprocess.TimeoutExpired:
+            self._proc.kill()
+            self._proc.wait(timeout_s)
+        os.close(self.fileno)
+        os.close(self._memfd)
+
+
+def _child_main(memfd: int, pipe_w: int, parent_pid: int, port: str, config: DriverConfig) -> None:
+    shared = SharedState.attach(memfd)
+    step = ControlStep(
+        config.limits, config.watchdog_s, config.telemetry_timeout_s, config.signs, config.high_res_speed
+    )
+    stats = TickStats(1.0 / config.control_hz)
+    state = {"fd": -1, "generation": -1}
+    out = os.fdopen(pipe_w, "w", buffering=1)
+
+    def send(kind: str, value: Any) -> None:
+        out.write(json.dumps([kind, value]) + "\n")
+
+    def write(payload: bytes) -> None:
+        if state["fd"] >= 0:
+            try:
+                os.write(state["fd"], encode_v2(Cmd.CONTROL, payload))
+            except BlockingIOError:
+                pass  # the next tick resends
+            except OSError:
+                os.close(state["fd"])
+                state["fd"] = -1
+
+    def relink() -> None:
+        generation, connected = shared.link()
+        if generation == state["generation"]:
+            return
+        if state["fd"] >= 0:
+            os.close(state["fd"])
+            state["fd"] = -1
+        state["generation"] = generation
+        step.core.reset()
+        if connected:
+            with contextlib.suppress(OSError):
+                state["fd"] = os.open(port, os.O_WRONLY | os.O_NOCTTY | os.O_NONBLOCK)
+
+    def tick() -> bool:
+        if os.getppid() != parent_pid:  # the host died: stop and release the gimbal ourselves
+            write(c.build_control(c.Control.speeds(0.0, 0.0, 0.0)))
+            write(c.build_control(c.Control.release()))
+            return False
+        relink()
+        request = shared.request()
+        if request is not None:
+            step.core.request(*request)
+        payload, events = step.payload(time.monotonic(), shared.telemetry(), shared.homing())
+        for kind in events:
+            send("event", kind)
+        stats.record(time.perf_counter())
+        write(payload)
+        return True
+
+    realtime = set_realtime(config.rt_priority) if config.rt_priority is not None else False
+    send("ready", realtime)
+    try:
+        run_ticks(1.0 / config.control_hz, tick, config.spin_s, None, lambda: shared.stopping)
+    finally:
+        if state["fd"] >= 0:
+            os.close(state["fd"])
+        with contextlib.suppress(OSError):
+            send("stats", [list(stats.times), stats.skipped])
+            out.close()
+
+
+if __name__ == "__main__":
+    _child_main(
+        int(sys.argv[1]),
+        int(sys.argv[2]),
+        int(sys.argv[3]),
+        sys.argv[4],
+        pickle.loads(sys.stdin.buffer.read()),
+    )
