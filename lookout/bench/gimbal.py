@@ -17,8 +17,9 @@ from typing import Any
 import numpy as np
 
 from lookout.errors import GimbalError
+from lookout.gimbal.driver_config import driver_config
 from lookout.gimbal.interface import SpeedCommand
-from lookout.gimbal.simplebgc import SimpleBGCGimbal, driver_config
+from lookout.gimbal.simplebgc import SimpleBGCGimbal
 from lookout.settings import REPO_ROOT
 
 SLICE_S = 0.025
@@ -104,7 +105,7 @@ async def _run_once(
         sys.setswitchinterval(previous)
     result: dict[str, Any] = dict(gimbal.wire_stats.summary(since, until))
     result["write_drops"] = gimbal.write_drops
-    result["realtime_priority"] = bool(getattr(gimbal.process or gimbal.ticker, "realtime", False))
+    result["realtime_priority"] = gimbal.control.realtime
     result["switch_interval_ms"] = sys.getswitchinterval() * 1000.0
     return result
 

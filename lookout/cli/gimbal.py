@@ -13,10 +13,11 @@ from typing import Any
 
 from lookout.cli.config import settings_from_args
 from lookout.errors import ConfigError
+from lookout.gimbal.driver_config import driver_config
 from lookout.gimbal.emulator import Emulator, EmulatorConfig
 from lookout.gimbal.interface import SpeedCommand
 from lookout.gimbal.pty_server import PtyServer
-from lookout.gimbal.simplebgc import SimpleBGCGimbal, driver_config
+from lookout.gimbal.simplebgc import SimpleBGCGimbal
 
 
 def _port(args: argparse.Namespace) -> str:

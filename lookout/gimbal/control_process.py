@@ -26,7 +26,7 @@ from lookout.gimbal.safety import ControlStep
 from lookout.gimbal.ticker import TickStats, run_ticks, set_realtime
 
 if TYPE_CHECKING:
-    from lookout.gimbal.simplebgc import DriverConfig
+    from lookout.gimbal.driver_config import DriverConfig
 
 _REQ, _TEL, _HOME, _CTRL = 0, 6, 12, 18
 _SIZE = 21
@@ -40,6 +40,7 @@ class SharedState:
     def __init__(self, buffer: mmap.mmap) -> None:
         self._mmap = buffer
         self.array = memoryview(buffer).cast("d")
+        self._last: dict[int, list[float]] = {}
 
     @classmethod
     def create(cls) -> tuple[SharedState, int]:
@@ -62,11 +63,14 @@ class SharedState:
 
     def _get(self, base: int, n: int) -> list[float]:
         a = self.array
-        while True:
+        for _ in range(64):
             seq = a[base]
             values = [float(v) for v in a[base + 1 : base + 1 + n].tolist()]
             if seq == a[base] and int(seq) % 2 == 0:
+                self._last[base] = values
                 return values
+        # The writer was preempted mid-write; never spin on it (a real-time reader could starve it).
+        return self._last.get(base, [0.0] * n)
 
     def post_request(self, command: SpeedCommand, t: float) -> None:
         """Publish the newest speed request, made at monotonic time `t`."""
