@@ -97,6 +97,7 @@ async def _run_once(
             gimbal.set_speed(SpeedCommand(yaw_dps=20.0 * math.sin(elapsed)))
             await asyncio.sleep(1 / 30)  # the controller posts at the guide camera's frame rate
         until = time.perf_counter()
+        switch_ms = sys.getswitchinterval() * 1000.0
     finally:
         stop.set()
         if thread is not None:
@@ -106,7 +107,7 @@ async def _run_once(
     result: dict[str, Any] = dict(gimbal.wire_stats.summary(since, until))
     result["write_drops"] = gimbal.write_drops
     result["realtime_priority"] = gimbal.control.realtime
-    result["switch_interval_ms"] = sys.getswitchinterval() * 1000.0
+    result["switch_interval_ms"] = switch_ms
     return result
 
 

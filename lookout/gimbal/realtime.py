@@ -18,8 +18,11 @@ from lookout.gimbal.commands import (
     need_size,
     to_raw,
 )
+from lookout.gimbal.interface import Telemetry
 
 ZERO: Vec3 = (0.0, 0.0, 0.0)
+STREAM_FLAGS = CustomFlag.IMU_ANGLES | CustomFlag.FRAME_CAM_ANGLE | CustomFlag.GYRO | CustomFlag.ACC
+"""The REALTIME_DATA_CUSTOM fields LookOut streams: everything Telemetry holds."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -231,3 +234,12 @@ def parse_angles(payload: bytes) -> Angles:
     return Angles(
         from_raw(raw[0::3], ANGLE_UNIT), from_raw(raw[1::3], ANGLE_UNIT), from_raw(raw[2::3], SPEED_UNIT)
     )
+
+
+def to_telemetry(data: RealtimeData, t: float, signs: Vec3 = (1.0, 1.0, 1.0)) -> Telemetry:
+    """A Telemetry sample at host time `t` in LookOut's signs (board signs times `signs`)."""
+
+    def signed(v: Vec3) -> Vec3:
+        return (v[0] * signs[0], v[1] * signs[1], v[2] * signs[2])
+
+    return Telemetry(t, signed(data.imu_angles), signed(data.frame_cam_angles), signed(data.gyro), data.acc)

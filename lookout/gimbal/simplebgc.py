@@ -27,8 +27,6 @@ from lookout.runtime.clock import Clock, MonotonicClock
 
 log = logging.getLogger(__name__)
 
-STREAM_FLAGS = c.CustomFlag.IMU_ANGLES | c.CustomFlag.FRAME_CAM_ANGLE | c.CustomFlag.GYRO | c.CustomFlag.ACC
-
 
 class _Link(asyncio.Protocol):
     def __init__(self, owner: SimpleBGCGimbal) -> None:
@@ -210,7 +208,7 @@ class SimpleBGCGimbal:
         )
         await self._ask(Cmd.CONTROL_CONFIG, c.build_control_config(config), (Cmd.CONFIRM, Cmd.CONTROL_CONFIG))
         interval = max(1, round(1000.0 / self.config.telemetry_hz))
-        stream = rt.StreamInterval(Cmd.REALTIME_DATA_CUSTOM, interval, STREAM_FLAGS)
+        stream = rt.StreamInterval(Cmd.REALTIME_DATA_CUSTOM, interval, rt.STREAM_FLAGS)
         try:
             await self._ask(
                 Cmd.DATA_STREAM_INTERVAL,
@@ -258,7 +256,7 @@ class SimpleBGCGimbal:
         return self._closing
 
     async def _poll_telemetry(self) -> None:
-        request = rt.build_realtime_custom_request(STREAM_FLAGS)
+        request = rt.build_realtime_custom_request(rt.STREAM_FLAGS)
         while True:
             await asyncio.sleep(1.0 / self.config.telemetry_hz)
             self._write(Cmd.REALTIME_DATA_CUSTOM, request)
@@ -322,7 +320,7 @@ class SimpleBGCGimbal:
 
     def _on_frame(self, frame: Frame) -> None:
         if frame.cmd == Cmd.REALTIME_DATA_CUSTOM:
-            self._publish(rt.parse_realtime_custom(frame.payload, STREAM_FLAGS))
+            self._publish(rt.parse_realtime_custom(frame.payload, rt.STREAM_FLAGS))
         elif frame.cmd == Cmd.REALTIME_DATA_4:
             self._publish(rt.parse_realtime_data_4(frame.payload))
             self._resolve((frame.cmd, -1), frame)
@@ -340,18 +338,7 @@ class SimpleBGCGimbal:
             self._resolve((frame.cmd, -1), frame)
 
     def _publish(self, data: rt.RealtimeData) -> None:
-        s = self.config.signs
-
-        def signed(v: Vec3) -> Vec3:
-            return (v[0] * s[0], v[1] * s[1], v[2] * s[2])
-
-        sample = Telemetry(
-            self.clock.now(),
-            signed(data.imu_angles),
-            signed(data.frame_cam_angles),
-            signed(data.gyro),
-            data.acc,
-        )
+        sample = rt.to_telemetry(data, self.clock.now(), self.config.signs)
         self._latest = sample
         self.control.telemetry(sample)
         self._telemetry.publish(sample)
