@@ -81,10 +81,6 @@ class PtyServer:
                     os.close(fd)
         self._master = self._slave = -1
 
-    def wait(self) -> None:
-        """Block until stop() is called from elsewhere (e.g. a signal handler)."""
-        self._stop.wait()
-
     def __enter__(self) -> PtyServer:
         self.start()
         return self

@@ -28,11 +28,6 @@ class TickStats:
         """One tick happened at perf_counter time `t`."""
         self.times.append(t)
 
-    def clear(self) -> None:
-        """Forget everything recorded so far."""
-        self.times.clear()
-        self.skipped = 0
-
     def summary(self, since: float = -np.inf, until: float = np.inf) -> dict[str, float | int]:
         """period_mean_ms, period_p99_abs_error_ms, period_max_abs_error_ms, missed_ticks, ticks."""
         t = np.asarray(self.times, dtype=np.float64)
@@ -85,11 +80,6 @@ class ThreadTicker:
         self._stop.set()
         if self._thread.is_alive() and threading.current_thread() is not self._thread:
             self._thread.join(timeout=2.0)
-
-    @property
-    def running(self) -> bool:
-        """True while the thread runs."""
-        return self._thread.is_alive() and not self._stop.is_set()
 
     def _run(self) -> None:
         if self.rt_priority is not None:
@@ -152,11 +142,6 @@ class AsyncTicker:
             with contextlib.suppress(asyncio.CancelledError):
                 await self._task
             self._task = None
-
-    @property
-    def running(self) -> bool:
-        """True while the task runs."""
-        return self._task is not None and not self._task.done()
 
     async def _run(self) -> None:
         loop = asyncio.get_running_loop()

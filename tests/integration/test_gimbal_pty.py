@@ -218,3 +218,21 @@ def test_cli_info_and_jog(
 def test_cli_jog_without_port_is_a_clear_error(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
     assert main(["gimbal", "jog", "--port", str(tmp_path / "missing"), "--seconds", "0.1"]) == 1
     assert "cannot open" in capsys.readouterr().err
+
+
+async def test_home_in_angle_mode_and_motor_switching(server: PtyServer) -> None:
+    gimbal = SimpleBGCGimbal(server.path, DriverConfig(**LENIENT))
+    await gimbal.open()
+    try:
+        await _hold(gimbal, SpeedCommand(yaw_dps=40.0, pitch_dps=20.0), 0.5)
+        assert _yaw(server) > 10.0
+        assert await gimbal.home((0.0, 0.0, 0.0), speed_dps=60.0, timeout_s=5.0)
+        with server.lock:
+            assert server.emulator.joint_angles == pytest.approx((0.0, 0.0, 0.0), abs=1.0)
+        assert any(cmd.yaw.mode == c.Mode.ANGLE for cmd in server.emulator.controls())
+        await gimbal.motors(False)
+        assert not server.emulator.motors_on
+        await gimbal.motors(True)
+        assert server.emulator.motors_on
+    finally:
+        await gimbal.close()
