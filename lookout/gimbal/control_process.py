@@ -147,9 +147,9 @@ class ControlProcess:
         self._proc.stdin.close()
 
     @property
-    def alive(self) -> bool:
-        """True while the process runs."""
-        return self._proc.poll() is None
+    def pid(self) -> int:
+        """The control process's id."""
+        return self._proc.pid
 
     def receive(self) -> list[tuple[str, Any]]:
         """Every message waiting on the pipe: ('ready', realtime), ('event', kind), ('stats', n)."""

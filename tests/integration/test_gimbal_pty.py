@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import asyncio
 import os
+import signal
 import subprocess
 import sys
+import time
 from collections.abc import AsyncIterator, Callable, Iterator
 from pathlib import Path
 
@@ -234,5 +236,58 @@ async def test_home_in_angle_mode_and_motor_switching(server: PtyServer) -> None
         assert not server.emulator.motors_on
         await gimbal.motors(True)
         assert server.emulator.motors_on
+    finally:
+        await gimbal.close()
+
+
+def test_cli_jog_ctrl_c_stops_then_releases(server: PtyServer) -> None:
+    proc = subprocess.Popen(
+        [
+            sys.executable,
+            "-m",
+            "lookout",
+            "gimbal",
+            "jog",
+            "--port",
+            server.path,
+            "--yaw",
+            "30",
+            "--seconds",
+            "30",
+        ],
+        env=dict(os.environ, PYTHONPATH=str(REPO), LOOKOUT_GIMBAL__WATCHDOG_MS="400"),
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        for _ in range(300):  # wait (at most 30 s) until it turns
+            if _yaw(server) >= 3.0 or proc.poll() is not None:
+                break
+            time.sleep(0.1)
+        assert _yaw(server) >= 3.0, "jog never moved the gimbal"
+        proc.send_signal(signal.SIGINT)
+        _, err = proc.communicate(timeout=15)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 130, err
+    *_, zero, release = server.emulator.controls()
+    assert all(a.speed_dps == 0.0 for a in zero.axes)
+    assert release == c.Control.release()
+
+
+async def test_control_process_death_stops_and_releases(server: PtyServer) -> None:
+    gimbal = SimpleBGCGimbal(server.path, DriverConfig(**LENIENT))
+    events = gimbal.events()
+    await gimbal.open()
+    try:
+        await _hold(gimbal, SpeedCommand(yaw_dps=20.0), 0.3)
+        assert gimbal.control.process is not None
+        os.kill(gimbal.control.process.pid, signal.SIGKILL)
+        fatal = await _next_event(events, "fatal", 5.0)
+        assert fatal.fatal
+        assert await _eventually(lambda: server.emulator.controls()[-1] == c.Control.release(), 2.0)
+        zero = server.emulator.controls()[-2]
+        assert all(a.speed_dps == 0.0 for a in zero.axes)
     finally:
         await gimbal.close()
