@@ -6,7 +6,7 @@ import os
 from pathlib import Path
 from typing import Any, Literal
 
-from pydantic import BaseModel, Field, ValidationError
+from pydantic import BaseModel, Field, ValidationError, field_validator
 from pydantic_settings import (
     BaseSettings,
     PydanticBaseSettingsSource,
@@ -47,6 +47,20 @@ class GimbalSettings(BaseModel):
     pitch_limits_deg: tuple[float, float] | None = (-85.0, 55.0)
     yaw_limits_deg: tuple[float, float] | None = (-160.0, 160.0)
     axis_signs: tuple[float, float, float] = Field((1.0, 1.0, 1.0), description="roll, pitch, yaw: +1 or -1")
+
+    @field_validator("axis_signs")
+    @classmethod
+    def _unit_signs(cls, value: tuple[float, float, float]) -> tuple[float, float, float]:
+        if any(v not in (1.0, -1.0) for v in value):
+            raise ValueError(f"each axis sign must be 1 or -1, got {value}")
+        return value
+
+    @field_validator("roll_limits_deg", "pitch_limits_deg", "yaw_limits_deg")
+    @classmethod
+    def _ordered_limits(cls, value: tuple[float, float] | None) -> tuple[float, float] | None:
+        if value is not None and not value[0] < value[1]:
+            raise ValueError(f"joint limits must be (low, high) with low < high, got {value}")
+        return value
 
 
 class VisionSettings(BaseModel):

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import pytest
 
+from lookout.errors import ConfigError
 from lookout.gimbal import commands as c
 from lookout.gimbal.interface import SpeedCommand, Telemetry
 from lookout.gimbal.safety import (
@@ -14,6 +15,7 @@ from lookout.gimbal.safety import (
     SpeedShaper,
     braking_speed,
 )
+from lookout.settings import load_settings
 
 DT = 0.0125
 
@@ -111,3 +113,10 @@ def test_control_step_applies_signs_and_homing() -> None:
     assert control.pitch.speed_dps < 0
     home = c.Control.angles(0.0, 0.0, 0.0, 20.0)
     assert c.parse_control(step.payload(0.02, _tel(0.0), home)[0]).yaw.mode == c.Mode.ANGLE
+
+
+def test_gimbal_settings_reject_bad_signs_and_limits() -> None:
+    with pytest.raises(ConfigError, match="axis sign"):
+        load_settings(gimbal={"axis_signs": (1.0, 0.5, 1.0)})
+    with pytest.raises(ConfigError, match="low < high"):
+        load_settings(gimbal={"yaw_limits_deg": (10.0, -10.0)})
