@@ -196,7 +196,7 @@ def _child_main(memfd: int, pipe_w: int, parent_pid: int, port: str, config: Dri
         config.limits, config.watchdog_s, config.telemetry_timeout_s, config.signs, config.high_res_speed
     )
     stats = TickStats(1.0 / config.control_hz)
-    state = {"fd": -1, "generation": -1}
+    state = {"fd": -1, "generation": -1, "since_open": 0}
     out = os.fdopen(pipe_w, "w", buffering=1)
 
     def send(kind: str, value: Any) -> None:
@@ -214,13 +214,17 @@ def _child_main(memfd: int, pipe_w: int, parent_pid: int, port: str, config: Dri
 
     def relink() -> None:
         generation, connected = shared.link()
-        if generation == state["generation"]:
+        state["since_open"] += 1
+        retry = connected and state["fd"] < 0 and state["since_open"] >= 40  # every 0.5 s while lost
+        if generation == state["generation"] and not retry:
             return
+        state["since_open"] = 0
         if state["fd"] >= 0:
             os.close(state["fd"])
             state["fd"] = -1
-        state["generation"] = generation
-        step.core.reset()
+        if generation != state["generation"]:
+            state["generation"] = generation
+            step.core.reset()
         if connected:
             with contextlib.suppress(OSError):
                 state["fd"] = os.open(port, os.O_WRONLY | os.O_NOCTTY | os.O_NONBLOCK)

@@ -63,6 +63,11 @@ async def _next_event(events: AsyncIterator[GimbalEvent], kind: str, timeout_s: 
     return await asyncio.wait_for(find(), timeout_s)
 
 
+def _controls(srv: PtyServer) -> list[c.Control]:
+    with srv.lock:
+        return srv.emulator.controls()
+
+
 def _yaw(srv: PtyServer) -> float:
     with srv.lock:
         return srv.emulator.joint_angles[2]
@@ -101,7 +106,7 @@ async def test_watchdog_zeroes_speed_when_requests_stop(server: PtyServer) -> No
         still = _yaw(server)
         await asyncio.sleep(0.3)
         assert _yaw(server) == pytest.approx(still, abs=0.3)
-        last = server.emulator.controls()[-1]
+        last = _controls(server)[-1]
         assert last.yaw.mode == c.Mode.SPEED
         assert last.yaw.speed_dps == 0.0
     finally:
@@ -114,8 +119,8 @@ async def test_shutdown_sends_zero_speed_then_no_control(server: PtyServer) -> N
     await _hold(gimbal, SpeedCommand(yaw_dps=20.0, pitch_dps=-5.0), 0.3)
     gimbal.set_speed(SpeedCommand(yaw_dps=20.0))
     await gimbal.close()
-    assert await _eventually(lambda: server.emulator.controls()[-1] == c.Control.release(), 2.0)
-    *earlier, zero, release = server.emulator.controls()
+    assert await _eventually(lambda: _controls(server)[-1] == c.Control.release(), 2.0)
+    *earlier, zero, release = _controls(server)
     assert any(cmd.yaw.speed_dps > 0 for cmd in earlier[-20:])  # moving right up to the end ...
     assert [a.mode for a in zero.axes] == [c.Mode.SPEED] * 3
     assert all(a.speed_dps == 0.0 for a in zero.axes)  # ... then zero speed ...
@@ -171,8 +176,9 @@ async def test_reconnects_after_the_emulator_is_killed_and_restarted(tmp_path: P
         proc = _start_emulator(link)
         back = await _next_event(events, "reconnected", 10.0)
         assert "2.68b7" in back.message
-        assert await _eventually(lambda: gimbal.latest() is not None and gimbal.connected, 3.0)
-        await asyncio.sleep(0.3)  # fresh telemetry from the new board
+        samples = gimbal.telemetry()
+        for _ in range(5):  # fresh telemetry from the new board
+            await asyncio.wait_for(anext(samples), 5.0)
         latest = gimbal.latest()
         assert latest is not None
         start = latest.joint_angles[2]
@@ -212,7 +218,7 @@ def test_cli_info_and_jog(
     assert main(["gimbal", "jog", "--port", server.path, "--yaw", "20", "--seconds", "0.5"]) == 0
     assert "moved yaw +" in capsys.readouterr().out
     assert 6.0 < _yaw(server) < 14.0
-    controls = server.emulator.controls()
+    controls = _controls(server)
     assert controls[-1] == c.Control.release()
     assert all(a.speed_dps == 0.0 for a in controls[-2].axes)
 
@@ -231,7 +237,7 @@ async def test_home_in_angle_mode_and_motor_switching(server: PtyServer) -> None
         assert await gimbal.home((0.0, 0.0, 0.0), speed_dps=60.0, timeout_s=5.0)
         with server.lock:
             assert server.emulator.joint_angles == pytest.approx((0.0, 0.0, 0.0), abs=1.0)
-        assert any(cmd.yaw.mode == c.Mode.ANGLE for cmd in server.emulator.controls())
+        assert any(cmd.yaw.mode == c.Mode.ANGLE for cmd in _controls(server))
         await gimbal.motors(False)
         assert not server.emulator.motors_on
         await gimbal.motors(True)
@@ -271,7 +277,11 @@ def test_cli_jog_ctrl_c_stops_then_releases(server: PtyServer) -> None:
         if proc.poll() is None:
             proc.kill()
     assert proc.returncode == 130, err
-    *_, zero, release = server.emulator.controls()
+    for _ in range(50):  # the emulator may not have read the last frames yet
+        if _controls(server)[-1] == c.Control.release():
+            break
+        time.sleep(0.05)
+    *_, zero, release = _controls(server)
     assert all(a.speed_dps == 0.0 for a in zero.axes)
     assert release == c.Control.release()
 
@@ -286,8 +296,8 @@ async def test_control_process_death_stops_and_releases(server: PtyServer) -> No
         os.kill(gimbal.control.process.pid, signal.SIGKILL)
         fatal = await _next_event(events, "fatal", 5.0)
         assert fatal.fatal
-        assert await _eventually(lambda: server.emulator.controls()[-1] == c.Control.release(), 2.0)
-        zero = server.emulator.controls()[-2]
+        assert await _eventually(lambda: _controls(server)[-1] == c.Control.release(), 2.0)
+        zero = _controls(server)[-2]
         assert all(a.speed_dps == 0.0 for a in zero.axes)
     finally:
         await gimbal.close()
