@@ -185,8 +185,10 @@ def register(subparsers: Any) -> None:
         "--switch-interval-ms", type=float, default=None, help="driver's GIL switch interval (0 = leave it)"
     )
     parser.add_argument(
-        "--spin-ms", type=float, default=None, help="thread loop: spin this long before a tick"
+        "--spin-ms", type=float, default=None, help="process and thread loops: spin this long before a tick"
     )
-    parser.add_argument("--no-rt", action="store_true", help="thread loop: do not ask for SCHED_FIFO")
+    parser.add_argument(
+        "--no-rt", action="store_true", help="process and thread loops: do not ask for SCHED_FIFO"
+    )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.set_defaults(func=_handler)

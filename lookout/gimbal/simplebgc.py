@@ -163,6 +163,11 @@ class SimpleBGCGimbal:
         reply = await self._ask(Cmd.REALTIME_DATA_4, b"", (Cmd.REALTIME_DATA_4, -1))
         return rt.parse_realtime_data_4(reply.payload)
 
+    async def angles(self) -> rt.Angles:
+        """Ask the board for GET_ANGLES (board signs): IMU and target angles, target speeds."""
+        reply = await self._ask(Cmd.GET_ANGLES, b"", (Cmd.GET_ANGLES, -1))
+        return rt.parse_angles(reply.payload)
+
     async def motors(self, on: bool) -> None:
         """Switch the motors on or off (normal mode); waits for CONFIRM."""
         cmd = Cmd.MOTORS_ON if on else Cmd.MOTORS_OFF

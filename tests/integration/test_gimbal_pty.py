@@ -238,6 +238,8 @@ async def test_home_in_angle_mode_and_motor_switching(server: PtyServer) -> None
         with server.lock:
             assert server.emulator.joint_angles == pytest.approx((0.0, 0.0, 0.0), abs=1.0)
         assert any(cmd.yaw.mode == c.Mode.ANGLE for cmd in _controls(server))
+        angles = await gimbal.angles()
+        assert angles.imu_angles == pytest.approx((0.0, 0.0, 0.0), abs=1.0)
         await gimbal.motors(False)
         assert not server.emulator.motors_on
         await gimbal.motors(True)
