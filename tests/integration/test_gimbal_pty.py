@@ -218,6 +218,10 @@ def test_cli_info_and_jog(
     assert main(["gimbal", "jog", "--port", server.path, "--yaw", "20", "--seconds", "0.5"]) == 0
     assert "moved yaw +" in capsys.readouterr().out
     assert 6.0 < _yaw(server) < 14.0
+    for _ in range(50):  # the emulator may not have read the last frames yet
+        if _controls(server)[-1] == c.Control.release():
+            break
+        time.sleep(0.05)
     controls = _controls(server)
     assert controls[-1] == c.Control.release()
     assert all(a.speed_dps == 0.0 for a in controls[-2].axes)
