@@ -6,7 +6,7 @@ import os
 from pathlib import Path
 from typing import Any, Literal
 
-from pydantic import BaseModel, Field, SecretStr, ValidationError
+from pydantic import BaseModel, Field, SecretStr, ValidationError, field_validator
 from pydantic_settings import (
     BaseSettings,
     PydanticBaseSettingsSource,
@@ -40,6 +40,27 @@ class GimbalSettings(BaseModel):
     max_speed_dps: float = Field(180.0, gt=0)
     max_accel_dps2: float = Field(720.0, gt=0)
     watchdog_ms: float = Field(100.0, gt=0)
+    board_timeout_ms: int = Field(250, ge=0, le=65535, description="Board-side CONTROL watchdog; 0 = off")
+    telemetry_hz: float = Field(50.0, gt=0, le=500)
+    control_loop: Literal["process", "thread", "asyncio"] = "process"
+    roll_limits_deg: tuple[float, float] | None = (-40.0, 40.0)
+    pitch_limits_deg: tuple[float, float] | None = (-85.0, 55.0)
+    yaw_limits_deg: tuple[float, float] | None = (-160.0, 160.0)
+    axis_signs: tuple[float, float, float] = Field((1.0, 1.0, 1.0), description="roll, pitch, yaw: +1 or -1")
+
+    @field_validator("axis_signs")
+    @classmethod
+    def _unit_signs(cls, value: tuple[float, float, float]) -> tuple[float, float, float]:
+        if any(v not in (1.0, -1.0) for v in value):
+            raise ValueError(f"each axis sign must be 1 or -1, got {value}")
+        return value
+
+    @field_validator("roll_limits_deg", "pitch_limits_deg", "yaw_limits_deg")
+    @classmethod
+    def _ordered_limits(cls, value: tuple[float, float] | None) -> tuple[float, float] | None:
+        if value is not None and not value[0] < value[1]:
+            raise ValueError(f"joint limits must be (low, high) with low < high, got {value}")
+        return value
 
 
 class VisionSettings(BaseModel):
@@ -122,9 +143,7 @@ def load_settings(config_file: Path | None = None, **overrides: Any) -> Settings
         return Settings(**overrides)
     except ValidationError as exc:
         where = str(config_file or default_config_file())
-        details = "; ".join(
-            f"{'.'.join(str(p) for p in err['loc'])}: {err['msg']}" for err in exc.errors()
-        )
+        details = "; ".join(f"{'.'.join(str(p) for p in err['loc'])}: {err['msg']}" for err in exc.errors())
         raise ConfigError(f"invalid settings ({where} or LOOKOUT_* variables): {details}") from exc
     except Exception as exc:  # a TOML syntax error surfaces as a decoder error
         raise ConfigError(f"{config_file or default_config_file()}: {exc}") from exc
