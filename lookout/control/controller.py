@@ -1,0 +1,271 @@
+"""The controller: a behavior's request plus the tracker's observation in, camera-frame speeds out.
+
+Sign convention (as SimpleBGC and the simulator's virtual camera): positive yaw turns the view right (+x on
+screen), positive pitch turns it down (+y), so a positive screen error gives a positive speed. Joint angles
+are assumed to grow with the camera-frame speed of the same axis (small-angle approximation).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+from lookout.control.config import ControllerConfig
+from lookout.control.leniency import LeniencyFilter
+from lookout.control.limits import clamp_speed, joint_soft_stop, slew
+from lookout.control.motions import BankDriver, PanDriver, Shake
+from lookout.control.pid import Pid, angle_error
+from lookout.control.procrustes import weighted_mean, weighted_translation
+from lookout.control.request import ControlRequest, FramingTarget, RequestKind
+from lookout.control.required import RequiredPointFilter
+from lookout.control.weights import WeightRamp, smoothstep
+from lookout.control.zoom import nearest_level, scale_point, zoom_scale
+from lookout.gimbal.interface import SpeedCommand, Telemetry
+from lookout.observations import FrameObservation, tracked_point
+
+Point = tuple[float, float]
+Speeds = tuple[float, float, float]  # yaw, pitch, roll in deg/s
+
+
+@dataclass(frozen=True, slots=True)
+class ControllerDebug:
+    """The controller's inner state at one update, for overlays, logs and tests (screen fractions)."""
+
+    kind: RequestKind | None = None
+    tracked: Mapping[str, Point] = field(default_factory=dict)
+    augmented: Mapping[str, Point] = field(default_factory=dict)
+    required: Mapping[str, Point] = field(default_factory=dict)
+    weights: Mapping[str, float] = field(default_factory=dict)
+    h: Mapping[str, Point] = field(default_factory=dict)
+    error: Point | None = None  # T^c, or None when no actor has weight
+    error_deg: Point = (0.0, 0.0)  # (yaw, pitch) turn that T^c asks for
+    confidence: float = 0.0  # min(1, sum of weights): scales the framing speed
+    fade: float = 1.0  # 0 at a behavior change, 1 once the new behavior's speed is fully in
+
+
+@dataclass(frozen=True, slots=True)
+class ControlOutput:
+    """The speed to send; `release` asks the caller to give the gimbal back (manual mode)."""
+
+    speed: SpeedCommand
+    release: bool
+    debug: ControllerDebug
+
+
+@dataclass(slots=True)
+class _Actor:
+    weight: WeightRamp
+    leniency: LeniencyFilter | None = None
+    required: RequiredPointFilter | None = None
+    target: Point = (0.5, 0.5)
+    ramp_s: float = 1.0
+    visible: bool = False
+    tracked: Point | None = None
+
+
+class Controller:
+    """Pure synchronous controller; call `update` once per guide-camera frame."""
+
+    def __init__(self, config: ControllerConfig | None = None, seed: int = 0) -> None:
+        self.config = config if config is not None else ControllerConfig()
+        self._shake = Shake(seed)
+        self._pid = (Pid(self.config.pid_yaw), Pid(self.config.pid_pitch))
+        self._bank = BankDriver(self.config.bank_smoothing_s)
+        self.reset()
+
+    @property
+    def full(self) -> bool:
+        """False for the `standard` ablation (raw points, no filters, no fading, no acceleration limit)."""
+        return self.config.ablation != "standard"
+
+    def reset(self) -> None:
+        """Forget everything: the next update starts from rest, as after manual mode."""
+        self._actors: dict[str, _Actor] = {}
+        self._last_t: float | None = None
+        self._request: ControlRequest | None = None
+        self._output: Speeds = (0.0, 0.0, 0.0)
+        self._angles: Speeds = (0.0, 0.0, 0.0)  # dead-reckoned (yaw, pitch, roll) without telemetry
+        self._fade_from: Speeds = (0.0, 0.0, 0.0)
+        self._fade_start = 0.0
+        self._pan: PanDriver | None = None
+        for pid in self._pid:
+            pid.reset()
+
+    def update(
+        self,
+        t: float,
+        request: ControlRequest | None,
+        observation: FrameObservation,
+        telemetry: Telemetry | None = None,
+        behavior_changed: bool = False,
+    ) -> ControlOutput:
+        """Speeds for time `t` (s); `behavior_changed` marks the first instant of a new behavior.
+
+        A None request (manual mode) gives zero speed with `release` set and resets the controller.
+        """
+        if request is None:
+            self.reset()
+            return ControlOutput(SpeedCommand(), release=True, debug=ControllerDebug())
+        dt = 0.0 if self._last_t is None else min(max(t - self._last_t, 0.0), self.config.max_dt_s)
+        self._last_t = t
+        angles = self._camera_angles(telemetry)
+        changed = behavior_changed or self._request is None or request.kind != self._request.kind
+        if changed:
+            self._begin_behavior(t, request, angles)
+        self._request = request
+        if telemetry is not None:
+            self._bank.observe(telemetry.acc[0], dt)
+
+        yaw, pitch, debug = self._framing(request, observation, dt, changed)
+        if request.kind == "pan" and self._pan is not None:
+            yaw, pitch = self._pan.speeds((angles[0], angles[1]))
+        elif request.kind == "hold":
+            yaw, pitch = 0.0, 0.0
+        roll = self._roll_speed(request, telemetry, angles)
+        if request.shake > 0.0:
+            sy, sp, sr = self._shake.sample(t)
+            amp = request.shake * self.config.shake_rms_dps
+            yaw, pitch, roll = yaw + amp * sy, pitch + amp * sp, roll + 0.5 * amp * sr
+
+        fade = 1.0
+        if self.full:
+            fade = smoothstep((t - self._fade_start) / max(request.transition_s, 1e-3))
+            yaw, pitch, roll = (fade * new + (1.0 - fade) * old for new, old in
+                                zip((yaw, pitch, roll), self._fade_from, strict=True))
+        out = self._limit((yaw, pitch, roll), telemetry, dt)
+        self._output = out
+        self._angles = (angles[0] + out[0] * dt, angles[1] + out[1] * dt, angles[2] + out[2] * dt)
+        debug = ControllerDebug(
+            kind=request.kind, tracked=debug.tracked, augmented=debug.augmented, required=debug.required,
+            weights=debug.weights, h=debug.h, error=debug.error, error_deg=debug.error_deg,
+            confidence=debug.confidence, fade=fade,
+        )
+        return ControlOutput(SpeedCommand(out[0], out[1], out[2]), release=False, debug=debug)
+
+    def _camera_angles(self, telemetry: Telemetry | None) -> Speeds:
+        if telemetry is None:
+            return self._angles
+        roll, pitch, yaw = telemetry.imu_angles
+        return (yaw, pitch, roll)
+
+    def _begin_behavior(self, t: float, request: ControlRequest, angles: Speeds) -> None:
+        self._fade_start = t
+        self._fade_from = self._output
+        previous = self._request
+        if previous is None or previous.kind not in ("frame", "bank"):
+            for pid in self._pid:
+                pid.reset()
+        self._pan = None
+        if request.kind == "pan" and request.pan is not None:
+            self._pan = PanDriver(request.pan, (angles[0], angles[1]),
+                                  self.config.pan_accel_dps2, self.config.pan_settle_gain)
+        for actor in self._actors.values():
+            actor.ramp_s = request.transition_s
+
+    def _framing(
+        self, request: ControlRequest, observation: FrameObservation, dt: float, changed: bool
+    ) -> tuple[float, float, ControllerDebug]:
+        cfg = self.config
+        level = nearest_level(request.zoom, cfg.zoom_levels)
+        scale = zoom_scale(cfg.guide, cfg.star_camera, level) if cfg.scale_required_for_zoom else (1.0, 1.0)
+        members = {target.actor: target for target in request.targets} if request.kind in (
+            "frame", "bank") else {}
+        for actor_id in members:
+            if actor_id not in self._actors:
+                self._actors[actor_id] = _Actor(WeightRamp(binary=cfg.ablation != "none"),
+                                                ramp_s=request.transition_s if changed else cfg.appear_s)
+        tracked: dict[str, Point] = {}
+        augmented: dict[str, Point] = {}
+        required: dict[str, Point] = {}
+        weights: dict[str, float] = {}
+        hs: dict[str, Point] = {}
+        for actor_id, actor in list(self._actors.items()):
+            target = members.get(actor_id)
+            obs = observation.actor(actor_id)
+            visible = obs.visible and obs.box is not None
+            if visible != actor.visible:
+                actor.ramp_s = cfg.appear_s if visible else cfg.disappear_s
+                actor.visible = visible
+            if visible and obs.box is not None:
+                actor.tracked = tracked_point(obs.box, observation.frame_size)
+                tracked[actor_id] = actor.tracked
+            self._update_points(actor, target, scale, request.transition_s, dt)
+            weight = actor.weight.step(visible and target is not None and actor.tracked is not None,
+                                       actor.ramp_s, dt)
+            if target is None and weight <= 0.0:
+                del self._actors[actor_id]
+                continue
+            point = self._augmented_point(actor)
+            if point is None or actor.required is None:
+                continue
+            augmented[actor_id], required[actor_id], weights[actor_id] = point, actor.required.point, weight
+            if actor.leniency is not None:
+                hs[actor_id] = actor.leniency.h
+        ids = list(weights)
+        error = weighted_translation([augmented[i] for i in ids], [required[i] for i in ids],
+                                     [weights[i] for i in ids])
+        confidence = min(1.0, sum(weights.values()))
+        yaw = pitch = 0.0
+        error_deg = (0.0, 0.0)
+        if error is None:
+            for pid in self._pid:
+                pid.reset()
+        else:
+            centre = weighted_mean([required[i] for i in ids], [weights[i] for i in ids])
+            tx, ty = cfg.guide.half_tangents()
+            error_deg = (angle_error(centre[0] + error[0], centre[0], tx),
+                         angle_error(centre[1] + error[1], centre[1], ty))
+            yaw = confidence * self._pid[0].update(error_deg[0], dt, cfg.yaw.max_speed_dps)
+            pitch = confidence * self._pid[1].update(error_deg[1], dt, cfg.pitch.max_speed_dps)
+        debug = ControllerDebug(tracked=tracked, augmented=augmented, required=required, weights=weights,
+                                h=hs, error=error, error_deg=error_deg, confidence=confidence)
+        return yaw, pitch, debug
+
+    def _update_points(
+        self, actor: _Actor, target: FramingTarget | None, scale: Point, transition_s: float, dt: float
+    ) -> None:
+        if target is not None:
+            actor.target = scale_point(target.at, scale)
+        if not self.full:
+            actor.required = RequiredPointFilter(actor.target)  # raw: no glide
+            return
+        if actor.required is None:
+            actor.required = RequiredPointFilter(actor.target)
+        else:
+            actor.required.update(actor.target, transition_s, dt)
+        if not actor.visible or actor.tracked is None:
+            return  # the augmented point holds while the actor is not seen
+        if actor.leniency is None or actor.weight.weight <= 0.0:
+            radii = target.leniency if target is not None else (0.05, 0.05)
+            cfg = self.config
+            actor.leniency = LeniencyFilter(actor.tracked, radii, cfg.eta, cfg.measurement_variance,
+                                            cfg.leniency_reference_hz)
+            return
+        if target is not None:
+            actor.leniency.set_radii(target.leniency)
+        actor.leniency.update(actor.tracked, dt)
+
+    def _augmented_point(self, actor: _Actor) -> Point | None:
+        if not self.full:
+            return actor.tracked if actor.visible else None
+        return actor.leniency.point if actor.leniency is not None else None
+
+    def _roll_speed(self, request: ControlRequest, telemetry: Telemetry | None, angles: Speeds) -> float:
+        if telemetry is None:
+            return 0.0
+        cfg = self.config
+        goal = self._bank.target_roll(request.bank_gain, cfg.bank_deg_per_g, cfg.bank_max_deg)
+        return cfg.roll_gain * (goal - angles[2])
+
+    def _limit(self, wanted: Speeds, telemetry: Telemetry | None, dt: float) -> Speeds:
+        cfg = self.config
+        joints = (None, None, None) if telemetry is None else (
+            telemetry.joint_angles[2], telemetry.joint_angles[1], telemetry.joint_angles[0])
+        out = []
+        for speed, previous, limits, joint in zip(wanted, self._output, (cfg.yaw, cfg.pitch, cfg.roll),
+                                                  joints, strict=True):
+            value = clamp_speed(speed, limits)
+            if self.full:
+                value = slew(value, previous, limits, dt)
+            out.append(joint_soft_stop(value, joint, limits))
+        return (out[0], out[1], out[2])
