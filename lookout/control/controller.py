@@ -11,10 +11,11 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 from lookout.control.config import ControllerConfig
+from lookout.control.geometry import angle_error, rotate_point, screen_angle
 from lookout.control.leniency import LeniencyFilter
 from lookout.control.limits import clamp_speed, joint_soft_stop, slew
-from lookout.control.motions import BankDriver, PanDriver, Shake
-from lookout.control.pid import Pid, angle_error
+from lookout.control.motions import BankDriver, PanDriver, Shake, wrap_deg
+from lookout.control.pid import Pid
 from lookout.control.procrustes import weighted_mean, weighted_translation
 from lookout.control.request import ControlRequest, FramingTarget, RequestKind
 from lookout.control.required import RequiredPointFilter
@@ -61,6 +62,7 @@ class _Actor:
     ramp_s: float = 1.0
     visible: bool = False
     tracked: Point | None = None
+    rate: Point = (0.0, 0.0)  # smoothed world angular velocity of the augmented point (deg/s)
 
 
 class Controller:
@@ -85,6 +87,7 @@ class Controller:
         self._request: ControlRequest | None = None
         self._output: Speeds = (0.0, 0.0, 0.0)
         self._angles: Speeds = (0.0, 0.0, 0.0)  # dead-reckoned (yaw, pitch, roll) without telemetry
+        self._seen_angles: Speeds | None = None  # camera angles at the previous update
         self._fade_from: Speeds = (0.0, 0.0, 0.0)
         self._fade_start = 0.0
         self._pan: PanDriver | None = None
@@ -116,7 +119,11 @@ class Controller:
         if telemetry is not None:
             self._bank.observe(telemetry.acc[0], dt)
 
-        yaw, pitch, debug = self._framing(request, observation, dt, changed)
+        turn = (0.0, 0.0)
+        if self._seen_angles is not None:
+            turn = (wrap_deg(angles[0] - self._seen_angles[0]), angles[1] - self._seen_angles[1])
+        self._seen_angles = angles
+        yaw, pitch, debug = self._framing(request, observation, dt, changed, turn)
         if request.kind == "pan" and self._pan is not None:
             yaw, pitch = self._pan.speeds((angles[0], angles[1]))
         elif request.kind == "hold":
@@ -163,7 +170,7 @@ class Controller:
             actor.ramp_s = request.transition_s
 
     def _framing(
-        self, request: ControlRequest, observation: FrameObservation, dt: float, changed: bool
+        self, request: ControlRequest, observation: FrameObservation, dt: float, changed: bool, turn: Point
     ) -> tuple[float, float, ControllerDebug]:
         cfg = self.config
         level = nearest_level(request.zoom, cfg.zoom_levels)
@@ -189,7 +196,7 @@ class Controller:
             if visible and obs.box is not None:
                 actor.tracked = tracked_point(obs.box, observation.frame_size)
                 tracked[actor_id] = actor.tracked
-            self._update_points(actor, target, scale, request.transition_s, dt)
+            self._update_points(actor, target, scale, request.transition_s, dt, turn)
             weight = actor.weight.step(visible and target is not None and actor.tracked is not None,
                                        actor.ramp_s, dt)
             if target is None and weight <= 0.0:
@@ -215,14 +222,23 @@ class Controller:
             tx, ty = cfg.guide.half_tangents()
             error_deg = (angle_error(centre[0] + error[0], centre[0], tx),
                          angle_error(centre[1] + error[1], centre[1], ty))
-            yaw = confidence * self._pid[0].update(error_deg[0], dt, cfg.yaw.max_speed_dps)
-            pitch = confidence * self._pid[1].update(error_deg[1], dt, cfg.pitch.max_speed_dps)
+            total = sum(weights[i] for i in ids)
+            ff = [cfg.feedforward * sum(weights[i] * self._actors[i].rate[axis] for i in ids) / total
+                  for axis in (0, 1)]
+            yaw = confidence * (self._pid[0].update(error_deg[0], dt, cfg.yaw.max_speed_dps) + ff[0])
+            pitch = confidence * (self._pid[1].update(error_deg[1], dt, cfg.pitch.max_speed_dps) + ff[1])
         debug = ControllerDebug(tracked=tracked, augmented=augmented, required=required, weights=weights,
                                 h=hs, error=error, error_deg=error_deg, confidence=confidence)
         return yaw, pitch, debug
 
     def _update_points(
-        self, actor: _Actor, target: FramingTarget | None, scale: Point, transition_s: float, dt: float
+        self,
+        actor: _Actor,
+        target: FramingTarget | None,
+        scale: Point,
+        transition_s: float,
+        dt: float,
+        turn: Point,
     ) -> None:
         if target is not None:
             actor.target = scale_point(target.at, scale)
@@ -233,6 +249,9 @@ class Controller:
             actor.required = RequiredPointFilter(actor.target)
         else:
             actor.required.update(actor.target, transition_s, dt)
+        if actor.leniency is not None and self.config.compensate_camera_rotation and turn != (0.0, 0.0):
+            half = self.config.guide.half_tangents()
+            actor.leniency.move_to(rotate_point(actor.leniency.point, turn, half))
         if not actor.visible or actor.tracked is None:
             return  # the augmented point holds while the actor is not seen
         if actor.leniency is None or actor.weight.weight <= 0.0:
@@ -240,10 +259,18 @@ class Controller:
             cfg = self.config
             actor.leniency = LeniencyFilter(actor.tracked, radii, cfg.eta, cfg.measurement_variance,
                                             cfg.leniency_reference_hz)
+            actor.rate = (0.0, 0.0)
             return
         if target is not None:
             actor.leniency.set_radii(target.leniency)
-        actor.leniency.update(actor.tracked, dt)
+        half = self.config.guide.half_tangents()
+        before = actor.leniency.point
+        after = actor.leniency.update(actor.tracked, dt)
+        if dt > 0.0:
+            alpha = dt / (self.config.feedforward_tau_s + dt)
+            actor.rate = tuple(  # type: ignore[assignment]
+                r + alpha * ((screen_angle(a, k) - screen_angle(b, k)) / dt - r)
+                for r, a, b, k in zip(actor.rate, after, before, half, strict=True))
 
     def _augmented_point(self, actor: _Actor) -> Point | None:
         if not self.full:

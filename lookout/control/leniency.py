@@ -1,12 +1,13 @@
 """Leniency: augmented points from per-axis Kalman filters whose process variance h follows d^LE.
 
 The filter is a 1-D constant-position (random walk) model per axis, in screen fractions: each step the
-process variance is Q = h(d^LE) and the measurement variance R is fixed. The paper gives no R; the caps
-eta (0.05, 0.01) only limit how much of a noisy tracker update passes if h stays below R, so R = 1 screen
-fraction squared (OpenCV's default measurement covariance) is what its numbers imply: at h = eta the gain
-settles near 0.2 per step at 30 Hz, at h(0) for a 0.2 radius near 0.01. To keep the response time in
-seconds the same at other frame rates, Q is scaled by s = dt * reference_hz and R by 1 / s (exactly the
-paper's per-step values at the reference rate).
+process variance is Q = h(d^LE) and the measurement variance R is fixed. The paper gives no R; its caps
+eta (0.05, 0.01) only limit how much of a noisy tracker update passes if h stays below R, so R is of the
+order of one screen fraction squared: R = 1 (OpenCV's default measurement covariance). On the closed-loop
+harness (tests/unit/control_harness.py) a smaller R frames a walking actor tighter but jerks more; the
+controller's feed-forward of the augmented point's own motion recovers most of that framing instead.
+To keep the response time in seconds the same at other frame rates, Q is scaled by s = dt * reference_hz
+and R by 1 / s (exactly the paper's per-step values at the reference rate, 30 Hz).
 """
 
 from __future__ import annotations
@@ -76,6 +77,11 @@ class LeniencyFilter:
     def reset(self, point: tuple[float, float]) -> None:
         """Start over at `point` (after the actor's weight has faded to zero)."""
         self._filters = (self._make(point[0]), self._make(point[1]))
+
+    def move_to(self, point: tuple[float, float]) -> None:
+        """Carry the augmented point to `point` keeping its variance (the camera turned under it)."""
+        for axis in (0, 1):
+            self._filters[axis].x = np.array([[point[axis]]])
 
     def update(self, tracked: tuple[float, float], dt: float) -> tuple[float, float]:
         """Fold in tracked point p^T; h comes from d^LE = |p^T - p^A(previous)| per axis."""

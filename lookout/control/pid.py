@@ -1,20 +1,8 @@
-"""PID per axis on the angle error, producing a camera-frame speed, and the screen-to-angle conversion."""
+"""PID per axis on the angle error (deg), producing a camera-frame speed (deg/s)."""
 
 from __future__ import annotations
 
-import math
-
 from lookout.control.config import PidGains
-
-
-def screen_angle(u: float, half_tangent: float) -> float:
-    """Angle (deg) off the optical axis of screen fraction `u` on an axis whose tan(fov/2) is given."""
-    return math.degrees(math.atan((u - 0.5) * 2.0 * half_tangent))
-
-
-def angle_error(augmented: float, required: float, half_tangent: float) -> float:
-    """The turn (deg) that brings a point at `augmented` to `required` on the same axis (pinhole)."""
-    return screen_angle(augmented, half_tangent) - screen_angle(required, half_tangent)
 
 
 class Pid:

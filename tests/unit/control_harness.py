@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -63,20 +64,21 @@ def run_loop(
     noise: float = 0.006,
     at: tuple[float, float] = (0.5, 0.45),
     leniency: tuple[float, float] = (0.05, 0.05),
+    walk: Callable[[float], tuple[float, float]] = actor_world,
 ) -> LoopResult:
     """Frame one actor with the given controller ablation; the camera follows the command ideally."""
     rng = np.random.default_rng(seed)
     controller = Controller(ControllerConfig(ablation=ablation, guide=GUIDE), seed=seed)  # type: ignore[arg-type]
     request = ControlRequest(kind="frame", targets=(FramingTarget("a", at, leniency),), transition_s=1.0)
     dt = 1.0 / fps
-    yaw, pitch = actor_world(0.0)
+    yaw, pitch = walk(0.0)
     yaw -= (at[0] - 0.5) * GUIDE.hfov_deg
     pitch -= (at[1] - 0.5) * GUIDE.vfov_deg
     screens, visibles, angles, speeds = [], [], [], []
     command = (0.0, 0.0)
     for k in range(int(duration_s * fps)):
         t = k * dt
-        wy, wp = actor_world(t)
+        wy, wp = walk(t)
         sx = 0.5 + (wy - yaw) / GUIDE.hfov_deg
         sy = 0.5 + (wp - pitch) / GUIDE.vfov_deg
         visible = not dropout[0] <= t < dropout[1]
