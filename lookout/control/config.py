@@ -99,6 +99,8 @@ class ControllerConfig(_Frozen):
     # Shake: seeded sum of sines, `shake` = 1.0 gives about this RMS speed per axis.
     shake_rms_dps: float = Field(4.0, ge=0.0)
 
+    speed_smoothing_s: float = Field(0.1, gt=0.0)  # first-order low-pass on the commanded speed
+    stop_below_dps: float = Field(0.01, ge=0.0)  # smaller speeds are sent as exactly zero
     max_dt_s: float = Field(0.5, gt=0.0)  # a longer gap between updates counts as this long
 
     @model_validator(mode="after")

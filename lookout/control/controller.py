@@ -8,7 +8,7 @@ are assumed to grow with the camera-frame speed of the same axis (small-angle ap
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 from lookout.control.config import ControllerConfig
 from lookout.control.geometry import angle_error, rotate_point, screen_angle
@@ -139,14 +139,13 @@ class Controller:
             fade = smoothstep((t - self._fade_start) / max(request.transition_s, 1e-3))
             yaw, pitch, roll = (fade * new + (1.0 - fade) * old for new, old in
                                 zip((yaw, pitch, roll), self._fade_from, strict=True))
+            alpha = dt / (self.config.speed_smoothing_s + dt)
+            yaw, pitch, roll = (old + alpha * (new - old) for new, old in
+                                zip((yaw, pitch, roll), self._output, strict=True))
         out = self._limit((yaw, pitch, roll), telemetry, dt)
         self._output = out
         self._angles = (angles[0] + out[0] * dt, angles[1] + out[1] * dt, angles[2] + out[2] * dt)
-        debug = ControllerDebug(
-            kind=request.kind, tracked=debug.tracked, augmented=debug.augmented, required=debug.required,
-            weights=debug.weights, h=debug.h, error=debug.error, error_deg=debug.error_deg,
-            confidence=debug.confidence, fade=fade,
-        )
+        debug = replace(debug, kind=request.kind, fade=fade)
         return ControlOutput(SpeedCommand(out[0], out[1], out[2]), release=False, debug=debug)
 
     def _camera_angles(self, telemetry: Telemetry | None) -> Speeds:
@@ -294,5 +293,6 @@ class Controller:
             value = clamp_speed(speed, limits)
             if self.full:
                 value = slew(value, previous, limits, dt)
-            out.append(joint_soft_stop(value, joint, limits))
+            value = joint_soft_stop(value, joint, limits)
+            out.append(0.0 if abs(value) < cfg.stop_below_dps else value)
         return (out[0], out[1], out[2])

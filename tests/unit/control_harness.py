@@ -16,7 +16,7 @@ from lookout.observations import ActorObservation, FrameObservation
 
 FRAME = (640, 360)
 GUIDE = CameraIntrinsics(hfov_deg=53.0, vfov_deg=31.4)
-GIMBAL_HZ = 80
+ABLATIONS = ("none", "binary-weights", "standard")
 
 
 @dataclass(frozen=True)
@@ -100,3 +100,23 @@ def run_loop(
         yaw += command[0] * dt
         pitch += command[1] * dt
     return LoopResult(np.array(screens), np.array(visibles), np.array(angles), np.array(speeds), dt)
+
+
+def main() -> None:
+    """Print the harness figures (full, binary-weights and standard control) for docs/benchmarks.md."""
+    at = (0.5, 0.45)
+    for fps in (10.0, 30.0):
+        for leniency in ((0.05, 0.05), (0.03, 0.03)):
+            runs = {ab: run_loop(ab, fps=fps, leniency=leniency) for ab in ABLATIONS}
+            std = runs["standard"]
+            for ab, r in runs.items():
+                p95 = r.framing_error_p95(at)
+                print(
+                    f"fps {fps:4.0f} leniency {leniency[0]:.2f} {ab:15s} jerk_rms {r.jerk_rms:8.1f} deg/s^3 "
+                    f"({r.jerk_rms / std.jerk_rms:5.3f} x standard)  in_frame {r.in_frame_ratio:.3f}  "
+                    f"framing_p95 {p95:.4f} ({p95 / std.framing_error_p95(at):.2f} x standard)"
+                )
+
+
+if __name__ == "__main__":
+    main()
