@@ -53,12 +53,22 @@ class ControlOutput:
     debug: ControllerDebug
 
 
+@dataclass(frozen=True, slots=True)
+class _Step:
+    scale: Point  # S_z
+    transition_s: float
+    dt: float
+    turn: Point  # camera (yaw, pitch) turn since the previous update, deg
+    jump: bool  # required points may jump now (behavior or zoom change): no target velocity
+
+
 @dataclass(slots=True)
 class _Actor:
     weight: WeightRamp
     leniency: LeniencyFilter | None = None
     required: RequiredPointFilter | None = None
     target: Point = (0.5, 0.5)
+    member: bool = False
     ramp_s: float = 1.0
     visible: bool = False
     tracked: Point | None = None
@@ -91,6 +101,7 @@ class Controller:
         self._fade_from: Speeds = (0.0, 0.0, 0.0)
         self._fade_start = 0.0
         self._pan: PanDriver | None = None
+        self._level = 1.0  # zoom level of the previous update
         for pid in self._pid:
             pid.reset()
 
@@ -174,6 +185,8 @@ class Controller:
         cfg = self.config
         level = nearest_level(request.zoom, cfg.zoom_levels)
         scale = zoom_scale(cfg.guide, cfg.star_camera, level) if cfg.scale_required_for_zoom else (1.0, 1.0)
+        step = _Step(scale, request.transition_s, dt, turn, jump=changed or level != self._level)
+        self._level = level
         members = {target.actor: target for target in request.targets} if request.kind in (
             "frame", "bank") else {}
         for actor_id in members:
@@ -195,7 +208,7 @@ class Controller:
             if visible and obs.box is not None:
                 actor.tracked = tracked_point(obs.box, observation.frame_size)
                 tracked[actor_id] = actor.tracked
-            self._update_points(actor, target, scale, request.transition_s, dt, turn)
+            self._update_points(actor, target, step)
             weight = actor.weight.step(visible and target is not None and actor.tracked is not None,
                                        actor.ramp_s, dt)
             if target is None and weight <= 0.0:
@@ -230,27 +243,24 @@ class Controller:
                                 h=hs, error=error, error_deg=error_deg, confidence=confidence)
         return yaw, pitch, debug
 
-    def _update_points(
-        self,
-        actor: _Actor,
-        target: FramingTarget | None,
-        scale: Point,
-        transition_s: float,
-        dt: float,
-        turn: Point,
-    ) -> None:
+    def _update_points(self, actor: _Actor, target: FramingTarget | None, step: _Step) -> None:
+        velocity = (0.0, 0.0)
         if target is not None:
-            actor.target = scale_point(target.at, scale)
+            new = scale_point(target.at, step.scale)
+            if actor.member and not step.jump and step.dt > 0.0:
+                velocity = ((new[0] - actor.target[0]) / step.dt, (new[1] - actor.target[1]) / step.dt)
+            actor.target = new
+        actor.member = target is not None
         if not self.full:
             actor.required = RequiredPointFilter(actor.target)  # raw: no glide
             return
         if actor.required is None:
             actor.required = RequiredPointFilter(actor.target)
         else:
-            actor.required.update(actor.target, transition_s, dt)
-        if actor.leniency is not None and self.config.compensate_camera_rotation and turn != (0.0, 0.0):
+            actor.required.update(actor.target, step.transition_s, step.dt, velocity)
+        if actor.leniency is not None and self.config.compensate_camera_rotation and step.turn != (0.0, 0.0):
             half = self.config.guide.half_tangents()
-            actor.leniency.move_to(rotate_point(actor.leniency.point, turn, half))
+            actor.leniency.move_to(rotate_point(actor.leniency.point, step.turn, half))
         if not actor.visible or actor.tracked is None:
             return  # the augmented point holds while the actor is not seen
         if actor.leniency is None or actor.weight.weight <= 0.0:
@@ -262,14 +272,17 @@ class Controller:
             return
         if target is not None:
             actor.leniency.set_radii(target.leniency)
-        half = self.config.guide.half_tangents()
         before = actor.leniency.point
-        after = actor.leniency.update(actor.tracked, dt)
-        if dt > 0.0:
-            alpha = dt / (self.config.feedforward_tau_s + dt)
-            actor.rate = tuple(  # type: ignore[assignment]
-                r + alpha * ((screen_angle(a, k) - screen_angle(b, k)) / dt - r)
-                for r, a, b, k in zip(actor.rate, after, before, half, strict=True))
+        after = actor.leniency.update(actor.tracked, step.dt)
+        if step.dt > 0.0:
+            # The augmented point's own angular velocity (camera turn removed above), low-passed.
+            half = self.config.guide.half_tangents()
+            alpha = step.dt / (self.config.feedforward_tau_s + step.dt)
+            rate = [
+                r + alpha * ((screen_angle(a, k) - screen_angle(b, k)) / step.dt - r)
+                for r, a, b, k in zip(actor.rate, after, before, half, strict=True)
+            ]
+            actor.rate = (rate[0], rate[1])
 
     def _augmented_point(self, actor: _Actor) -> Point | None:
         if not self.full:

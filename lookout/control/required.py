@@ -25,15 +25,22 @@ class RequiredPointFilter:
         """Its velocity in screen fractions per second."""
         return (self._vel[0], self._vel[1])
 
-    def update(self, target: tuple[float, float], transition_s: float, dt: float) -> tuple[float, float]:
-        """Advance by `dt` toward `target`, settling (95 %) in about `transition_s` from a step."""
+    def update(
+        self,
+        target: tuple[float, float],
+        transition_s: float,
+        dt: float,
+        target_velocity: tuple[float, float] = (0.0, 0.0),
+    ) -> tuple[float, float]:
+        """Advance by `dt` toward `target` (moving at `target_velocity`), settling (95 %) from a step in
+        about `transition_s`; a target moving at constant velocity is followed without lag."""
         omega = SETTLE_OMEGA_T / max(transition_s, 1e-3)
         decay = math.exp(-omega * dt)
         for axis in (0, 1):
-            # Exact solution of x'' = -2 w x' - w^2 x over dt with x the offset from a held target.
-            x0 = self._pos[axis] - target[axis]
-            v0 = self._vel[axis]
+            # Exact solution of x'' = -2 w x' - w^2 x over dt, x the offset from the moving target.
+            x0 = self._pos[axis] - (target[axis] - target_velocity[axis] * dt)
+            v0 = self._vel[axis] - target_velocity[axis]
             c = v0 + omega * x0
             self._pos[axis] = target[axis] + (x0 + c * dt) * decay
-            self._vel[axis] = (v0 - omega * c * dt) * decay
+            self._vel[axis] = target_velocity[axis] + (v0 - omega * c * dt) * decay
         return self.point

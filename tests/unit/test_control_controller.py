@@ -7,6 +7,7 @@ import pytest
 
 from lookout.control.config import CameraIntrinsics, ControllerConfig
 from lookout.control.controller import Controller, ControlOutput
+from lookout.control.geometry import angle_screen
 from lookout.control.request import ControlRequest, FramingTarget, PanMotion
 from lookout.gimbal.interface import Telemetry
 from lookout.observations import ActorObservation, FrameObservation
@@ -255,3 +256,31 @@ def test_leniency_keeps_the_camera_still_for_small_moves() -> None:
     assert rms[0] < 0.25 * rms[1]
     sweep = [float(np.ptp(r.angles[50:, 0])) for r in (still, eager)]
     assert sweep[0] < 0.3 * sweep[1]
+
+
+def test_a_path_required_point_is_followed_and_a_zoom_change_glides() -> None:
+    c = Controller()
+    xs, k = [], 0
+    for k in range(40):
+        t = k * DT
+        request = frame(("a", (0.3 + 0.01 * k, 0.5)), zoom=1.0 if k < 30 else 2.0)
+        xs.append(c.update(t, request, obs(t, a=(0.5, 0.5))).debug.required["a"][0])
+    assert xs[29] == pytest.approx(0.3 + 0.01 * 29, abs=0.01)  # moving point: no lag to speak of
+    assert xs[30] == pytest.approx(xs[29] + 0.01, abs=0.01)  # zoom 2x: glides toward 0.5 + (x - 0.5) / 2
+    assert np.abs(np.diff(xs)).max() < 0.03
+
+
+def test_the_augmented_point_turns_with_the_camera() -> None:
+    half = ControllerConfig().guide.half_tangents()[0]
+    request = frame(("a", (0.5, 0.5)))
+    gaps = []
+    for compensate in (True, False):
+        c = Controller(ControllerConfig(compensate_camera_rotation=compensate))
+        for k in range(30):
+            t, yaw = k * DT, float(k)
+            tel = Telemetry(t, (0.0, 0.0, yaw), (0.0, 0.0, yaw))
+            x = angle_screen(-yaw, half)  # a still actor drifts left on screen as the camera turns right
+            out = c.update(t, request, obs(t, a=(x, 0.5)), tel)
+        gaps.append(out.debug.augmented["a"][0] - out.debug.tracked["a"][0])
+    assert abs(gaps[0]) < 0.005
+    assert gaps[1] > 0.02  # without it the augmented point trails the camera's own motion

@@ -214,3 +214,15 @@ def test_shake_is_seeded_smooth_and_unit_rms() -> None:
     rms = np.sqrt((a**2).mean(axis=0))
     assert rms == pytest.approx([1.0, 1.0, 1.0], abs=0.15)
     assert np.abs(np.diff(a, axis=0)).max() / 0.01 < 40.0  # smooth: bounded rate of change
+
+
+def test_required_point_follows_a_moving_target_without_lag() -> None:
+    filt, dt, speed = RequiredPointFilter((0.2, 0.5)), 0.1, 0.05
+    for k in range(1, 60):
+        point = filt.update((0.2 + speed * k * dt, 0.5), 1.0, dt, (speed, 0.0))
+    assert point[0] == pytest.approx(0.2 + speed * 59 * dt, abs=1e-6)
+    assert filt.velocity[0] == pytest.approx(speed)
+    lagging = RequiredPointFilter((0.2, 0.5))
+    for k in range(1, 60):
+        late = lagging.update((0.2 + speed * k * dt, 0.5), 1.0, dt)
+    assert point[0] - late[0] > 0.015  # without the target's velocity it trails by ~2 speed / w
