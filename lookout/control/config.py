@@ -76,8 +76,8 @@ class ControllerConfig(_Frozen):
     feedforward_tau_s: float = Field(1.0, gt=0.0)
 
     # Weights and transitions.
-    appear_s: float = Field(0.8, gt=0.0)
-    disappear_s: float = Field(0.6, gt=0.0)
+    appear_s: float = Field(0.5, gt=0.0)
+    disappear_s: float = Field(1.0, gt=0.0)
 
     pid_yaw: PidGains = PidGains()
     pid_pitch: PidGains = PidGains()

@@ -189,10 +189,13 @@ class Controller:
         self._level = level
         members = {target.actor: target for target in request.targets} if request.kind in (
             "frame", "bank") else {}
+        at_rest = dt == 0.0  # first update: the speed fade alone keeps the start smooth
         for actor_id in members:
             if actor_id not in self._actors:
-                self._actors[actor_id] = _Actor(WeightRamp(binary=cfg.ablation != "none"),
-                                                ramp_s=request.transition_s if changed else cfg.appear_s)
+                seen = observation.actor(actor_id).visible
+                ramp = WeightRamp(binary=cfg.ablation != "none", weight=1.0 if at_rest and seen else 0.0)
+                ramp_s = request.transition_s if changed else cfg.appear_s
+                self._actors[actor_id] = _Actor(ramp, ramp_s=ramp_s, visible=seen)
         tracked: dict[str, Point] = {}
         augmented: dict[str, Point] = {}
         required: dict[str, Point] = {}

@@ -15,9 +15,9 @@ class WeightRamp:
     `binary` makes the weight jump straight to its target (the binary-weights ablation).
     """
 
-    def __init__(self, binary: bool = False) -> None:
+    def __init__(self, binary: bool = False, weight: float = 0.0) -> None:
         self._binary = binary
-        self._phase = 0.0
+        self._phase = min(1.0, max(0.0, weight))
 
     @property
     def weight(self) -> float:

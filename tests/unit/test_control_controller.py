@@ -81,17 +81,26 @@ def test_zoom_scales_required_points_about_the_centre() -> None:
 
 
 def test_weights_ramp_on_appearance_and_disappearance() -> None:
-    c = Controller()
-    seen = [c.update(k * DT, frame(("a", (0.5, 0.5))), obs(k * DT, a=(0.6, 0.5))) for k in range(15)]
-    lost = [c.update((15 + k) * DT, frame(("a", (0.5, 0.5))), obs((15 + k) * DT, a=None)) for k in range(15)]
-    w = np.array([o.debug.weights["a"] for o in seen + lost if "a" in o.debug.weights])
+    c, cfg = Controller(), ControllerConfig()
+    request = frame(("a", (0.5, 0.5)))
+    points = [None] * 3 + [(0.6, 0.5)] * 15 + [None] * 20
+    outs = [c.update(k * DT, request, obs(k * DT, a=p)) for k, p in enumerate(points)]
+    w = np.array([o.debug.weights.get("a", 0.0) for o in outs])
+    assert w[2] == 0.0
     assert w.max() == 1.0
-    assert w[0] == 0.0
-    assert np.abs(np.diff(w)).max() <= 1.5 * DT / 0.6 + 1e-9
-    assert lost[-1].debug.weights.get("a", 0.0) == 0.0
-    yaw = speeds(seen + lost)[:, 0]
-    assert np.abs(np.diff(yaw)).max() <= ControllerConfig().yaw.max_accel_dps2 * DT + 1e-9
+    up, down = np.diff(w[2:18]), np.diff(w[17:])
+    assert up.max() <= 1.5 * DT / cfg.appear_s + 1e-9
+    assert -down.min() <= 1.5 * DT / cfg.disappear_s + 1e-9
+    assert w[-1] == 0.0
+    yaw = speeds(outs)[:, 0]
+    assert np.abs(np.diff(yaw)).max() <= cfg.yaw.max_accel_dps2 * DT + 1e-9
     assert yaw[-1] == 0.0  # a lost lone actor fades the motion out
+
+
+def test_an_actor_seen_from_the_start_has_full_weight() -> None:
+    out = Controller().update(0.0, frame(("a", (0.5, 0.5))), obs(0.0, a=(0.6, 0.5)))
+    assert out.debug.weights["a"] == 1.0
+    assert out.speed.yaw_dps == 0.0  # the speed still fades in from rest
 
 
 def test_behavior_change_hands_over_between_actors_without_speed_step() -> None:

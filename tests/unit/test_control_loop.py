@@ -18,7 +18,7 @@ def test_full_control_is_smooth_and_keeps_the_actor_framed(fps: float, seed: int
     assert full.in_frame_ratio >= 0.98
     assert full.jerk_rms <= 0.2 * standard.jerk_rms
     # Leniency lets a walking actor lead by up to about its radius: bounded, not free.
-    assert full.framing_error_p95(AT) <= 1.7 * standard.framing_error_p95(AT)
+    assert full.framing_error_p95(AT) <= 1.6 * standard.framing_error_p95(AT)
 
 
 def test_smaller_leniency_frames_tighter() -> None:
