@@ -7,6 +7,7 @@ are assumed to grow with the camera-frame speed of the same axis (small-angle ap
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 
@@ -120,6 +121,10 @@ class Controller:
         if request is None:
             self.reset()
             return ControlOutput(SpeedCommand(), release=True, debug=ControllerDebug())
+        if telemetry is not None and not all(
+            math.isfinite(v) for v in (*telemetry.imu_angles, *telemetry.joint_angles, *telemetry.acc)
+        ):
+            telemetry = None  # a corrupt sample: dead-reckon this once rather than steer by NaN
         dt = 0.0 if self._last_t is None else min(max(t - self._last_t, 0.0), self.config.max_dt_s)
         self._last_t = t
         angles = self._camera_angles(telemetry)
@@ -204,7 +209,7 @@ class Controller:
         for actor_id, actor in list(self._actors.items()):
             target = members.get(actor_id)
             obs = observation.actor(actor_id)
-            visible = obs.visible and obs.box is not None
+            visible = obs.box is not None and obs.visible and all(math.isfinite(v) for v in obs.box)
             if visible != actor.visible:
                 actor.ramp_s = cfg.appear_s if visible else cfg.disappear_s
                 actor.visible = visible

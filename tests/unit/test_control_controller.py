@@ -293,3 +293,16 @@ def test_the_augmented_point_turns_with_the_camera() -> None:
         gaps.append(out.debug.augmented["a"][0] - out.debug.tracked["a"][0])
     assert abs(gaps[0]) < 0.005
     assert gaps[1] > 0.02  # without it the augmented point trails the camera's own motion
+
+
+def test_non_finite_inputs_never_reach_the_gimbal() -> None:
+    c = Controller()
+    nan = float("nan")
+    bad_box = FrameObservation(0.0, FRAME, {"a": ActorObservation("a", (nan, 10.0, 20.0, 80.0))})
+    bad_tel = Telemetry(0.0, (nan, nan, nan), (0.0, 0.0, 0.0), acc=(nan, 0.0, 1.0))
+    for k in range(20):
+        t = k * DT
+        observation = bad_box if k % 2 else obs(t, a=(0.7, 0.4))
+        out = c.update(t, frame(("a", (0.5, 0.5))), observation, bad_tel if k % 3 else None)
+        assert all(np.isfinite((out.speed.yaw_dps, out.speed.pitch_dps, out.speed.roll_dps)))
+    assert out.speed.yaw_dps != 0.0
