@@ -116,6 +116,9 @@ class Controller:
     ) -> ControlOutput:
         """Speeds for time `t` (s); `behavior_changed` marks the first instant of a new behavior.
 
+        Without the flag a change is still seen when the kind, the framed actors or a per-behavior
+        setting (zoom, shake, bank gain, transition) differ from the previous request.
+
         A None request (manual mode) gives zero speed with `release` set and resets the controller.
         """
         if request is None:
@@ -128,7 +131,7 @@ class Controller:
         dt = 0.0 if self._last_t is None else min(max(t - self._last_t, 0.0), self.config.max_dt_s)
         self._last_t = t
         angles = self._camera_angles(telemetry)
-        changed = behavior_changed or self._request is None or request.kind != self._request.kind
+        changed = behavior_changed or _new_behavior(self._request, request)
         if changed:
             self._begin_behavior(t, request, angles)
         self._request = request
@@ -317,3 +320,15 @@ class Controller:
             value = joint_soft_stop(value, joint, limits)
             out.append(0.0 if abs(value) < cfg.stop_below_dps else value)
         return (out[0], out[1], out[2])
+
+
+def _new_behavior(previous: ControlRequest | None, request: ControlRequest) -> bool:
+    """True when `request` cannot be the same behavior as `previous` (a path only moves its points)."""
+    if previous is None:
+        return True
+    return (
+        previous.kind != request.kind
+        or [t.actor for t in previous.targets] != [t.actor for t in request.targets]
+        or (previous.zoom, previous.shake, previous.bank_gain, previous.transition_s, previous.pan)
+        != (request.zoom, request.shake, request.bank_gain, request.transition_s, request.pan)
+    )

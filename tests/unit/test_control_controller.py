@@ -306,3 +306,19 @@ def test_non_finite_inputs_never_reach_the_gimbal() -> None:
         out = c.update(t, frame(("a", (0.5, 0.5))), observation, bad_tel if k % 3 else None)
         assert all(np.isfinite((out.speed.yaw_dps, out.speed.pitch_dps, out.speed.roll_dps)))
     assert out.speed.yaw_dps != 0.0
+
+
+def test_a_behavior_change_is_seen_without_the_flag() -> None:
+    c = Controller()
+    outs = []
+    for k in range(30):
+        t = k * DT
+        request = frame(("a", (0.5, 0.5))) if k < 10 else frame(("b", (0.5, 0.5)), transition_s=2.0)
+        outs.append(c.update(t, request, obs(t, a=(0.6, 0.5), b=(0.4, 0.5))))
+    assert outs[10].debug.fade == 0.0
+    assert 0.0 < outs[20].debug.fade < 1.0
+    moving = [
+        c.update(k * DT, frame(("b", (0.3 + 0.01 * k, 0.5)), transition_s=2.0), obs(k * DT, b=(0.4, 0.5)))
+        for k in range(30, 40)
+    ]
+    assert all(o.debug.fade == 1.0 for o in moving)  # a moving required point is the same behavior
