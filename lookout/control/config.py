@@ -66,7 +66,7 @@ class ControllerConfig(_Frozen):
 
     # Leniency (paper): h = eta * clamp(0, 1, exp(q (d - a)) + v); Kalman R fixed.
     eta: tuple[float, float] = (0.05, 0.01)
-    measurement_variance: float = Field(1.0, gt=0.0)  # Kalman R, screen fraction^2 (see leniency.py)
+    measurement_variance: float = Field(0.5, gt=0.0)  # Kalman R, screen fraction^2 (see leniency.py)
     leniency_reference_hz: float = Field(30.0, gt=0.0)
     # Turn the augmented points with the camera (IMU or dead-reckoned angles), so the leniency filter
     # smooths the actor's own motion and not the camera's; its lag then stays out of the control loop.
@@ -76,7 +76,7 @@ class ControllerConfig(_Frozen):
     feedforward_tau_s: float = Field(1.0, gt=0.0)
 
     # Weights and transitions.
-    appear_s: float = Field(0.5, gt=0.0)
+    appear_s: float = Field(0.3, gt=0.0)
     disappear_s: float = Field(1.0, gt=0.0)
 
     pid_yaw: PidGains = PidGains()

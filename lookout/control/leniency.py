@@ -3,9 +3,9 @@
 The filter is a 1-D constant-position (random walk) model per axis, in screen fractions: each step the
 process variance is Q = h(d^LE) and the measurement variance R is fixed. The paper gives no R; its caps
 eta (0.05, 0.01) only limit how much of a noisy tracker update passes if h stays below R, so R is of the
-order of one screen fraction squared: R = 1 (OpenCV's default measurement covariance). On the closed-loop
-harness (tests/unit/control_harness.py) a smaller R frames a walking actor tighter but jerks more; the
-controller's feed-forward of the augmented point's own motion recovers most of that framing instead.
+order of one screen fraction squared (OpenCV's default measurement covariance is 1). The default R = 0.5
+was picked on the closed-loop harness (tests/unit/control_harness.py) and the uav123 replay
+(tests/integration/test_control_uav_replay.py): a larger R is smoother but lags, a smaller one jerks.
 To keep the response time in seconds the same at other frame rates, Q is scaled by s = dt * reference_hz
 and R by 1 / s (exactly the paper's per-step values at the reference rate, 30 Hz).
 """
@@ -55,7 +55,7 @@ class LeniencyFilter:
         point: tuple[float, float],
         radii: tuple[float, float],
         eta: tuple[float, float],
-        measurement_variance: float = 1.0,
+        measurement_variance: float = 0.5,
         reference_hz: float = 30.0,
     ) -> None:
         self._eta = eta

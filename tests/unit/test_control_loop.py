@@ -18,7 +18,7 @@ def test_full_control_is_smooth_and_keeps_the_actor_framed(fps: float, seed: int
     assert full.in_frame_ratio >= 0.98
     assert full.jerk_rms <= 0.2 * standard.jerk_rms
     # Leniency lets a walking actor lead by up to about its radius: bounded, not free.
-    assert full.framing_error_p95(AT) <= 1.6 * standard.framing_error_p95(AT)
+    assert full.framing_error_p95(AT) <= 1.5 * standard.framing_error_p95(AT)
 
 
 def test_smaller_leniency_frames_tighter() -> None:
@@ -56,4 +56,4 @@ def test_a_runner_who_turns_back_through_a_dropout_stays_in_frame() -> None:
     full = run_loop("none", fps=10.0, walk=runner, duration_s=16.0, dropout=(5.0, 6.0))
     standard = run_loop("standard", fps=10.0, walk=runner, duration_s=16.0, dropout=(5.0, 6.0))
     assert full.in_frame_ratio == 1.0
-    assert full.jerk_rms <= 0.2 * standard.jerk_rms
+    assert full.jerk_rms <= 0.3 * standard.jerk_rms  # the instant reversal itself needs a hard turn
