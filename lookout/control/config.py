@@ -75,7 +75,7 @@ class ControllerConfig(_Frozen):
     feedforward: float = Field(1.0, ge=0.0)
     feedforward_tau_s: float = Field(1.0, gt=0.0)
 
-    # Weights and transitions.
+    # Weight ramps on visibility; a change of behavior membership ramps over the request's transition_s.
     appear_s: float = Field(0.3, gt=0.0)
     disappear_s: float = Field(1.0, gt=0.0)
 

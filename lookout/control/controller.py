@@ -161,6 +161,12 @@ class Controller:
             alpha = dt / (self.config.speed_smoothing_s + dt)
             yaw, pitch, roll = (old + alpha * (new - old) for new, old in
                                 zip((yaw, pitch, roll), self._output, strict=True))
+        if not all(math.isfinite(v) for v in (yaw, pitch, roll)):
+            # A non-finite request value got through: forget the framing state and slow down to a stop.
+            self._actors.clear()
+            for pid in self._pid:
+                pid.reset()
+            yaw, pitch, roll = (v if math.isfinite(v) else 0.0 for v in (yaw, pitch, roll))
         out = self._limit((yaw, pitch, roll), telemetry, dt)
         self._output = out
         self._angles = (angles[0] + out[0] * dt, angles[1] + out[1] * dt, angles[2] + out[2] * dt)

@@ -19,6 +19,11 @@ import numpy as np
 from filterpy.kalman import KalmanFilter
 from numpy.typing import NDArray
 
+from lookout.errors import ConfigError
+
+MIN_RADIUS = 0.005
+"""Radii below this (screen fraction) are used as this: the controller never fails on a radius."""
+
 
 @dataclass(frozen=True, slots=True)
 class LeniencyParams:
@@ -32,7 +37,7 @@ class LeniencyParams:
 def params_from_radius(r: float) -> LeniencyParams:
     """The paper's mapping from a leniency radius (screen fraction) to (a, v, q)."""
     if not r > 0.0:
-        raise ValueError(f"leniency radius must be positive, got {r}")
+        raise ConfigError(f"leniency radius must be positive, got {r}")
     return LeniencyParams(a=1.2 * r - 0.005, v=42.0 * (r - 0.5) ** 8, q=20.0 / (r + 0.01))
 
 
@@ -61,7 +66,7 @@ class LeniencyFilter:
         self._eta = eta
         self._r0 = measurement_variance
         self._reference_hz = reference_hz
-        self._params = (params_from_radius(radii[0]), params_from_radius(radii[1]))
+        self.set_radii(radii)
         self._filters = (self._make(point[0]), self._make(point[1]))
         self.h: tuple[float, float] = (0.0, 0.0)
 
@@ -71,8 +76,9 @@ class LeniencyFilter:
         return (float(self._filters[0].x[0, 0]), float(self._filters[1].x[0, 0]))
 
     def set_radii(self, radii: tuple[float, float]) -> None:
-        """Use the leniency radii of the behavior now running."""
-        self._params = (params_from_radius(radii[0]), params_from_radius(radii[1]))
+        """Use the leniency radii of the behavior now running (each at least MIN_RADIUS)."""
+        rx, ry = (r if r >= MIN_RADIUS else MIN_RADIUS for r in radii)  # also maps NaN to the minimum
+        self._params = (params_from_radius(rx), params_from_radius(ry))
 
     def reset(self, point: tuple[float, float]) -> None:
         """Start over at `point` (after the actor's weight has faded to zero)."""

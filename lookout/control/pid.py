@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 from lookout.control.config import PidGains
 
 
@@ -36,4 +38,7 @@ class Pid:
         if abs(unclamped) <= output_limit or (unclamped > 0.0) != (error > 0.0):
             self._integral = candidate
         out = p_term + self._integral + d_term
+        if not math.isfinite(out):
+            self.reset()
+            return math.nan  # min/max below would turn NaN into full speed; let the caller see it
         return max(-output_limit, min(output_limit, out))

@@ -322,3 +322,18 @@ def test_a_behavior_change_is_seen_without_the_flag() -> None:
         for k in range(30, 40)
     ]
     assert all(o.debug.fade == 1.0 for o in moving)  # a moving required point is the same behavior
+
+
+def test_a_non_finite_request_stops_the_camera() -> None:
+    c = Controller()
+    for k in range(10):
+        c.update(k * DT, frame(("a", (0.5, 0.5))), obs(k * DT, a=(0.8, 0.5)))
+    before = c.update(1.0, frame(("a", (0.5, 0.5))), obs(1.0, a=(0.8, 0.5))).speed.yaw_dps
+    outs = [c.update(1.0 + k * DT, frame(("a", (float("nan"), 0.5))), obs(1.0 + k * DT, a=(0.8, 0.5)))
+            for k in range(1, 30)]
+    yaw = np.array([before] + [o.speed.yaw_dps for o in outs])
+    assert np.all(np.isfinite(yaw))
+    assert yaw[0] > 0.0
+    assert np.all(np.diff(yaw) <= 1e-9)  # only slowing down, within the acceleration limit
+    assert np.abs(np.diff(yaw)).max() <= ControllerConfig().yaw.max_accel_dps2 * DT + 1e-9
+    assert yaw[-1] == 0.0

@@ -15,6 +15,7 @@ from lookout.control.leniency import (
     params_from_radius,
     process_variance,
 )
+from lookout.errors import ConfigError
 
 ETA = (0.05, 0.01)
 
@@ -29,7 +30,7 @@ def test_params_follow_the_paper(r: float) -> None:
 
 @pytest.mark.parametrize("r", [0.0, -0.1])
 def test_non_positive_radius_is_rejected(r: float) -> None:
-    with pytest.raises(ValueError, match="radius"):
+    with pytest.raises(ConfigError, match="radius"):
         params_from_radius(r)
 
 
@@ -108,6 +109,12 @@ def test_response_time_is_similar_at_10_and_30_hz() -> None:
     at10 = _run(LeniencyFilter((0.5, 0.5), (0.05, 0.05), ETA), [(0.7, 0.5)] * 10, 0.1)[-1][0]
     at30 = _run(LeniencyFilter((0.5, 0.5), (0.05, 0.05), ETA), [(0.7, 0.5)] * 30, 1 / 30)[-1][0]
     assert at10 == pytest.approx(at30, abs=0.02)
+
+
+def test_degenerate_radii_are_used_as_the_minimum() -> None:
+    filt = LeniencyFilter((0.5, 0.5), (0.0, float("nan")), ETA)
+    assert filt.update((0.6, 0.6), 0.1) == filt.point
+    assert all(math.isfinite(v) for v in filt.point)
 
 
 def test_reset_jumps_to_the_new_point() -> None:
