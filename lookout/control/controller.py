@@ -1,5 +1,12 @@
 """The controller: a behavior's request plus the tracker's observation in, camera-frame speeds out.
 
+Per frame and actor: tracked point -> augmented point (leniency Kalman filter, turned with the camera) and
+required point (S_z, then a critically damped glide) -> weighted Procrustes translation T^c -> angle error
+through the guide camera's pinhole -> PID plus feed-forward of the augmented points' motion, scaled by
+min(1, sum of weights). Pan, bank, shake and hold add or replace speeds; then velocity fading from the
+previous behavior, a speed low-pass, and the speed, acceleration and joint limits. The `standard`
+ablation skips every filter, ramp, fade, low-pass and the acceleration limit.
+
 Sign convention (as SimpleBGC and the simulator's virtual camera): positive yaw turns the view right (+x on
 screen), positive pitch turns it down (+y), so a positive screen error gives a positive speed. Joint angles
 are assumed to grow with the camera-frame speed of the same axis (small-angle approximation).
