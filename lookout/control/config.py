@@ -76,7 +76,7 @@ class ControllerConfig(_Frozen):
     feedforward_tau_s: float = Field(1.0, gt=0.0)
 
     # Weight ramps on visibility; a change of behavior membership ramps over the request's transition_s.
-    appear_s: float = Field(0.3, gt=0.0)
+    appear_s: float = Field(1.0, gt=0.0)
     disappear_s: float = Field(1.0, gt=0.0)
 
     pid_yaw: PidGains = PidGains()
