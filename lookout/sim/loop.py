@@ -1,0 +1,166 @@
+"""The closed loop over footage: crop -> tracker -> script runner -> controller -> gimbal -> crop."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable, Mapping
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+from lookout.control.request import ControlRequest
+from lookout.gimbal.interface import SpeedCommand, Telemetry
+from lookout.observations import Box, FrameObservation
+from lookout.sim.camera import CropView, VirtualCamera
+from lookout.sim.footage import WorldFrame
+from lookout.sim.metrics import FrameRecord
+from lookout.vision.base import Frame
+
+
+class FramePipeline(Protocol):
+    """Detector, embedder and tracker run synchronously on one guide-camera frame."""
+
+    def enroll(self, actor: str, frame: Frame, box: Box) -> None:
+        """Enroll `actor` from its box in `frame` (crop pixels)."""
+        ...
+
+    def process(self, frame: Frame, t: float) -> FrameObservation:
+        """Track every enrolled actor in `frame` taken at time `t`."""
+        ...
+
+
+class RequestSource(Protocol):
+    """The script runner as the loop sees it: what the controller should do now."""
+
+    def request(self, t: float, observation: FrameObservation, telemetry: Telemetry) -> ControlRequest:
+        """The control request for time `t`, after evaluating cues on this observation."""
+        ...
+
+    def status(self) -> tuple[str, str]:
+        """A short description of the current behavior and the cue it waits on."""
+        ...
+
+
+class ControlOutputLike(Protocol):
+    """What the controller returns each frame: the speeds and its inner state for the debug overlay."""
+
+    @property
+    def speed(self) -> SpeedCommand: ...
+
+    @property
+    def debug(self) -> Any: ...
+
+
+class FramingController(Protocol):
+    """The controller: one update per frame."""
+
+    def update(
+        self, t: float, request: ControlRequest, observation: FrameObservation, telemetry: Telemetry
+    ) -> ControlOutputLike:
+        """Speeds for now from the request, the tracker's observation and the gimbal telemetry."""
+        ...
+
+
+class SimGimbal(Protocol):
+    """A gimbal the simulator can advance: in sim time (stepped emulator) or in real time (pty)."""
+
+    def set_speed(self, command: SpeedCommand) -> None:
+        """Hold these speeds from now on."""
+        ...
+
+    def latest(self) -> Telemetry:
+        """The newest telemetry sample."""
+        ...
+
+    async def advance(self, seconds: float) -> list[Telemetry]:
+        """Let `seconds` pass; the telemetry samples produced meanwhile, oldest first."""
+        ...
+
+
+Enroller = Callable[[WorldFrame, Frame, CropView], Mapping[str, Box]]
+"""Given a world frame, its crop and the crop placement, the actors to enroll now (crop-pixel boxes)."""
+
+
+@dataclass(frozen=True, slots=True)
+class FrameContext:
+    """Everything known about one simulated frame, for rendering and the per-frame log."""
+
+    index: int
+    t: float
+    image: Frame
+    view: CropView
+    telemetry: Telemetry
+    observation: FrameObservation
+    request: ControlRequest
+    command: SpeedCommand
+    debug: Any
+    behavior: str
+    cue: str
+    truth: Box | None
+    enrolled: tuple[str, ...]
+
+
+@dataclass
+class SimResult:
+    """What a run produced: one record per frame and every gimbal telemetry tick."""
+
+    records: list[FrameRecord] = field(default_factory=list)
+    ticks: list[tuple[Telemetry, SpeedCommand]] = field(default_factory=list)
+
+
+def yaw_pitch(telemetry: Telemetry) -> tuple[float, float]:
+    """The camera's (yaw, pitch) in degrees from the IMU angles (roll, pitch, yaw)."""
+    return telemetry.imu_angles[2], telemetry.imu_angles[1]
+
+
+async def run_loop(
+    frames: Iterable[WorldFrame],
+    fps: float,
+    camera: VirtualCamera,
+    pipeline: FramePipeline,
+    runner: RequestSource,
+    controller: FramingController,
+    gimbal: SimGimbal,
+    enroller: Enroller,
+    truth_actor: str | None = None,
+    on_frame: Callable[[FrameContext], None] | None = None,
+) -> SimResult:
+    """Run the loop once per world frame, 1/fps of sim time apart; the truth box is `truth_actor`'s."""
+    result = SimResult()
+    enrolled: list[str] = []
+    previous_behavior: str | None = None
+    period = 1.0 / fps
+    for n, world in enumerate(frames):
+        t = n * period
+        telemetry = gimbal.latest()
+        view = camera.view(*yaw_pitch(telemetry))
+        image = camera.crop(world.image, view)
+        for actor, box in enroller(world, image, view).items():
+            if actor not in enrolled:
+                pipeline.enroll(actor, image, box)
+                enrolled.append(actor)
+        observation = pipeline.process(image, t)
+        request = runner.request(t, observation, telemetry)
+        output = controller.update(t, request, observation, telemetry)
+        gimbal.set_speed(output.speed)
+        behavior, cue = runner.status()
+        truth = None if world.truth is None else camera.world_to_crop(world.truth, view)
+        result.records.append(
+            FrameRecord(
+                t=t,
+                crop_size=camera.crop_size,
+                truth={truth_actor: truth} if truth_actor else {},
+                targets=request.targets if request.kind == "frame" else (),
+                behavior_started=behavior != previous_behavior,
+                transition_s=request.transition_s,
+            )
+        )
+        previous_behavior = behavior
+        if on_frame is not None:
+            on_frame(
+                FrameContext(
+                    n, t, image, view, telemetry, observation, request, output.speed, output.debug,
+                    behavior, cue, truth, tuple(enrolled),
+                )
+            )
+        for sample in await gimbal.advance(period):
+            result.ticks.append((sample, output.speed))
+    return result

@@ -1,0 +1,58 @@
+"""Figures like the paper's: commanded yaw/pitch speed traces per controller, and leniency curves per radius."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import numpy.typing as npt  # noqa: E402
+
+SpeedTrace = tuple[Sequence[float], Sequence[float], Sequence[float]]
+"""(t, yaw_dps, pitch_dps) of one run."""
+
+LeniencyCurve = Callable[[float, npt.NDArray[np.float64]], npt.NDArray[np.float64]]
+"""h(d) / eta for leniency radius r, at discrepancies d (screen fractions)."""
+
+
+def plot_speed_traces(traces: Mapping[str, SpeedTrace], path: Path, title: str = "") -> Path:
+    """Yaw (top) and pitch (bottom) commanded camera-frame speeds of each run, overlaid."""
+    fig, (ax_yaw, ax_pitch) = plt.subplots(2, 1, sharex=True, figsize=(9, 5.5))
+    for label, (t, yaw, pitch) in traces.items():
+        ax_yaw.plot(t, yaw, label=label, linewidth=1.0)
+        ax_pitch.plot(t, pitch, label=label, linewidth=1.0)
+    ax_yaw.set_ylabel("yaw speed (deg/s)")
+    ax_pitch.set_ylabel("pitch speed (deg/s)")
+    ax_pitch.set_xlabel("time (s)")
+    for ax in (ax_yaw, ax_pitch):
+        ax.grid(alpha=0.3)
+        ax.legend(loc="upper right", fontsize=8)
+    if title:
+        ax_yaw.set_title(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
+
+
+def plot_leniency_curves(
+    curve: LeniencyCurve, radii: Sequence[float], path: Path, d_max: float = 0.4
+) -> Path:
+    """h / eta against the tracked-to-augmented discrepancy d, one curve per leniency radius."""
+    d = np.linspace(0.0, d_max, 400)
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for r in radii:
+        ax.plot(d, curve(r, d), label=f"r = {r:g}")
+    ax.set_xlabel("discrepancy d (fraction of the frame)")
+    ax.set_ylabel("h / eta")
+    ax.set_ylim(-0.02, 1.05)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
