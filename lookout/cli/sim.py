@@ -1,0 +1,118 @@
+"""`lookout sim`: rehearse a script in closed loop over real footage with an emulated gimbal."""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+from pathlib import Path
+from typing import Any
+
+from rich.console import Console
+from rich.table import Table
+
+from lookout.cli.config import settings_from_args
+from lookout.errors import ConfigError
+from lookout.sim.footage import Footage, SequenceFootage, VideoFootage
+from lookout.sim.session import Ablation, RunOutput, SimOptions, simulate
+
+
+def parse_size(text: str) -> tuple[int, int]:
+    """'640x360' -> (640, 360)."""
+    try:
+        w, h = (int(v) for v in text.lower().split("x"))
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(f"size must look like 640x360, got {text!r}") from exc
+    if w <= 0 or h <= 0:
+        raise argparse.ArgumentTypeError(f"size must be positive, got {text!r}")
+    return w, h
+
+
+def add_sim_options(parser: argparse.ArgumentParser) -> None:
+    """The options `lookout sim` and `lookout demo` share."""
+    parser.add_argument("--crop", type=parse_size, default=(640, 360), help="guide crop size WxH (640x360)")
+    parser.add_argument("--world-hfov", type=float, default=90.0, help="field of view of the footage (deg)")
+    parser.add_argument("--fps", type=float, default=None, help="footage frame rate (default: from the source)")
+    parser.add_argument("--limit", type=int, default=None, help="simulate at most this many frames")
+    parser.add_argument("--compare", action="store_true", help="also run standard control for the plots")
+    parser.add_argument("--realtime-pty", action="store_true", help="gimbal emulator on a pty, in real time")
+    parser.add_argument("--no-video", action="store_true", help="skip the annotated video")
+
+
+def open_footage(sequence: Path | None, video: Path | None, fps: float | None) -> Footage:
+    """The world footage named on the command line."""
+    if sequence is not None:
+        return SequenceFootage(sequence, fps)
+    if video is not None:
+        return VideoFootage(video, fps)
+    raise ConfigError("give --sequence DIR or --video FILE")
+
+
+def run_simulation(args: argparse.Namespace, script: Path, footage: Footage, out: Path) -> list[RunOutput]:
+    """Build the real parts and run the simulation the arguments describe."""
+    from lookout.sim.parts import RealPartsFactory
+
+    settings = settings_from_args(args)
+    ablate: Ablation = args.ablate or "full"
+    options = SimOptions(
+        crop_size=args.crop,
+        world_hfov_deg=args.world_hfov,
+        ablate=ablate,
+        compare=args.compare,
+        realtime_pty=args.realtime_pty,
+        limit=args.limit,
+        video=not args.no_video,
+    )
+    factory = RealPartsFactory(settings, script)
+    return asyncio.run(simulate(footage, out, options, factory))
+
+
+def summary_table(runs: list[RunOutput]) -> Table:
+    """One row per run: framing and camera-motion figures."""
+    table = Table(title="closed-loop rehearsal")
+    for column in ("run", "actor", "in frame", "in leniency", "err mean", "err p95", "jerk rms", "peak acc"):
+        table.add_column(column, justify="right")
+    for run in runs:
+        cam = run.metrics["camera"]
+        actors: dict[str, Any] = run.metrics["actors"] or {"-": None}
+        for actor, m in actors.items():
+            table.add_row(
+                run.label,
+                actor,
+                *(
+                    (f"{m['in_frame_ratio']:.3f}", f"{m['in_leniency_ratio']:.3f}",
+                     f"{m['framing_error_mean']:.3f}", f"{m['framing_error_p95']:.3f}")
+                    if m else ("-", "-", "-", "-")
+                ),
+                f"{cam['jerk_rms_dps3']:.1f}",
+                f"{cam['transition_peak_accel_dps2']:.1f}",
+            )
+    return table
+
+
+def print_outputs(console: Console, runs: list[RunOutput]) -> None:
+    """Where each output file is."""
+    for run in runs:
+        for name, path in run.files.items():
+            console.print(f"  {run.label:>14} {name:<14} {path}")
+
+
+def _sim(args: argparse.Namespace) -> int:
+    footage = open_footage(args.sequence, args.video, args.fps)
+    runs = run_simulation(args, args.script, footage, args.out)
+    console = Console()
+    console.print(summary_table(runs))
+    print_outputs(console, runs)
+    return 0
+
+
+def register(subparsers: Any) -> None:
+    """Add the `sim` command."""
+    parser = subparsers.add_parser("sim", help="closed-loop rehearsal of a script over footage")
+    source = parser.add_mutually_exclusive_group(required=True)
+    source.add_argument("--sequence", type=Path, help="annotated sequence folder (img/, annotations.csv)")
+    source.add_argument("--video", type=Path, help="any video file")
+    parser.add_argument("--script", type=Path, required=True, help="script JSON file")
+    parser.add_argument("--ablate", choices=["standard", "binary-weights"], default=None)
+    parser.add_argument("--out", type=Path, required=True, help="output folder")
+    add_sim_options(parser)
+    parser.set_defaults(func=_sim)

@@ -1,0 +1,202 @@
+"""One `lookout sim` session: build the parts, run the loop (and the comparison run), write every output."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+from lookout.errors import ConfigError
+from lookout.observations import Box
+from lookout.sim.camera import CropView, VirtualCamera
+from lookout.sim.footage import Footage, SequenceFootage, WorldFrame
+from lookout.sim.loop import (
+    FrameContext,
+    FramePipeline,
+    FramingController,
+    RequestSource,
+    SimGimbal,
+    SimResult,
+    run_loop,
+)
+from lookout.sim.outputs import FrameLog, metrics_document, write_json, write_telemetry
+from lookout.sim.plots import SpeedTrace, plot_speed_traces
+from lookout.sim.render import ActorDebug, VideoRenderer
+from lookout.vision.base import Detector, Frame
+
+Ablation = Literal["full", "standard", "binary-weights"]
+ENROLL_MIN_SCORE = 0.5
+ENROLL_MIN_HEIGHT = 0.12
+ENROLL_MARGIN = 0.02
+
+
+@dataclass(frozen=True, slots=True)
+class SimOptions:
+    """How to run: crop geometry, controller variant, gimbal path, and which outputs."""
+
+    crop_size: tuple[int, int] = (640, 360)
+    world_hfov_deg: float = 90.0
+    ablate: Ablation = "full"
+    compare: bool = False
+    realtime_pty: bool = False
+    limit: int | None = None
+    video: bool = True
+    plots: bool = True
+
+
+@dataclass
+class Parts:
+    """The real pieces a run needs, built for one controller variant."""
+
+    pipeline: FramePipeline
+    runner: RequestSource
+    controller: FramingController
+    gimbal: SimGimbal
+    detector: Detector
+    actors: tuple[str, ...]
+    read_debug: Callable[[Any], dict[str, ActorDebug]]
+    close: Callable[[], Any] = field(default=lambda: None)
+
+
+PartsFactory = Callable[[Ablation, tuple[float, float], VirtualCamera, SimOptions], "Parts"]
+"""Builds the parts for a variant, with the gimbal starting at (yaw, pitch) degrees."""
+
+
+@dataclass
+class RunOutput:
+    """One run's result and where its files went."""
+
+    label: str
+    result: SimResult
+    metrics: dict[str, Any]
+    files: dict[str, Path]
+
+
+async def simulate(
+    footage: Footage, out_dir: Path, options: SimOptions, factory: PartsFactory
+) -> list[RunOutput]:
+    """Run the requested variant (and with `compare` the other one of full/standard) and write outputs."""
+    camera = VirtualCamera(footage.size, options.world_hfov_deg, options.crop_size)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    runs = [await _run_variant(footage, camera, options.ablate, out_dir, options, factory, render=options.video)]
+    if options.compare:
+        other: Ablation = "standard" if options.ablate != "standard" else "full"
+        runs.append(await _run_variant(footage, camera, other, out_dir / other, options, factory, render=False))
+    if options.plots:
+        traces = {run.label: _speed_trace(run.result) for run in runs}
+        plot = plot_speed_traces(traces, out_dir / "speed_traces.png", f"{footage.name}: commanded speeds")
+        runs[0].files["speed_traces"] = plot
+    return runs
+
+
+async def _run_variant(
+    footage: Footage,
+    camera: VirtualCamera,
+    ablate: Ablation,
+    out_dir: Path,
+    options: SimOptions,
+    factory: PartsFactory,
+    render: bool,
+) -> RunOutput:
+    out_dir.mkdir(parents=True, exist_ok=True)
+    start_index, start_angles, enroller = _start(footage, camera)
+    parts = factory(ablate, start_angles, camera, options)
+    if not parts.actors:
+        raise ConfigError("the script enrolls no actor")
+    actor = parts.actors[0]
+    enroll = enroller if enroller is not None else _walk_in_enroller(parts.detector)
+    files: dict[str, Path] = {}
+    log = FrameLog(out_dir / "frames.jsonl")
+    files["frames"] = log.path
+    renderer = VideoRenderer(out_dir / "annotated.avi", camera.crop_size, footage.fps) if render else None
+
+    def on_frame(context: FrameContext) -> None:
+        log.write(context)
+        if renderer is not None:
+            renderer.write(context, parts.read_debug(context.debug))
+
+    limit = None if options.limit is None else start_index + options.limit
+    frames = (f for f in footage.frames(limit) if f.index >= start_index)
+    try:
+        result = await run_loop(
+            frames, footage.fps, camera, parts.pipeline, parts.runner, parts.controller, parts.gimbal,
+            lambda w, crop, view: enroll(actor, w, crop, view),
+            truth_actor=actor if footage.annotated else None,
+            on_frame=on_frame,
+        )
+    finally:
+        log.close()
+        if renderer is not None:
+            renderer.close()
+        await _maybe_await(parts.close())
+    if renderer is not None:
+        files["video"] = renderer.path
+    extra = {
+        "footage": footage.name,
+        "controller": ablate,
+        "crop_size": list(camera.crop_size),
+        "world_hfov_deg": options.world_hfov_deg,
+        "fps": footage.fps,
+        "gimbal": "pty" if options.realtime_pty else "in-process",
+    }
+    metrics = metrics_document(result, (actor,) if footage.annotated else (), extra)
+    files["metrics"] = write_json(out_dir / "metrics.json", metrics)
+    files["telemetry"] = write_telemetry(out_dir / "telemetry.jsonl", result.ticks)
+    return RunOutput(ablate, result, metrics, files)
+
+
+EnrollRule = Callable[[str, WorldFrame, Frame, CropView], Mapping[str, Box]]
+
+
+def _start(footage: Footage, camera: VirtualCamera) -> tuple[int, tuple[float, float], EnrollRule | None]:
+    """First frame, starting (yaw, pitch) and the enrollment rule: the first annotated box when there is one."""
+    if not isinstance(footage, SequenceFootage):
+        return 0, (0.0, 0.0), None
+    index, box = footage.first_truth()
+    x, y, w, h = box
+    (yaw_lo, yaw_hi), (pitch_lo, pitch_hi) = camera.angle_limits()
+    yaw, pitch = camera.angles_for(x + w / 2.0, y + h / 2.0)
+    start = (min(max(yaw, yaw_lo), yaw_hi), min(max(pitch, pitch_lo), pitch_hi))
+
+    def from_truth(actor: str, world: WorldFrame, crop: Frame, view: CropView) -> Mapping[str, Box]:
+        if world.index != index or world.truth is None:
+            return {}
+        return {actor: camera.world_to_crop(world.truth, view)}
+
+    return index, start, from_truth
+
+
+def _walk_in_enroller(detector: Detector) -> EnrollRule:
+    """Enroll the first person seen wholly inside the frame, tall enough and confidently detected."""
+    done = False
+
+    def rule(actor: str, world: WorldFrame, crop: Frame, view: CropView) -> Mapping[str, Box]:
+        nonlocal done
+        if done:
+            return {}
+        h, w = crop.shape[:2]
+        for det in sorted(detector.detect(crop), key=lambda d: -d.score):
+            x, y, bw, bh = det.box
+            inside = (
+                x > ENROLL_MARGIN * w
+                and y > ENROLL_MARGIN * h
+                and x + bw < (1 - ENROLL_MARGIN) * w
+                and y + bh < (1 - ENROLL_MARGIN) * h
+            )
+            if det.label == "person" and det.score >= ENROLL_MIN_SCORE and bh >= ENROLL_MIN_HEIGHT * h and inside:
+                done = True
+                return {actor: det.box}
+        return {}
+
+    return rule
+
+
+def _speed_trace(result: SimResult) -> SpeedTrace:
+    t = [sample.t for sample, _ in result.ticks]
+    return t, [c.yaw_dps for _, c in result.ticks], [c.pitch_dps for _, c in result.ticks]
+
+
+async def _maybe_await(value: Any) -> None:
+    if hasattr(value, "__await__"):
+        await value
