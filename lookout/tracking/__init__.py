@@ -1,0 +1,1 @@
+"""Tracking-by-detection of enrolled actors: costs, gallery, recovery, smoothing, the tracker."""

@@ -1,0 +1,110 @@
+"""Every constant of the LookOut tracker, with the paper's behaviour as the default."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields, replace
+from typing import Literal
+
+from lookout.errors import ConfigError
+
+History = Literal["managed", "last_l"]
+
+ABLATIONS = ("full", "no_recovery", "faulty_encodings", "greedy_encodings", "simple_history")
+"""The tracker variants of the paper's Table 2 ("full" is the paper's tracker)."""
+
+
+@dataclass(frozen=True, slots=True)
+class TrackerConfig:
+    """Tracker constants; costs are 1 - IoU and cosine distances (1 - cosine similarity)."""
+
+    tau_overlap: float = 0.95
+    """A detection whose IoU cost to a track's box is below this competes for it spatially (IoU > 0.05)."""
+    max_iou_cost: float = 0.7
+    """Gate: a tracked actor and a detection with IoU cost above this are incompatible (IoU < 0.3)."""
+    max_min_appearance_cost: float = 0.25
+    """Gate: incompatible when the lowest cosine distance to the gallery exceeds this."""
+    max_avg_appearance_cost: float = 0.3
+    """Gate: incompatible when the average of the N lowest cosine distances exceeds this."""
+    n_lowest: int = 5
+    """N: how many of the lowest gallery distances are averaged."""
+    gallery_size: int = 200
+    """L_k: the live bank is randomly thinned back to this many encodings."""
+    thin_margin: float = 0.10
+    """Thin when the live bank is this fraction larger than L_k (the paper's 10 %)."""
+    distinct_cost: float = 0.05
+    """An encoding joins the gallery only if its cosine distance to every stored one exceeds this."""
+    gallery_period: int = 1
+    """Offer the matched encoding to the gallery every this many uncrowded tracked updates."""
+    short_loss_updates: int = 4
+    """A loss of at most this many updates is short."""
+    recovery_short: int = 2
+    """R after a short loss: sequential matches needed to leave recovery."""
+    recovery_long: int = 4
+    """R after a long loss."""
+    recovery: bool = True
+    """False is the "No Recovery" ablation: one match of a lost actor makes it tracked (R = 1)."""
+    uncrowded_encodings_only: bool = True
+    """False is the "Faulty Encodings" ablation: encodings of crowded detections join the gallery."""
+    distinct_encodings: bool = True
+    """False is the "Greedy Encodings" ablation: every offered encoding joins the gallery."""
+    history: History = "managed"
+    """"last_l" is the "Simple History" ablation: the gallery keeps the last L_k encodings only."""
+    smooth_process_std: float = 1.0
+    """Kalman process noise (pixels per update^2) on box centre and size."""
+    smooth_measurement_std: float = 4.0
+    """Kalman measurement noise (pixels) of a detector box."""
+    roi_scale: float = 3.0
+    """Side of a region of interest as a multiple of the actor's box height."""
+    roi_min_px: float = 96.0
+    """Smallest side of a region of interest."""
+    roi_growth: float = 0.25
+    """A lost actor's region widens by this fraction of its side per update lost."""
+    seed: int = 0
+    """Seed of the random gallery thinning."""
+
+    def __post_init__(self) -> None:
+        problems: list[str] = []
+        for name in ("tau_overlap", "max_iou_cost"):
+            if not 0.0 < getattr(self, name) <= 1.0:
+                problems.append(f"{name} must be in (0, 1]")
+        for name in ("max_min_appearance_cost", "max_avg_appearance_cost", "distinct_cost"):
+            if not 0.0 <= getattr(self, name) <= 2.0:
+                problems.append(f"{name} must be in [0, 2]")
+        for name in ("n_lowest", "gallery_size", "gallery_period", "recovery_short", "recovery_long"):
+            if getattr(self, name) < 1:
+                problems.append(f"{name} must be at least 1")
+        if self.short_loss_updates < 0:
+            problems.append("short_loss_updates must be at least 0")
+        for name in ("thin_margin", "smooth_process_std", "smooth_measurement_std", "roi_growth"):
+            if getattr(self, name) < 0:
+                problems.append(f"{name} must not be negative")
+        if self.roi_scale <= 0 or self.roi_min_px <= 0:
+            problems.append("roi_scale and roi_min_px must be positive")
+        if self.history not in ("managed", "last_l"):
+            problems.append(f"history must be 'managed' or 'last_l', not {self.history!r}")
+        if problems:
+            raise ConfigError("invalid tracker config: " + "; ".join(problems))
+
+    @classmethod
+    def ablated(cls, name: str, **overrides: object) -> TrackerConfig:
+        """The paper's tracker with one Table 2 ablation switched on (`name` in ABLATIONS)."""
+        switches: dict[str, dict[str, object]] = {
+            "full": {},
+            "no_recovery": {"recovery": False},
+            "faulty_encodings": {"uncrowded_encodings_only": False},
+            "greedy_encodings": {"distinct_encodings": False},
+            "simple_history": {"history": "last_l"},
+        }
+        if name not in switches:
+            raise ConfigError(f"unknown tracker ablation {name!r}; choose one of {', '.join(ABLATIONS)}")
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(overrides) - known)
+        if unknown:
+            raise ConfigError(f"unknown tracker config field(s): {', '.join(unknown)}")
+        return replace(cls(), **switches[name], **overrides)  # type: ignore[arg-type]
+
+    def recovery_length(self, lost_updates: int) -> int:
+        """R for an actor lost for `lost_updates` updates (1 when recovery is off)."""
+        if not self.recovery:
+            return 1
+        return self.recovery_short if lost_updates <= self.short_loss_updates else self.recovery_long

@@ -1,0 +1,42 @@
+"""The track life cycle: tracked -> lost -> recovering -> tracked, with a dynamic recovery length R."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from lookout.observations import TrackState
+from lookout.tracking.config import TrackerConfig
+
+
+@dataclass(frozen=True, slots=True)
+class TrackStatus:
+    """Where one actor's track stands after an update."""
+
+    state: TrackState = "tracked"
+    lost_updates: int = 0
+    """Updates since the actor was last tracked (0 while tracked)."""
+    hits: int = 0
+    """Sequential matches in the current recovery."""
+    needed: int = 0
+    """R of the current recovery (0 outside recovery)."""
+
+
+def step(status: TrackStatus, matched: bool, config: TrackerConfig) -> TrackStatus:
+    """The status after one update in which the actor was (or was not) matched to a detection.
+
+    A miss while tracked loses the actor. A match while lost starts a recovery whose R is fixed then:
+    recovery_short when lost for at most short_loss_updates updates, else recovery_long. A miss in
+    recovery loses the actor again; R sequential matches make it tracked.
+    """
+    if status.state == "tracked":
+        return status if matched else TrackStatus("lost", lost_updates=1)
+    lost = status.lost_updates + 1
+    if not matched:
+        return TrackStatus("lost", lost_updates=lost)
+    if status.state == "lost":
+        needed, hits = config.recovery_length(status.lost_updates), 1
+    else:
+        needed, hits = status.needed, status.hits + 1
+    if hits >= needed:
+        return TrackStatus("tracked")
+    return TrackStatus("recovering", lost_updates=lost, hits=hits, needed=needed)

@@ -1,0 +1,236 @@
+"""The LookOut tracker: enrolled actors only, dynamic cost, Hungarian assignment, recovery, galleries."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from lookout.errors import DataError
+from lookout.observations import ActorObservation, Box, Detection
+from lookout.tracking import costs
+from lookout.tracking.config import TrackerConfig
+from lookout.tracking.gallery import Gallery
+from lookout.tracking.recovery import TrackStatus, step
+from lookout.tracking.smoothing import BoxSmoother
+
+EmbedFn = Callable[[Sequence[int]], npt.NDArray[np.float32]]
+"""Lazy embeddings: given detection indices, one unit row per index, in that order."""
+
+EmbeddingSource = npt.NDArray[np.float32] | EmbedFn
+"""Either every detection's encoding (m x dim) or a function that computes the ones asked for."""
+
+Point = tuple[float, float]
+
+
+@dataclass(slots=True)
+class _Track:
+    actor: str
+    kind: str
+    gallery: Gallery
+    status: TrackStatus
+    last_box: Box
+    smoother: BoxSmoother
+    extending: bool = False
+    offers: int = 0
+
+
+class _LazyEmbeddings:
+    """Caches the encodings fetched from an EmbeddingSource, so each detection is embedded once."""
+
+    def __init__(self, source: EmbeddingSource, count: int) -> None:
+        self._source = source
+        self._count = count
+        self._rows: dict[int, npt.NDArray[np.float32]] = {}
+
+    def get(self, indices: Sequence[int]) -> npt.NDArray[np.float32]:
+        missing = [j for j in indices if j not in self._rows]
+        if missing:
+            if callable(self._source):
+                rows = np.asarray(self._source(missing), dtype=np.float32)
+            else:
+                if self._source.shape[0] != self._count:
+                    raise DataError(f"{self._source.shape[0]} embeddings for {self._count} detections")
+                rows = np.asarray(self._source[missing], dtype=np.float32)
+            if rows.ndim != 2 or rows.shape[0] != len(missing):
+                raise DataError(f"embedder returned shape {rows.shape} for {len(missing)} boxes")
+            self._rows.update(zip(missing, rows, strict=True))
+        return np.stack([self._rows[j] for j in indices]) if indices else np.empty((0, 0), np.float32)
+
+    @property
+    def computed(self) -> int:
+        """How many detections have been embedded so far."""
+        return len(self._rows)
+
+
+def select_enrollment(
+    detections: Sequence[Detection], box: Box | None = None, point: Point | None = None
+) -> int:
+    """Index of the detection best fitting an enrollment `box` (highest IoU) or `point` (smallest
+    box containing it); raises DataError when none fits."""
+    if (box is None) == (point is None):
+        raise DataError("enrollment needs exactly one of a box or a point")
+    if not detections:
+        raise DataError("no detection to enroll from in this frame")
+    boxes = np.array([d.box for d in detections], dtype=np.float64)
+    if box is not None:
+        iou = costs.iou_matrix([box], boxes)[0]
+        if iou.max() <= 0.0:
+            raise DataError(f"no detection overlaps the enrollment box {box}")
+        return int(iou.argmax())
+    assert point is not None
+    px, py = point
+    inside = (boxes[:, 0] <= px) & (px <= boxes[:, 0] + boxes[:, 2])
+    inside &= (boxes[:, 1] <= py) & (py <= boxes[:, 1] + boxes[:, 3])
+    if not inside.any():
+        raise DataError(f"no detection contains the enrollment point {point}")
+    area = np.where(inside, boxes[:, 2] * boxes[:, 3], np.inf)
+    return int(area.argmin())
+
+
+class Tracker:
+    """Tracks enrolled actors through per-frame detections; everything else is a distractor."""
+
+    def __init__(self, config: TrackerConfig | None = None) -> None:
+        self.config = config or TrackerConfig()
+        self._rng = np.random.default_rng(self.config.seed)
+        self._tracks: dict[str, _Track] = {}
+        self._frame_size: tuple[int, int] | None = None
+        self.embedded_last_update = 0
+        """How many detections the last update embedded (for benchmarks)."""
+
+    @property
+    def actors(self) -> tuple[str, ...]:
+        """Enrolled actor ids, in enrollment order."""
+        return tuple(self._tracks)
+
+    def enroll(self, actor: str, box: Box, encodings: npt.ArrayLike, kind: str = "person") -> None:
+        """Enroll `actor` at `box` with one or more appearance encodings of it; it is tracked at once."""
+        if actor in self._tracks:
+            raise DataError(f"actor {actor!r} is already enrolled")
+        if box[2] <= 0 or box[3] <= 0:
+            raise DataError(f"enrollment box of {actor!r} has no area: {box}")
+        cfg = self.config
+        self._tracks[actor] = _Track(
+            actor=actor,
+            kind=kind,
+            gallery=Gallery(encodings, cfg, self._rng),
+            status=TrackStatus(),
+            last_box=box,
+            smoother=BoxSmoother(box, cfg.smooth_process_std, cfg.smooth_measurement_std),
+        )
+
+    def set_extended_enrollment(self, actor: str, on: bool) -> None:
+        """While on, distinct encodings of the tracked actor join its frozen enrollment set."""
+        self._track(actor).extending = on
+
+    def status(self, actor: str) -> TrackStatus:
+        """The life-cycle status of `actor`."""
+        return self._track(actor).status
+
+    def gallery(self, actor: str) -> Gallery:
+        """The appearance gallery of `actor`."""
+        return self._track(actor).gallery
+
+    def update(
+        self, detections: Sequence[Detection], embeddings: EmbeddingSource, frame_size: tuple[int, int]
+    ) -> dict[str, ActorObservation]:
+        """Associate this frame's detections with the enrolled actors; one observation per actor."""
+        self._frame_size = frame_size
+        tracks = list(self._tracks.values())
+        m = len(detections)
+        lazy = _LazyEmbeddings(embeddings, m)
+        matches: dict[int, int] = {}
+        crowded = np.zeros(len(tracks), dtype=np.bool_)
+        if tracks and m:
+            matches, crowded = self._associate(tracks, detections, lazy)
+        cfg = self.config
+        out: dict[str, ActorObservation] = {}
+        for i, track in enumerate(tracks):
+            j = matches.get(i)
+            before = track.status
+            track.status = step(before, j is not None, cfg)
+            if j is None:
+                out[track.actor] = ActorObservation(track.actor, None, track.status.state)
+                continue
+            det_box = detections[j].box
+            if before.state == "lost":
+                track.smoother = BoxSmoother(det_box, cfg.smooth_process_std, cfg.smooth_measurement_std)
+                smoothed = track.smoother.box
+            else:
+                smoothed = track.smoother.update(det_box)
+            track.last_box = det_box
+            normal = before.state == "tracked" and track.status.state == "tracked"
+            if normal and (not crowded[i] or not cfg.uncrowded_encodings_only):
+                self._offer(track, lazy, j)
+            if track.status.state == "tracked":
+                out[track.actor] = ActorObservation(track.actor, _clip(smoothed, frame_size), "tracked")
+            else:
+                out[track.actor] = ActorObservation(track.actor, None, track.status.state)
+        self.embedded_last_update = lazy.computed
+        return out
+
+    def regions_of_interest(self) -> list[Box]:
+        """Square boxes around each actor's predicted position (widening while lost), inside the frame."""
+        if self._frame_size is None:
+            return []
+        fw, fh = self._frame_size
+        cfg = self.config
+        rois: list[Box] = []
+        for track in self._tracks.values():
+            if track.status.state == "tracked":
+                x, y, w, h = track.smoother.predicted(1)
+            else:
+                x, y, w, h = track.last_box
+            side = max(cfg.roi_scale * max(w, h), cfg.roi_min_px)
+            side *= 1.0 + cfg.roi_growth * track.status.lost_updates
+            side = min(side, float(fw), float(fh))
+            cx = min(max(x + w / 2.0, side / 2.0), fw - side / 2.0)
+            cy = min(max(y + h / 2.0, side / 2.0), fh - side / 2.0)
+            rois.append((cx - side / 2.0, cy - side / 2.0, side, side))
+        return rois
+
+    def _associate(
+        self, tracks: list[_Track], detections: Sequence[Detection], lazy: _LazyEmbeddings
+    ) -> tuple[dict[int, int], npt.NDArray[np.bool_]]:
+        cfg = self.config
+        n, m = len(tracks), len(detections)
+        det_boxes = np.array([d.box for d in detections], dtype=np.float64)
+        iou_cost = 1.0 - costs.iou_matrix([t.last_box for t in tracks], det_boxes)
+        tracked = np.array([t.status.state == "tracked" for t in tracks], dtype=np.bool_)
+        labels = np.array([d.label for d in detections])
+        allowed = np.stack([labels == t.kind for t in tracks])
+        need = np.flatnonzero(costs.needs_embedding(iou_cost, tracked, allowed, cfg))
+        min_cost = np.full((n, m), 2.0)
+        avg_cost = np.full((n, m), 2.0)
+        if need.size:
+            queries = lazy.get([int(j) for j in need])
+            for i in np.flatnonzero(costs.uses_appearance(iou_cost, tracked, cfg)):
+                lo, avg = costs.appearance_costs(tracks[i].gallery.encodings, queries, cfg.n_lowest)
+                min_cost[i, need], avg_cost[i, need] = lo, avg
+        inputs = costs.CostInputs(iou_cost, min_cost, avg_cost, tracked, allowed)
+        pairs = costs.assign(costs.dynamic_cost(inputs, cfg))
+        return dict(pairs), costs.crowded(iou_cost, cfg.tau_overlap)
+
+    def _offer(self, track: _Track, lazy: _LazyEmbeddings, j: int) -> None:
+        track.offers += 1
+        if track.extending:
+            track.gallery.extend_enrollment(lazy.get([j])[0])
+        elif (track.offers - 1) % self.config.gallery_period == 0:
+            track.gallery.offer(lazy.get([j])[0])
+
+    def _track(self, actor: str) -> _Track:
+        try:
+            return self._tracks[actor]
+        except KeyError:
+            raise DataError(f"actor {actor!r} is not enrolled") from None
+
+
+def _clip(box: Box, frame_size: tuple[int, int]) -> Box:
+    x, y, w, h = box
+    fw, fh = frame_size
+    x0, y0 = max(0.0, x), max(0.0, y)
+    x1, y1 = min(float(fw), x + w), min(float(fh), y + h)
+    return (x0, y0, max(x1 - x0, 1.0), max(y1 - y0, 1.0))

@@ -1,0 +1,223 @@
+"""The tracker on hand-built scenes: IoU tracking, crowding, occlusion, recovery, galleries, ROIs."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import pytest
+
+from lookout.errors import DataError
+from lookout.observations import Box, Detection
+from lookout.tracking.config import TrackerConfig
+from lookout.tracking.tracker import Tracker, select_enrollment
+
+DIM = 32
+FRAME = (640, 360)
+
+
+class People:
+    """Identities with fixed appearance directions; encodings get a little seeded noise."""
+
+    def __init__(self, n: int, seed: int = 0, noise: float = 0.02) -> None:
+        self.rng = np.random.default_rng(seed)
+        v = self.rng.normal(size=(n, DIM))
+        self.looks = v / np.linalg.norm(v, axis=1, keepdims=True)
+        self.noise = noise
+
+    def encode(self, who: int) -> np.ndarray:
+        e = self.looks[who] + self.rng.normal(scale=self.noise, size=DIM)
+        return (e / np.linalg.norm(e)).astype(np.float32)
+
+    def frame(self, placed: Sequence[tuple[int, Box]]) -> tuple[list[Detection], np.ndarray]:
+        dets = [Detection(box, 0.9) for _, box in placed]
+        embs = np.stack([self.encode(who) for who, _ in placed]) if placed else np.empty((0, DIM))
+        return dets, embs.astype(np.float32)
+
+
+def _enrolled(people: People, boxes: dict[str, tuple[int, Box]], config: TrackerConfig | None = None) -> Tracker:
+    tracker = Tracker(config)
+    for actor, (who, box) in boxes.items():
+        tracker.enroll(actor, box, people.encode(who))
+    return tracker
+
+
+def test_tracks_a_moving_actor_by_iou_and_ignores_a_distractor() -> None:
+    people = People(2)
+    tracker = _enrolled(people, {"red": (0, (100, 100, 40, 100))})
+    for t in range(20):
+        dets, embs = people.frame([(1, (400, 100, 40, 100)), (0, (100 + 4 * t, 100, 40, 100))])
+        obs = tracker.update(dets, embs, FRAME)["red"]
+        assert obs.state == "tracked"
+        assert obs.box is not None
+        assert abs(obs.box[0] - (100 + 4 * t)) < 12
+
+
+def test_uncrowded_tracking_embeds_only_the_matched_detection_for_the_gallery() -> None:
+    people = People(3)
+    tracker = _enrolled(people, {"red": (0, (100, 100, 40, 100))})
+    asked: list[list[int]] = []
+
+    def embed(indices: Sequence[int]) -> np.ndarray:
+        asked.append(list(indices))
+        return np.stack([people.encode([1, 0, 2][j]) for j in indices])
+
+    dets = [Detection((400, 100, 40, 100), 0.9), Detection((102, 100, 40, 100), 0.9),
+            Detection((250, 50, 40, 100), 0.9)]
+    tracker.update(dets, embed, FRAME)
+    assert asked == [[1]]
+    quiet = Tracker(TrackerConfig(gallery_period=1000))
+    quiet.enroll("red", (100, 100, 40, 100), people.encode(0))
+    quiet.update(dets, embed, FRAME)  # first offer happens on the first update
+    asked.clear()
+    quiet.update(dets, embed, FRAME)
+    assert asked == []
+    assert quiet.embedded_last_update == 0
+
+
+def test_crowded_actor_keeps_its_id_by_appearance_when_boxes_cross() -> None:
+    people = People(2)
+    tracker = _enrolled(people, {"red": (0, (100, 100, 40, 100))})
+    for t in range(30):
+        red = (100 + 5 * t, 100, 40, 100)
+        other = (250 - 5 * t, 100, 40, 100)
+        dets, embs = people.frame([(1, other), (0, red)])
+        obs = tracker.update(dets, embs, FRAME)["red"]
+        if obs.box is not None:
+            iou_red = _iou(obs.box, red)
+            assert iou_red > 0.5, f"frame {t}: red box drifted to the other person"
+
+
+def test_distractor_is_never_taken_while_the_actor_is_hidden() -> None:
+    people = People(2)
+    tracker = _enrolled(people, {"red": (0, (100, 100, 40, 100))})
+    for _ in range(5):
+        dets, embs = people.frame([(0, (100, 100, 40, 100))])
+        tracker.update(dets, embs, FRAME)
+    tracker.update(*people.frame([]), FRAME)  # red goes behind something: lost
+    for _ in range(30):  # another person then stands where red was
+        dets, embs = people.frame([(1, (102, 100, 40, 100))])
+        obs = tracker.update(dets, embs, FRAME)["red"]
+        assert obs.state == "lost"
+        assert obs.box is None
+
+
+def test_actor_is_recovered_anywhere_after_a_long_loss_in_four_updates() -> None:
+    people = People(2)
+    tracker = _enrolled(people, {"red": (0, (100, 100, 40, 100))})
+    for _ in range(10):
+        tracker.update(*people.frame([(1, (300, 100, 40, 100))]), FRAME)
+    states = []
+    for _ in range(5):  # red reappears far from where it was lost (no motion gating)
+        obs = tracker.update(*people.frame([(1, (300, 100, 40, 100)), (0, (550, 200, 40, 100))]), FRAME)
+        states.append(obs["red"].state)
+    assert states == ["recovering", "recovering", "recovering", "tracked", "tracked"]
+    assert obs["red"].box is not None
+    assert _iou(obs["red"].box, (550, 200, 40, 100)) > 0.8
+
+
+def test_short_detector_hiccup_recovers_in_two_updates() -> None:
+    people = People(1)
+    tracker = _enrolled(people, {"red": (0, (100, 100, 40, 100))})
+    tracker.update(*people.frame([(0, (100, 100, 40, 100))]), FRAME)
+    states = [tracker.update(*people.frame([]), FRAME)["red"].state for _ in range(2)]
+    states += [tracker.update(*people.frame([(0, (100, 100, 40, 100))]), FRAME)["red"].state for _ in range(2)]
+    assert states == ["lost", "lost", "recovering", "tracked"]
+
+
+def test_encodings_join_the_gallery_only_when_uncrowded() -> None:
+    people = People(2, noise=0.05)
+    for config, expect_growth in ((TrackerConfig(), False), (TrackerConfig.ablated("faulty_encodings"), True)):
+        tracker = _enrolled(people, {"red": (0, (100, 100, 40, 100))}, config)
+        for _ in range(10):  # crowded: another person overlaps red all the time
+            tracker.update(*people.frame([(0, (100, 100, 40, 100)), (1, (120, 100, 40, 100))]), FRAME)
+        assert (tracker.gallery("red").live_size > 0) is expect_growth
+    tracker = _enrolled(people, {"red": (0, (100, 100, 40, 100))})
+    for _ in range(10):
+        tracker.update(*people.frame([(0, (100, 100, 40, 100))]), FRAME)
+    assert tracker.gallery("red").live_size > 0
+
+
+def test_three_actors_among_other_people_keep_their_ids() -> None:
+    people = People(6)
+    start = {"a": (0, (50, 100, 30, 90)), "b": (1, (200, 100, 30, 90)), "c": (2, (350, 100, 30, 90))}
+    tracker = _enrolled(people, start)
+    rng = np.random.default_rng(5)
+    for t in range(60):
+        placed = [(who, (box[0] + 2 * t, box[1], box[2], box[3])) for who, box in start.values()]
+        placed += [(k, (float(rng.uniform(0, 600)), float(rng.uniform(0, 260)), 30, 90)) for k in (3, 4, 5)]
+        order = rng.permutation(len(placed))
+        dets, embs = people.frame([placed[k] for k in order])
+        out = tracker.update(dets, embs, FRAME)
+        for actor, (who, box) in start.items():
+            o = out[actor]
+            if o.box is not None:
+                assert _iou(o.box, (box[0] + 2 * t, box[1], box[2], box[3])) > 0.5, (t, actor)
+    assert all(out[a].state == "tracked" for a in start)
+
+
+def test_detection_of_another_kind_is_not_matched() -> None:
+    people = People(1)
+    tracker = _enrolled(people, {"red": (0, (100, 100, 40, 100))})
+    obs = tracker.update([Detection((100, 100, 40, 100), 0.9, "car")], people.frame([(0, (0, 0, 1, 1))])[1], FRAME)
+    assert obs["red"].state == "lost"
+
+
+def test_same_seed_same_output() -> None:
+    def run() -> list[Box | None]:
+        people = People(3, seed=4, noise=0.2)
+        tracker = _enrolled(people, {"red": (0, (100, 100, 40, 100))}, TrackerConfig(gallery_size=5, seed=9))
+        boxes = []
+        for t in range(40):
+            hidden = 15 <= t < 25
+            placed = [(1, (300, 100, 40, 100))] + ([] if hidden else [(0, (100 + t, 100, 40, 100))])
+            boxes.append(tracker.update(*people.frame(placed), FRAME)["red"].box)
+        return boxes
+
+    assert run() == run()
+
+
+def test_regions_of_interest_follow_the_actor_and_widen_while_lost() -> None:
+    people = People(1)
+    tracker = _enrolled(people, {"red": (0, (300, 100, 20, 60))})
+    tracker.update(*people.frame([(0, (300, 100, 20, 60))]), FRAME)
+    (roi,) = tracker.regions_of_interest()
+    assert roi[2] == roi[3] == pytest.approx(180.0)
+    assert roi[0] < 310 < roi[0] + roi[2] and roi[1] < 130 < roi[1] + roi[3]
+    sides = []
+    for _ in range(3):
+        tracker.update([], np.empty((0, DIM), np.float32), FRAME)
+        sides.append(tracker.regions_of_interest()[0][2])
+    assert sides[0] < sides[1] < sides[2] <= FRAME[1]
+    x, y, w, h = tracker.regions_of_interest()[0]
+    assert x >= 0 and y >= 0 and x + w <= FRAME[0] and y + h <= FRAME[1]
+
+
+def test_enrollment_from_a_box_or_a_point() -> None:
+    dets = [Detection((0, 0, 100, 200), 0.9), Detection((20, 20, 30, 60), 0.9), Detection((300, 0, 40, 90), 0.8)]
+    assert select_enrollment(dets, box=(298, 2, 40, 88)) == 2
+    assert select_enrollment(dets, point=(30, 40)) == 1  # the smallest box holding the point
+    with pytest.raises(DataError, match="no detection contains"):
+        select_enrollment(dets, point=(600, 300))
+    with pytest.raises(DataError, match="exactly one"):
+        select_enrollment(dets)
+
+
+def test_extended_enrollment_builds_the_frozen_set() -> None:
+    people = People(1, noise=0.3)
+    tracker = _enrolled(people, {"red": (0, (100, 100, 40, 100))})
+    tracker.set_extended_enrollment("red", True)
+    for _ in range(10):
+        tracker.update(*people.frame([(0, (100, 100, 40, 100))]), FRAME)
+    tracker.set_extended_enrollment("red", False)
+    assert tracker.gallery("red").enrollment_size > 1
+    assert tracker.gallery("red").live_size == 0
+    with pytest.raises(DataError, match="not enrolled"):
+        tracker.status("blue")
+
+
+def _iou(a: Box, b: Box) -> float:
+    ix = max(0.0, min(a[0] + a[2], b[0] + b[2]) - max(a[0], b[0]))
+    iy = max(0.0, min(a[1] + a[3], b[1] + b[3]) - max(a[1], b[1]))
+    inter = ix * iy
+    return inter / (a[2] * a[3] + b[2] * b[3] - inter)
