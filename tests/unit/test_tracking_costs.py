@@ -8,7 +8,9 @@ import pytest
 from lookout.tracking import costs
 from lookout.tracking.config import TrackerConfig
 
-CFG = TrackerConfig(tau_overlap=0.95, max_iou_cost=0.7, max_min_appearance_cost=0.25, max_avg_appearance_cost=0.3)
+CFG = TrackerConfig(
+    tau_overlap=0.95, max_iou_cost=0.7, max_min_appearance_cost=0.25, max_avg_appearance_cost=0.3
+)
 
 
 def test_iou_matrix_values() -> None:
@@ -44,11 +46,17 @@ def test_crowded_needs_two_competing_detections() -> None:
     assert costs.crowded(iou_cost, 0.95).tolist() == [False, True]
 
 
-def _inputs(iou_cost: list[list[float]], min_cost: list[list[float]], avg_cost: list[list[float]],
-            tracked: list[bool]) -> costs.CostInputs:
+def _inputs(
+    iou_cost: list[list[float]], min_cost: list[list[float]], avg_cost: list[list[float]], tracked: list[bool]
+) -> costs.CostInputs:
     iou = np.array(iou_cost, dtype=float)
-    return costs.CostInputs(iou, np.array(min_cost, float), np.array(avg_cost, float),
-                            np.array(tracked), np.ones_like(iou, dtype=bool))
+    return costs.CostInputs(
+        iou,
+        np.array(min_cost, float),
+        np.array(avg_cost, float),
+        np.array(tracked),
+        np.ones_like(iou, dtype=bool),
+    )
 
 
 def test_uncrowded_tracked_track_uses_iou_only_and_ignores_appearance() -> None:
@@ -85,16 +93,19 @@ def test_lost_track_uses_appearance_alone_without_motion_gating() -> None:
 
 def test_disallowed_pairs_are_gated() -> None:
     inputs = _inputs([[0.1]], [[0.0]], [[0.0]], [True])
-    inputs = costs.CostInputs(inputs.iou_cost, inputs.min_cost, inputs.avg_cost, inputs.tracked,
-                              np.array([[False]]))
+    inputs = costs.CostInputs(
+        inputs.iou_cost, inputs.min_cost, inputs.avg_cost, inputs.tracked, np.array([[False]])
+    )
     assert costs.dynamic_cost(inputs, CFG)[0, 0] == costs.INCOMPATIBLE
 
 
 def test_needs_embedding_only_where_appearance_is_used() -> None:
-    iou_cost = np.array([
-        [0.1, 1.0, 1.0, 1.0],   # tracked, uncrowded: nothing
-        [1.0, 0.3, 0.6, 1.0],   # tracked, crowded: detections 1 and 2 (within the IoU gate)
-    ])
+    iou_cost = np.array(
+        [
+            [0.1, 1.0, 1.0, 1.0],  # tracked, uncrowded: nothing
+            [1.0, 0.3, 0.6, 1.0],  # tracked, crowded: detections 1 and 2 (within the IoU gate)
+        ]
+    )
     allowed = np.ones_like(iou_cost, dtype=bool)
     need = costs.needs_embedding(iou_cost, np.array([True, True]), allowed, CFG)
     assert need.tolist() == [False, True, True, False]

@@ -31,7 +31,15 @@ def test_long_loss_needs_four_sequential_matches() -> None:
 
 def test_a_miss_during_recovery_loses_the_actor_again() -> None:
     states = _run(".....xx.xxxx")
-    assert states[5:] == ["recovering", "recovering", "lost", "recovering", "recovering", "recovering", "tracked"]
+    assert states[5:] == [
+        "recovering",
+        "recovering",
+        "lost",
+        "recovering",
+        "recovering",
+        "recovering",
+        "tracked",
+    ]
 
 
 def test_r_is_fixed_when_the_recovery_starts() -> None:

@@ -35,7 +35,9 @@ class People:
         return dets, embs.astype(np.float32)
 
 
-def _enrolled(people: People, boxes: dict[str, tuple[int, Box]], config: TrackerConfig | None = None) -> Tracker:
+def _enrolled(
+    people: People, boxes: dict[str, tuple[int, Box]], config: TrackerConfig | None = None
+) -> Tracker:
     tracker = Tracker(config)
     for actor, (who, box) in boxes.items():
         tracker.enroll(actor, box, people.encode(who))
@@ -62,8 +64,11 @@ def test_uncrowded_tracking_embeds_only_the_matched_detection_for_the_gallery() 
         asked.append(list(indices))
         return np.stack([people.encode([1, 0, 2][j]) for j in indices])
 
-    dets = [Detection((400, 100, 40, 100), 0.9), Detection((102, 100, 40, 100), 0.9),
-            Detection((250, 50, 40, 100), 0.9)]
+    dets = [
+        Detection((400, 100, 40, 100), 0.9),
+        Detection((102, 100, 40, 100), 0.9),
+        Detection((250, 50, 40, 100), 0.9),
+    ]
     tracker.update(dets, embed, FRAME)
     assert asked == [[1]]
     quiet = Tracker(TrackerConfig(gallery_period=1000))
@@ -121,13 +126,18 @@ def test_short_detector_hiccup_recovers_in_two_updates() -> None:
     tracker = _enrolled(people, {"red": (0, (100, 100, 40, 100))})
     tracker.update(*people.frame([(0, (100, 100, 40, 100))]), FRAME)
     states = [tracker.update(*people.frame([]), FRAME)["red"].state for _ in range(2)]
-    states += [tracker.update(*people.frame([(0, (100, 100, 40, 100))]), FRAME)["red"].state for _ in range(2)]
+    states += [
+        tracker.update(*people.frame([(0, (100, 100, 40, 100))]), FRAME)["red"].state for _ in range(2)
+    ]
     assert states == ["lost", "lost", "recovering", "tracked"]
 
 
 def test_encodings_join_the_gallery_only_when_uncrowded() -> None:
     people = People(2, noise=0.05)
-    for config, expect_growth in ((TrackerConfig(), False), (TrackerConfig.ablated("faulty_encodings"), True)):
+    for config, expect_growth in (
+        (TrackerConfig(), False),
+        (TrackerConfig.ablated("faulty_encodings"), True),
+    ):
         tracker = _enrolled(people, {"red": (0, (100, 100, 40, 100))}, config)
         for _ in range(10):  # crowded: another person overlaps red all the time
             tracker.update(*people.frame([(0, (100, 100, 40, 100)), (1, (120, 100, 40, 100))]), FRAME)
@@ -149,7 +159,7 @@ def test_three_actors_among_other_people_keep_their_ids() -> None:
         order = rng.permutation(len(placed))
         dets, embs = people.frame([placed[k] for k in order])
         out = tracker.update(dets, embs, FRAME)
-        for actor, (who, box) in start.items():
+        for actor, (_who, box) in start.items():
             o = out[actor]
             if o.box is not None:
                 assert _iou(o.box, (box[0] + 2 * t, box[1], box[2], box[3])) > 0.5, (t, actor)
@@ -159,7 +169,9 @@ def test_three_actors_among_other_people_keep_their_ids() -> None:
 def test_detection_of_another_kind_is_not_matched() -> None:
     people = People(1)
     tracker = _enrolled(people, {"red": (0, (100, 100, 40, 100))})
-    obs = tracker.update([Detection((100, 100, 40, 100), 0.9, "car")], people.frame([(0, (0, 0, 1, 1))])[1], FRAME)
+    obs = tracker.update(
+        [Detection((100, 100, 40, 100), 0.9, "car")], people.frame([(0, (0, 0, 1, 1))])[1], FRAME
+    )
     assert obs["red"].state == "lost"
 
 
@@ -183,18 +195,26 @@ def test_regions_of_interest_follow_the_actor_and_widen_while_lost() -> None:
     tracker.update(*people.frame([(0, (300, 100, 20, 60))]), FRAME)
     (roi,) = tracker.regions_of_interest()
     assert roi[2] == roi[3] == pytest.approx(180.0)
-    assert roi[0] < 310 < roi[0] + roi[2] and roi[1] < 130 < roi[1] + roi[3]
+    assert roi[0] < 310 < roi[0] + roi[2]
+    assert roi[1] < 130 < roi[1] + roi[3]
     sides = []
     for _ in range(3):
         tracker.update([], np.empty((0, DIM), np.float32), FRAME)
         sides.append(tracker.regions_of_interest()[0][2])
     assert sides[0] < sides[1] < sides[2] <= FRAME[1]
     x, y, w, h = tracker.regions_of_interest()[0]
-    assert x >= 0 and y >= 0 and x + w <= FRAME[0] and y + h <= FRAME[1]
+    assert x >= 0
+    assert y >= 0
+    assert x + w <= FRAME[0]
+    assert y + h <= FRAME[1]
 
 
 def test_enrollment_from_a_box_or_a_point() -> None:
-    dets = [Detection((0, 0, 100, 200), 0.9), Detection((20, 20, 30, 60), 0.9), Detection((300, 0, 40, 90), 0.8)]
+    dets = [
+        Detection((0, 0, 100, 200), 0.9),
+        Detection((20, 20, 30, 60), 0.9),
+        Detection((300, 0, 40, 90), 0.8),
+    ]
     assert select_enrollment(dets, box=(298, 2, 40, 88)) == 2
     assert select_enrollment(dets, point=(30, 40)) == 1  # the smallest box holding the point
     with pytest.raises(DataError, match="no detection contains"):
