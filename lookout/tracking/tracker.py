@@ -97,7 +97,6 @@ class Tracker:
         self.config = config or TrackerConfig()
         self._rng = np.random.default_rng(self.config.seed)
         self._tracks: dict[str, _Track] = {}
-        self._frame_size: tuple[int, int] | None = None
         self.embedded_last_update = 0
         """How many detections the last update embedded (for benchmarks)."""
 
@@ -138,7 +137,6 @@ class Tracker:
         self, detections: Sequence[Detection], embeddings: EmbeddingSource, frame_size: tuple[int, int]
     ) -> dict[str, ActorObservation]:
         """Associate this frame's detections with the enrolled actors; one observation per actor."""
-        self._frame_size = frame_size
         tracks = list(self._tracks.values())
         m = len(detections)
         lazy = _LazyEmbeddings(embeddings, m)
@@ -172,11 +170,9 @@ class Tracker:
         self.embedded_last_update = lazy.computed
         return out
 
-    def regions_of_interest(self) -> list[Box]:
+    def regions_of_interest(self, frame_size: tuple[int, int]) -> list[Box]:
         """Square boxes around each actor's predicted position (widening while lost), inside the frame."""
-        if self._frame_size is None:
-            return []
-        fw, fh = self._frame_size
+        fw, fh = frame_size
         cfg = self.config
         rois: list[Box] = []
         for track in self._tracks.values():

@@ -193,16 +193,16 @@ def test_regions_of_interest_follow_the_actor_and_widen_while_lost() -> None:
     people = People(1)
     tracker = _enrolled(people, {"red": (0, (300, 100, 20, 60))})
     tracker.update(*people.frame([(0, (300, 100, 20, 60))]), FRAME)
-    (roi,) = tracker.regions_of_interest()
+    (roi,) = tracker.regions_of_interest(FRAME)
     assert roi[2] == roi[3] == pytest.approx(180.0)
     assert roi[0] < 310 < roi[0] + roi[2]
     assert roi[1] < 130 < roi[1] + roi[3]
     sides = []
     for _ in range(3):
         tracker.update([], np.empty((0, DIM), np.float32), FRAME)
-        sides.append(tracker.regions_of_interest()[0][2])
+        sides.append(tracker.regions_of_interest(FRAME)[0][2])
     assert sides[0] < sides[1] < sides[2] <= FRAME[1]
-    x, y, w, h = tracker.regions_of_interest()[0]
+    x, y, w, h = tracker.regions_of_interest(FRAME)[0]
     assert x >= 0
     assert y >= 0
     assert x + w <= FRAME[0]

@@ -1,0 +1,97 @@
+"""Async adapter: the tracking pipeline's stages in an executor, detection of the next frame overlapping
+the embedding and association of the current one."""
+
+from __future__ import annotations
+
+import asyncio
+import time
+from collections.abc import AsyncIterable, AsyncIterator, Sequence
+from concurrent.futures import Executor, ThreadPoolExecutor
+from types import TracebackType
+
+from lookout.observations import ActorObservation, Box, Detection
+from lookout.tracking.pipeline import StageTimes, TrackingPipeline, frame_size
+from lookout.vision.base import Frame
+
+Observations = dict[str, ActorObservation]
+
+
+class AsyncTrackingPipeline:
+    """Never blocks the event loop: every stage runs in `executor` (own two-thread pool by default)."""
+
+    def __init__(self, pipeline: TrackingPipeline, executor: Executor | None = None) -> None:
+        self.pipeline = pipeline
+        self._own = executor is None
+        self._executor = executor or ThreadPoolExecutor(max_workers=2, thread_name_prefix="lookout-track")
+        self.last_times = StageTimes(0.0, 0.0, 0.0, 0, 0)
+
+    async def __aenter__(self) -> AsyncTrackingPipeline:
+        return self
+
+    async def __aexit__(
+        self, exc_type: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
+    ) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """Shut down the executor if this adapter created it."""
+        if self._own:
+            self._executor.shutdown(wait=True)
+
+    async def step(self, frame: Frame) -> Observations:
+        """Track one frame (all stages in the executor, one after the other)."""
+        loop = asyncio.get_running_loop()
+        out = await loop.run_in_executor(self._executor, self.pipeline.step, frame)
+        self.last_times = self.pipeline.last_times
+        return out
+
+    async def enroll(self, frame: Frame, actor: str, **where: object) -> Box:
+        """TrackingPipeline.enroll in the executor (keywords box=, point=, kind=)."""
+        loop = asyncio.get_running_loop()
+        return await loop.run_in_executor(
+            self._executor,
+            lambda: self.pipeline.enroll(frame, actor, **where),  # type: ignore[arg-type]
+        )
+
+    async def track(self, frames: AsyncIterable[Frame]) -> AsyncIterator[Observations]:
+        """One observation dict per frame, in order; frame n+1 is detected while frame n is associated.
+
+        The regions of interest for frame n+1 come from the tracker state after frame n-1.
+        """
+        loop = asyncio.get_running_loop()
+        rois: list[Box] = []
+        pending: tuple[Frame, asyncio.Future[tuple[list[Detection], float]]] | None = None
+        try:
+            async for frame in frames:
+                frame_size(frame)
+                previous = pending
+                pending = (frame, loop.run_in_executor(self._executor, self._detect, frame, rois))
+                if previous is not None:
+                    out, rois = await self._finish(*previous)
+                    yield out
+            if pending is not None:
+                out, _ = await self._finish(*pending)
+                pending = None
+                yield out
+        finally:
+            if pending is not None:
+                await asyncio.wait([pending[1]])
+
+    def _detect(self, frame: Frame, rois: Sequence[Box]) -> tuple[list[Detection], float]:
+        start = time.perf_counter()
+        detections = self.pipeline.detect(frame, rois)
+        return detections, (time.perf_counter() - start) * 1e3
+
+    async def _finish(
+        self, frame: Frame, detecting: asyncio.Future[tuple[list[Detection], float]]
+    ) -> tuple[Observations, list[Box]]:
+        detections, detect_ms = await detecting
+        loop = asyncio.get_running_loop()
+        out, rois = await loop.run_in_executor(self._executor, self._associate, frame, detections)
+        t = self.pipeline.last_times
+        self.last_times = StageTimes(detect_ms, t.embed_ms, t.associate_ms, t.detections, t.embedded)
+        return out, rois
+
+    def _associate(self, frame: Frame, detections: list[Detection]) -> tuple[Observations, list[Box]]:
+        out = self.pipeline.associate(frame, detections)
+        return out, self.pipeline.tracker.regions_of_interest(frame_size(frame))

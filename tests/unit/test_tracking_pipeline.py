@@ -1,0 +1,167 @@
+"""The per-frame pipeline and its async adapter, with a scripted detector and a colour embedder."""
+
+from __future__ import annotations
+
+import asyncio
+import threading
+from collections.abc import AsyncIterator, Sequence
+
+import numpy as np
+import pytest
+
+from lookout.observations import Box, Detection
+from lookout.tracking.async_pipeline import AsyncTrackingPipeline
+from lookout.tracking.pipeline import TrackingPipeline
+
+W, H = 320, 180
+COLOURS = [(0, 0, 255), (255, 0, 0), (0, 255, 0)]
+
+
+def scene(t: int) -> list[tuple[int, Box]]:
+    """Person 0 walks right, person 1 stands still, person 2 walks left."""
+    return [
+        (0, (20.0 + 3 * t, 40.0, 20.0, 60.0)),
+        (1, (150.0, 40.0, 20.0, 60.0)),
+        (2, (280.0 - 2 * t, 90.0, 20.0, 60.0)),
+    ]
+
+
+def render(t: int) -> np.ndarray:
+    frame = np.full((H, W, 3), 40, np.uint8)
+    frame[0, 0, 0] = t  # the scripted detector reads the frame index here
+    for who, (x, y, w, h) in scene(t):
+        frame[int(y) : int(y + h), int(x) : int(x + w)] = COLOURS[who]
+    return frame
+
+
+class ScriptedDetector:
+    def __init__(self) -> None:
+        self.rois: list[list[Box]] = []
+
+    def detect(self, frame: np.ndarray, rois: Sequence[Box] = ()) -> list[Detection]:
+        self.rois.append(list(rois))
+        return [Detection(box, 0.9) for _, box in scene(int(frame[0, 0, 0]))]
+
+
+class ColourEmbedder:
+    dim = 3
+
+    def __init__(self) -> None:
+        self.boxes = 0
+
+    def embed(self, frame: np.ndarray, boxes: Sequence[Box]) -> np.ndarray:
+        self.boxes += len(boxes)
+        rows = []
+        for x, y, w, h in boxes:
+            crop = frame[int(y) : int(y + h), int(x) : int(x + w)].reshape(-1, 3).mean(axis=0) + 1.0
+            rows.append(crop / np.linalg.norm(crop))
+        return np.asarray(rows, np.float32)
+
+
+def test_pipeline_enrolls_from_a_point_and_tracks_with_rois() -> None:
+    detector, embedder = ScriptedDetector(), ColourEmbedder()
+    pipe = TrackingPipeline(detector, embedder)
+    assert pipe.enroll(render(0), "red", point=(30, 70)) == scene(0)[0][1]
+    for t in range(1, 30):
+        obs = pipe.step(render(t))["red"]
+        assert obs.state == "tracked"
+        assert obs.box is not None
+        assert abs(obs.box[0] - scene(t)[0][1][0]) < 6
+    (roi,) = detector.rois[-1]
+    x = scene(29)[0][1][0]
+    assert roi[0] < x < roi[0] + roi[2]
+    assert pipe.last_times.detections == 3
+    assert pipe.last_times.embedded <= 1  # uncrowded: only the gallery offer needs an encoding
+
+
+def test_pipeline_without_rois_asks_for_the_full_frame_only() -> None:
+    detector = ScriptedDetector()
+    pipe = TrackingPipeline(detector, ColourEmbedder(), use_rois=False)
+    pipe.enroll(render(0), "red", box=(20, 40, 20, 60))
+    pipe.step(render(1))
+    assert detector.rois == [[], []]
+
+
+async def _frames(n: int) -> AsyncIterator[np.ndarray]:
+    for t in range(1, n):
+        yield render(t)
+        await asyncio.sleep(0)
+
+
+async def test_async_track_gives_the_same_observations_in_order() -> None:
+    sync = TrackingPipeline(ScriptedDetector(), ColourEmbedder(), use_rois=False)
+    sync.enroll(render(0), "blue", point=(155, 60))
+    expected = [sync.step(render(t)) for t in range(1, 20)]
+    async with AsyncTrackingPipeline(
+        TrackingPipeline(ScriptedDetector(), ColourEmbedder(), use_rois=False)
+    ) as ap:
+        await ap.enroll(render(0), "blue", point=(155, 60))
+        got = [obs async for obs in ap.track(_frames(20))]
+        assert got == expected
+        single = await ap.step(render(20))
+        assert single["blue"].state == "tracked"
+
+
+async def test_async_track_detects_the_next_frame_while_associating() -> None:
+    next_detect_started = threading.Event()
+    overlapped: list[bool] = []
+
+    class WatchingDetector(ScriptedDetector):
+        def detect(self, frame: np.ndarray, rois: Sequence[Box] = ()) -> list[Detection]:
+            if int(frame[0, 0, 0]) == 2:
+                next_detect_started.set()
+            return super().detect(frame, rois)
+
+    class WaitingEmbedder(ColourEmbedder):
+        def embed(self, frame: np.ndarray, boxes: Sequence[Box]) -> np.ndarray:
+            if int(frame[0, 0, 0]) == 1:
+                overlapped.append(next_detect_started.wait(timeout=5.0))
+            return super().embed(frame, boxes)
+
+    pipe = TrackingPipeline(WatchingDetector(), WaitingEmbedder())
+    pipe.enroll(render(0), "red", point=(30, 70))
+    async with AsyncTrackingPipeline(pipe) as ap:
+        got = [obs async for obs in ap.track(_frames(5))]
+    assert len(got) == 4
+    assert overlapped == [True]
+
+
+async def test_async_track_does_not_block_the_event_loop() -> None:
+    release = threading.Event()
+
+    class BlockingDetector(ScriptedDetector):
+        def detect(self, frame: np.ndarray, rois: Sequence[Box] = ()) -> list[Detection]:
+            if int(frame[0, 0, 0]) == 1:
+                assert release.wait(timeout=5.0), "the event loop was blocked"
+            return super().detect(frame, rois)
+
+    pipe = TrackingPipeline(BlockingDetector(), ColourEmbedder())
+    pipe.enroll(render(0), "red", point=(30, 70))
+
+    async def consume() -> int:
+        return len([obs async for obs in ap.track(_frames(3))])
+
+    async with AsyncTrackingPipeline(pipe) as ap:
+        task = asyncio.create_task(consume())
+        for _ in range(3):
+            await asyncio.sleep(0)
+        release.set()  # only reachable while the detector runs if the loop is free
+        assert await task == 2
+
+
+async def test_async_track_closed_early_leaves_nothing_running() -> None:
+    pipe = TrackingPipeline(ScriptedDetector(), ColourEmbedder())
+    pipe.enroll(render(0), "red", point=(30, 70))
+    async with AsyncTrackingPipeline(pipe) as ap:
+        stream = ap.track(_frames(10))
+        async for _ in stream:
+            break
+        await stream.aclose()
+
+
+def test_bad_frame_is_a_clear_error() -> None:
+    from lookout.errors import VisionError
+
+    pipe = TrackingPipeline(ScriptedDetector(), ColourEmbedder())
+    with pytest.raises(VisionError, match="H x W x 3"):
+        pipe.step(np.zeros((10, 10), np.uint8))
