@@ -128,8 +128,10 @@ async def run_loop(
     enrolled: list[str] = []
     previous_behavior: str | None = None
     period = 1.0 / fps
+    first: int | None = None
     for n, world in enumerate(frames):
-        t = n * period
+        first = world.index if first is None else first
+        t = (world.index - first) * period
         telemetry = gimbal.latest()
         view = camera.view(*yaw_pitch(telemetry))
         image = camera.crop(world.image, view)
@@ -149,6 +151,7 @@ async def run_loop(
                 crop_size=camera.crop_size,
                 truth={truth_actor: truth} if truth_actor else {},
                 targets=request.targets if request.kind == "frame" else (),
+                camera_deg=yaw_pitch(telemetry),
                 behavior_started=behavior != previous_behavior,
                 transition_s=request.transition_s,
             )

@@ -28,6 +28,7 @@ class FrameRecord:
     crop_size: tuple[int, int]
     truth: dict[str, Box | None]
     targets: tuple[FramingTarget, ...]
+    camera_deg: tuple[float, float] = (0.0, 0.0)
     behavior_started: bool = False
     transition_s: float = 0.0
 

@@ -9,13 +9,14 @@ from pathlib import Path
 from typing import IO, Any
 
 from lookout.gimbal.interface import SpeedCommand, Telemetry
-from lookout.sim.loop import FrameContext, SimResult, yaw_pitch
+from lookout.sim.loop import FrameContext, SimResult
 from lookout.sim.metrics import actor_metrics, camera_metrics, transition_windows
 
 METRICS_NOTE = (
     "ratios over frames where the actor is visible in the world (in_frame) or visible and framed by the "
     "current behavior (in_leniency, framing_error); errors are fractions of the crop diagonal; camera figures "
-    "are the magnitude of the (yaw, pitch) IMU angle derivatives by finite differences at the gimbal tick rate"
+    "are the magnitude of the (yaw, pitch) IMU angle derivatives by finite differences at the frame rate, from the "
+    "telemetry sample each frame was taken with; telemetry.jsonl has every 80 Hz gimbal tick"
 )
 
 
@@ -23,8 +24,8 @@ def metrics_document(
     result: SimResult, actors: Sequence[str], extra: dict[str, Any] | None = None
 ) -> dict[str, Any]:
     """The metrics.json content: per-actor framing (when there is ground truth) and camera motion."""
-    times = [sample.t for sample, _ in result.ticks]
-    angles = [yaw_pitch(sample) for sample, _ in result.ticks]
+    times = [r.t for r in result.records]
+    angles = [r.camera_deg for r in result.records]
     camera = camera_metrics(times, angles, transition_windows(result.records))
     document: dict[str, Any] = {
         "actors": {actor: asdict(actor_metrics(result.records, actor)) for actor in actors},

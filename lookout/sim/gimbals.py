@@ -1,0 +1,162 @@
+"""The simulator's gimbals: the SimpleBGC emulator stepped in sim time, or served on a pty in real time."""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import math
+
+from lookout.gimbal import commands as c
+from lookout.gimbal import realtime as rt
+from lookout.gimbal.codec import Frame, FrameParser, encode
+from lookout.gimbal.commands import Cmd
+from lookout.gimbal.emulator import Emulator, EmulatorConfig
+from lookout.gimbal.interface import SpeedCommand, Telemetry
+from lookout.gimbal.pty_server import PtyServer
+from lookout.gimbal.safety import ControlCore, MotionLimits
+from lookout.gimbal.simplebgc import DriverConfig, SimpleBGCGimbal
+from lookout.runtime.clock import MonotonicClock
+
+TICK_HZ = 80.0
+Limits = tuple[float, float]
+
+
+def emulator_config(start: tuple[float, float], yaw_limits: Limits, pitch_limits: Limits) -> EmulatorConfig:
+    """An emulated board starting at (yaw, pitch) deg whose yaw/pitch joints stop at the world edge."""
+    yaw, pitch = start
+    return EmulatorConfig(
+        start_joint_angles=(0.0, pitch, yaw),
+        joint_limits=((-45.0, 45.0), pitch_limits, yaw_limits),
+    )
+
+
+def motion_limits(yaw_limits: Limits, pitch_limits: Limits) -> MotionLimits:
+    """The driver's soft joint limits for the same world edge."""
+    return MotionLimits(joint_limits=((-40.0, 40.0), pitch_limits, yaw_limits), soft_margin_deg=0.5)
+
+
+class SteppedGimbal:
+    """The emulator in process, advanced deterministically in sim time at 80 Hz.
+
+    Each tick does what the SimpleBGC driver's control loop does: the same ControlCore (watchdog, speed and
+    acceleration clamps, soft joint limits) decides the speeds, a CMD_CONTROL frame and a REALTIME_DATA_CUSTOM
+    request go to the board as bytes, and the reply bytes are parsed back into telemetry.
+    """
+
+    def __init__(
+        self, config: EmulatorConfig, limits: MotionLimits, hz: float = TICK_HZ, watchdog_s: float = 0.25
+    ) -> None:
+        self.emulator = Emulator(config)
+        self.core = ControlCore(limits, watchdog_s=watchdog_s, telemetry_timeout_s=max(0.5, watchdog_s))
+        self.period = 1.0 / hz
+        self._parser = FrameParser()
+        self.emulator.feed(_TELEMETRY_REQUEST)
+        self.emulator.step(2.0 * config.latency_s)
+        self._latest = self._read_telemetry(Telemetry(0.0, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)))
+
+    @property
+    def t(self) -> float:
+        """Sim time: the emulated board's clock."""
+        return self.emulator.t
+
+    def set_speed(self, command: SpeedCommand) -> None:
+        """Hold these speeds from now on."""
+        self.core.request(command, self.t)
+
+    def latest(self) -> Telemetry:
+        """The newest telemetry sample."""
+        return self._latest
+
+    async def advance(self, seconds: float) -> list[Telemetry]:
+        """Run round(seconds * hz) control ticks; one telemetry sample per tick."""
+        samples: list[Telemetry] = []
+        for _ in range(max(1, round(seconds / self.period))):
+            decision = self.core.tick(self.t, self._latest)
+            control = c.build_control(c.Control.speeds(*decision.speeds))
+            self.emulator.feed(encode(Frame(Cmd.CONTROL, control)) + _TELEMETRY_REQUEST)
+            self.emulator.step(self.period)
+            self._latest = self._read_telemetry(self._latest)
+            samples.append(self._latest)
+        return samples
+
+    async def close(self) -> None:
+        """Nothing to release in process."""
+
+    def _read_telemetry(self, previous: Telemetry) -> Telemetry:
+        data = None
+        for frame in self._parser.feed(self.emulator.read()):
+            if frame.cmd == Cmd.REALTIME_DATA_CUSTOM:
+                data = rt.parse_realtime_custom(frame.payload, SIM_FLAGS)
+        if data is None:
+            return previous
+        return Telemetry(self.t, data.imu_angles, data.frame_cam_angles, data.gyro, data.acc)
+
+
+SIM_FLAGS = c.CustomFlag.IMU_ANGLES_20 | c.CustomFlag.FRAME_CAM_ANGLE | c.CustomFlag.GYRO | c.CustomFlag.ACC
+"""The driver's telemetry fields, with the 20-bit IMU angles so finite differences are not quantization noise."""
+_TELEMETRY_REQUEST = encode(Frame(Cmd.REALTIME_DATA_CUSTOM, rt.build_realtime_custom_request(SIM_FLAGS)))
+
+
+class PtyGimbal:
+    """The emulator on a pseudo-terminal in real time, driven through the real SimpleBGC driver."""
+
+    def __init__(self, config: EmulatorConfig, limits: MotionLimits) -> None:
+        self.server = PtyServer(Emulator(config))
+        self.clock = MonotonicClock()
+        self.driver = SimpleBGCGimbal("", DriverConfig(limits=limits), self.clock)
+        self._start = 0.0
+        self._frames = 0
+        self._samples: list[Telemetry] = []
+        self._reader: asyncio.Task[None] | None = None
+
+    async def open(self) -> None:
+        """Start the pty server, connect the driver and start collecting telemetry."""
+        self.driver.port = self.server.start()
+        await self.driver.open()
+        self._reader = asyncio.get_running_loop().create_task(self._collect(), name="sim-telemetry")
+        for _ in range(200):
+            if self.driver.latest() is not None:
+                break
+            await asyncio.sleep(0.005)
+        self._start = self.clock.now()
+
+    def elapsed(self) -> float:
+        """Real seconds since the run began."""
+        return self.clock.now() - self._start
+
+    def set_speed(self, command: SpeedCommand) -> None:
+        """Hand the speeds to the driver's control loop."""
+        self.driver.set_speed(command)
+
+    def latest(self) -> Telemetry:
+        """The newest telemetry, with time counted from the start of the run."""
+        sample = self.driver.latest()
+        if sample is None:
+            return Telemetry(0.0, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
+        return self._rebased(sample)
+
+    async def advance(self, seconds: float) -> list[Telemetry]:
+        """Sleep to the next frame boundary after now (frames that fell behind are skipped by the caller)."""
+        self._frames = max(self._frames + 1, math.ceil(self.elapsed() / seconds))
+        await asyncio.sleep(max(0.0, self._start + self._frames * seconds - self.clock.now()))
+        samples, self._samples = self._samples, []
+        return samples
+
+    async def close(self) -> None:
+        """Stop the driver (zero speed, release), the collector and the pty server."""
+        try:
+            await self.driver.close()
+        finally:
+            if self._reader is not None:
+                self._reader.cancel()
+                with contextlib.suppress(asyncio.CancelledError):
+                    await self._reader
+            self.server.stop()
+
+    def _rebased(self, sample: Telemetry) -> Telemetry:
+        return Telemetry(sample.t - self._start, sample.imu_angles, sample.joint_angles, sample.gyro, sample.acc)
+
+    async def _collect(self) -> None:
+        async for sample in self.driver.telemetry():
+            if self._start:
+                self._samples.append(self._rebased(sample))
