@@ -1,4 +1,4 @@
-"""`lookout demo`: the whole loop on real footage (OpenCV's vtest.avi) with the emulated gimbal, no hardware."""
+"""`lookout demo`: the whole loop on real footage (OpenCV's vtest.avi), emulated gimbal, no hardware."""
 
 from __future__ import annotations
 
@@ -46,7 +46,8 @@ def _demo(args: argparse.Namespace) -> int:
     cam = runs[0].metrics["camera"]
     console.print(
         Panel(
-            f"camera speed rms {cam['speed_rms_dps']:.2f} deg/s, accel rms {cam['accel_rms_dps2']:.1f} deg/s^2, "
+            f"camera speed rms {cam['speed_rms_dps']:.2f} deg/s, "
+            f"accel rms {cam['accel_rms_dps2']:.1f} deg/s^2, "
             f"jerk rms {cam['jerk_rms_dps3']:.0f} deg/s^3\noutputs in {out}",
             title="summary",
         )

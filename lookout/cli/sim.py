@@ -31,7 +31,7 @@ def add_sim_options(parser: argparse.ArgumentParser) -> None:
     """The options `lookout sim` and `lookout demo` share."""
     parser.add_argument("--crop", type=parse_size, default=(640, 360), help="guide crop size WxH (640x360)")
     parser.add_argument("--world-hfov", type=float, default=90.0, help="field of view of the footage (deg)")
-    parser.add_argument("--fps", type=float, default=None, help="footage frame rate (default: from the source)")
+    parser.add_argument("--fps", type=float, default=None, help="footage frame rate (default: the source's)")
     parser.add_argument("--limit", type=int, default=None, help="simulate at most this many frames")
     parser.add_argument("--compare", action="store_true", help="also run standard control for the plots")
     parser.add_argument("--realtime-pty", action="store_true", help="gimbal emulator on a pty, in real time")

@@ -90,7 +90,8 @@ class VirtualCamera:
         """The guide-camera image for `view`: a contiguous copy of that part of the world frame."""
         wh, ww = world.shape[:2]
         if (ww, wh) != self.world_size:
-            raise ConfigError(f"world frame is {ww}x{wh}, camera expects {self.world_size[0]}x{self.world_size[1]}")
+            expected = f"{self.world_size[0]}x{self.world_size[1]}"
+            raise ConfigError(f"world frame is {ww}x{wh}, camera expects {expected}")
         cw, ch = self.crop_size
         return np.ascontiguousarray(world[view.y0 : view.y0 + ch, view.x0 : view.x0 + cw])
 

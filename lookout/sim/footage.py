@@ -10,6 +10,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import cv2
+import numpy as np
 
 from lookout.errors import DataError
 from lookout.observations import Box
@@ -57,9 +58,8 @@ class SequenceFootage(Footage):
         if first is None:
             raise DataError(f"{folder / self._rows[0][0]}: cannot read image")
         self._folder = folder
-        super().__init__(
-            folder.name, (first.shape[1], first.shape[0]), fps or _fps_from_path(folder), len(self._rows), True
-        )
+        size = (first.shape[1], first.shape[0])
+        super().__init__(folder.name, size, fps or _fps_from_path(folder), len(self._rows), True)
 
     def first_truth(self) -> tuple[int, Box]:
         """The index and world box of the first frame where the target is annotated as present."""
@@ -74,7 +74,7 @@ class SequenceFootage(Footage):
             image = cv2.imread(str(self._folder / name))
             if image is None:
                 raise DataError(f"{self._folder / name}: cannot read image")
-            yield WorldFrame(i, image, box)
+            yield WorldFrame(i, np.asarray(image, dtype=np.uint8), box)
 
 
 class VideoFootage(Footage):
@@ -104,7 +104,7 @@ class VideoFootage(Footage):
                 ok, image = capture.read()
                 if not ok:
                     return
-                yield WorldFrame(i, image, None)
+                yield WorldFrame(i, np.asarray(image, dtype=np.uint8), None)
                 i += 1
         finally:
             capture.release()

@@ -93,7 +93,7 @@ class SteppedGimbal:
 
 
 SIM_FLAGS = c.CustomFlag.IMU_ANGLES_20 | c.CustomFlag.FRAME_CAM_ANGLE | c.CustomFlag.GYRO | c.CustomFlag.ACC
-"""The driver's telemetry fields, with the 20-bit IMU angles so finite differences are not quantization noise."""
+"""The driver's telemetry fields with 20-bit IMU angles, so finite differences are not quantization noise."""
 _TELEMETRY_REQUEST = encode(Frame(Cmd.REALTIME_DATA_CUSTOM, rt.build_realtime_custom_request(SIM_FLAGS)))
 
 
@@ -154,7 +154,8 @@ class PtyGimbal:
             self.server.stop()
 
     def _rebased(self, sample: Telemetry) -> Telemetry:
-        return Telemetry(sample.t - self._start, sample.imu_angles, sample.joint_angles, sample.gyro, sample.acc)
+        t = sample.t - self._start
+        return Telemetry(t, sample.imu_angles, sample.joint_angles, sample.gyro, sample.acc)
 
     async def _collect(self) -> None:
         async for sample in self.driver.telemetry():

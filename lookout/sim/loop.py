@@ -2,17 +2,21 @@
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
 from lookout.control.request import ControlRequest
+from lookout.errors import DataError
 from lookout.gimbal.interface import SpeedCommand, Telemetry
 from lookout.observations import Box, FrameObservation
 from lookout.sim.camera import CropView, VirtualCamera
 from lookout.sim.footage import WorldFrame
 from lookout.sim.metrics import FrameRecord
 from lookout.vision.base import Frame
+
+log = logging.getLogger(__name__)
 
 
 class FramePipeline(Protocol):
@@ -136,9 +140,14 @@ async def run_loop(
         view = camera.view(*yaw_pitch(telemetry))
         image = camera.crop(world.image, view)
         for actor, box in enroller(world, image, view).items():
-            if actor not in enrolled:
+            if actor in enrolled:
+                continue
+            try:
                 pipeline.enroll(actor, image, box)
-                enrolled.append(actor)
+            except DataError as exc:  # no detection fits the box in this frame: try the next one
+                log.info("frame %d: cannot enroll %s yet: %s", world.index, actor, exc)
+                continue
+            enrolled.append(actor)
         observation = pipeline.process(image, t)
         request = runner.request(t, observation, telemetry)
         output = controller.update(t, request, observation, telemetry)

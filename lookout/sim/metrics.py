@@ -78,7 +78,7 @@ def framing_error(point: tuple[float, float], target: FramingTarget, crop_size: 
 
 
 def actor_metrics(records: Sequence[FrameRecord], actor: str) -> ActorMetrics:
-    """In-frame ratio over visible frames; leniency ratio and errors over visible frames that frame the actor."""
+    """In-frame ratio over visible frames; leniency ratio and errors over the visible frames framing it."""
     visible = 0
     inside = 0
     errors: list[float] = []

@@ -14,9 +14,10 @@ from lookout.sim.metrics import actor_metrics, camera_metrics, transition_window
 
 METRICS_NOTE = (
     "ratios over frames where the actor is visible in the world (in_frame) or visible and framed by the "
-    "current behavior (in_leniency, framing_error); errors are fractions of the crop diagonal; camera figures "
-    "are the magnitude of the (yaw, pitch) IMU angle derivatives by finite differences at the frame rate, from the "
-    "telemetry sample each frame was taken with; telemetry.jsonl has every 80 Hz gimbal tick"
+    "current behavior (in_leniency, framing_error); errors are fractions of the crop diagonal; "
+    "camera figures "
+    "are the magnitude of the (yaw, pitch) IMU angle derivatives by finite differences at the frame rate, "
+    "from the telemetry sample each frame was taken with; telemetry.jsonl has every 80 Hz gimbal tick"
 )
 
 

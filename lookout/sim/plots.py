@@ -1,4 +1,4 @@
-"""Figures like the paper's: commanded yaw/pitch speed traces per controller, and leniency curves per radius."""
+"""Figures like the paper's: commanded yaw/pitch speed traces per controller, leniency curves per radius."""
 
 from __future__ import annotations
 
@@ -8,9 +8,9 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-import numpy.typing as npt  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
+import numpy.typing as npt
 
 SpeedTrace = tuple[Sequence[float], Sequence[float], Sequence[float]]
 """(t, yaw_dps, pitch_dps) of one run."""

@@ -1,4 +1,4 @@
-"""The annotated debug video: tracks, required points, leniency ellipses, augmented points and controller state."""
+"""The annotated debug video: tracks, required points, leniency ellipses, augmented points, inner state."""
 
 from __future__ import annotations
 
@@ -74,7 +74,8 @@ def annotate(context: FrameContext, actors: dict[str, ActorDebug]) -> Frame:
         colour = _TRACK if seen.state == "tracked" else _RECOVER
         _box(image, seen.box, colour, 2)
         x, y = round(seen.box[0]), round(seen.box[1])
-        cv2.putText(image, f"{actor} {seen.state}", (x, max(12, y - 4)), cv2.FONT_HERSHEY_SIMPLEX, 0.45, colour, 1)
+        label_at = (x, max(12, y - 4))
+        cv2.putText(image, f"{actor} {seen.state}", label_at, cv2.FONT_HERSHEY_SIMPLEX, 0.45, colour, 1)
         cv2.circle(image, px(tracked_point(seen.box, (w, h))), 3, colour, -1)
     for target in context.request.targets if context.request.kind == "frame" else ():
         centre = px(target.at)

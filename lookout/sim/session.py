@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
+from collections.abc import Awaitable, Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
@@ -59,8 +59,8 @@ class Parts:
     close: Callable[[], Any] = field(default=lambda: None)
 
 
-PartsFactory = Callable[[Ablation, tuple[float, float], VirtualCamera, SimOptions], "Parts"]
-"""Builds the parts for a variant, with the gimbal starting at (yaw, pitch) degrees."""
+PartsFactory = Callable[[Ablation, tuple[float, float], VirtualCamera, SimOptions, float], Awaitable[Parts]]
+"""Builds the parts for a variant at a frame rate, with the gimbal starting at (yaw, pitch) degrees."""
 
 
 @dataclass
@@ -78,11 +78,11 @@ async def simulate(
 ) -> list[RunOutput]:
     """Run the requested variant (and with `compare` the other one of full/standard) and write outputs."""
     camera = VirtualCamera(footage.size, options.world_hfov_deg, options.crop_size)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    runs = [await _run_variant(footage, camera, options.ablate, out_dir, options, factory, render=options.video)]
+    first = await _run_variant(footage, camera, options.ablate, out_dir, options, factory, options.video)
+    runs = [first]
     if options.compare:
         other: Ablation = "standard" if options.ablate != "standard" else "full"
-        runs.append(await _run_variant(footage, camera, other, out_dir / other, options, factory, render=False))
+        runs.append(await _run_variant(footage, camera, other, out_dir / other, options, factory, False))
     if options.plots:
         traces = {run.label: _speed_trace(run.result) for run in runs}
         plot = plot_speed_traces(traces, out_dir / "speed_traces.png", f"{footage.name}: commanded speeds")
@@ -99,9 +99,9 @@ async def _run_variant(
     factory: PartsFactory,
     render: bool,
 ) -> RunOutput:
-    out_dir.mkdir(parents=True, exist_ok=True)
+    _make_folder(out_dir)
     start_index, start_angles, enroller = _start(footage, camera)
-    parts = factory(ablate, start_angles, camera, options)
+    parts = await factory(ablate, start_angles, camera, options, footage.fps)
     if not parts.actors:
         raise ConfigError("the script enrolls no actor")
     actor = parts.actors[0]
@@ -117,7 +117,10 @@ async def _run_variant(
             renderer.write(context, parts.read_debug(context.debug))
 
     limit = None if options.limit is None else start_index + options.limit
-    frames = (f for f in footage.frames(limit) if f.index >= start_index)
+    frames: Iterable[WorldFrame] = (f for f in footage.frames(limit) if f.index >= start_index)
+    elapsed = getattr(parts.gimbal, "elapsed", None)
+    if elapsed is not None:
+        frames = _paced(frames, footage.fps, start_index, elapsed)
     try:
         result = await run_loop(
             frames, footage.fps, camera, parts.pipeline, parts.runner, parts.controller, parts.gimbal,
@@ -150,7 +153,7 @@ EnrollRule = Callable[[str, WorldFrame, Frame, CropView], Mapping[str, Box]]
 
 
 def _start(footage: Footage, camera: VirtualCamera) -> tuple[int, tuple[float, float], EnrollRule | None]:
-    """First frame, starting (yaw, pitch) and the enrollment rule: the first annotated box when there is one."""
+    """First frame, starting (yaw, pitch) and enrollment rule: the first annotated box when there is one."""
     if not isinstance(footage, SequenceFootage):
         return 0, (0.0, 0.0), None
     index, box = footage.first_truth()
@@ -160,7 +163,7 @@ def _start(footage: Footage, camera: VirtualCamera) -> tuple[int, tuple[float, f
     start = (min(max(yaw, yaw_lo), yaw_hi), min(max(pitch, pitch_lo), pitch_hi))
 
     def from_truth(actor: str, world: WorldFrame, crop: Frame, view: CropView) -> Mapping[str, Box]:
-        if world.index != index or world.truth is None:
+        if world.index < index or world.truth is None:
             return {}
         return {actor: camera.world_to_crop(world.truth, view)}
 
@@ -184,12 +187,26 @@ def _walk_in_enroller(detector: Detector) -> EnrollRule:
                 and x + bw < (1 - ENROLL_MARGIN) * w
                 and y + bh < (1 - ENROLL_MARGIN) * h
             )
-            if det.label == "person" and det.score >= ENROLL_MIN_SCORE and bh >= ENROLL_MIN_HEIGHT * h and inside:
+            tall = bh >= ENROLL_MIN_HEIGHT * h
+            if det.label == "person" and det.score >= ENROLL_MIN_SCORE and tall and inside:
                 done = True
                 return {actor: det.box}
         return {}
 
     return rule
+
+
+def _paced(
+    frames: Iterable[WorldFrame], fps: float, first: int, elapsed: Callable[[], float]
+) -> Iterator[WorldFrame]:
+    """In real time, skip the frames whose moment passed while the previous one was processed."""
+    for frame in frames:
+        if (frame.index - first + 1) / fps > elapsed():
+            yield frame
+
+
+def _make_folder(path: Path) -> None:
+    path.mkdir(parents=True, exist_ok=True)
 
 
 def _speed_trace(result: SimResult) -> SpeedTrace:

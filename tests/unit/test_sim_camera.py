@@ -35,8 +35,9 @@ def test_world_edge_clamps_and_reports() -> None:
     cam = VirtualCamera((1280, 720), 90.0, (640, 360))
     view = cam.view(80.0, -80.0)
     assert (view.x0, view.y0) == (640, 0)
-    assert view.clamped_x and view.clamped_y
-    (yaw_lo, yaw_hi), _ = cam.angle_limits()
+    assert view.clamped_x
+    assert view.clamped_y
+    (_, yaw_hi), _ = cam.angle_limits()
     assert not cam.view(yaw_hi - 0.1, 0.0).clamped
     assert cam.view(yaw_hi + 1.0, 0.0).clamped
 

@@ -43,7 +43,7 @@ class BlobPipeline:
         ys, xs = np.nonzero(frame[:, :, 0])
         if xs.size == 0:
             return FrameObservation(t, size, {self.actor: ActorObservation(self.actor, None, "lost")})
-        box = (float(xs.min()), float(ys.min()), float(xs.max() - xs.min() + 1), float(ys.max() - ys.min() + 1))
+        box = (float(xs.min()), float(ys.min()), float(np.ptp(xs) + 1), float(np.ptp(ys) + 1))
         return FrameObservation(t, size, {self.actor: ActorObservation(self.actor, box)})
 
 

@@ -1,0 +1,157 @@
+"""The real parts of a simulator run: tracking pipeline, script runner, controller and emulated gimbal."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+from lookout.control.config import AxisLimits, CameraIntrinsics, ControllerConfig
+from lookout.control.controller import Controller, ControllerDebug
+from lookout.control.request import ControlRequest
+from lookout.gimbal.interface import Telemetry
+from lookout.observations import Box, FrameObservation
+from lookout.script.loader import load_script
+from lookout.script.model import ScriptFile
+from lookout.script.runner import Feedback, RunnerOutput, ScriptRunner
+from lookout.settings import Settings
+from lookout.sim.camera import VirtualCamera
+from lookout.sim.gimbals import PtyGimbal, SteppedGimbal, emulator_config, motion_limits
+from lookout.sim.render import ActorDebug
+from lookout.sim.session import Ablation, Parts, SimOptions
+from lookout.tracking.pipeline import TrackingPipeline
+from lookout.vision.base import Frame
+
+WORLD_EDGE_SOFT_ZONE_DEG = 2.0
+"""The controller slows toward the world edge (the sim's joint limit) across this many degrees."""
+
+
+class PipelineAdapter:
+    """The tracking pipeline as the loop calls it: enroll from a box, then one observation per frame."""
+
+    def __init__(self, pipeline: TrackingPipeline) -> None:
+        self.pipeline = pipeline
+
+    def enroll(self, actor: str, frame: Frame, box: Box) -> None:
+        """Enroll `actor` from the detection that best fits `box`."""
+        self.pipeline.enroll(frame, actor, box=box)
+
+    def process(self, frame: Frame, t: float) -> FrameObservation:
+        """Track one frame."""
+        actors = self.pipeline.step(frame)
+        return FrameObservation(t, (frame.shape[1], frame.shape[0]), actors)
+
+
+class RunnerAdapter:
+    """The script runner in automatic mode from t = 0, fed each frame's observation."""
+
+    def __init__(self, script: ScriptFile) -> None:
+        self.script = script
+        self.runner = ScriptRunner(script)
+        self.feedback: list[Feedback] = []
+        self._last = self._keep(self.runner.start(0.0))
+        self._last = self._keep(self.runner.command(0.0, "automatic"))
+
+    def request(self, t: float, observation: FrameObservation, telemetry: Telemetry) -> ControlRequest:
+        """The active behavior's request after this frame's cues; hold when the runner gives none."""
+        self._last = self._keep(self.runner.observe(observation))
+        return self._last.request or ControlRequest("hold")
+
+    def status(self) -> tuple[str, str]:
+        """('main 1/3: frame walker', 'cue: 20 seconds')."""
+        out = self._last
+        steps = self.script.script(out.script_id).steps
+        cue = steps[out.step_index].until
+        behavior = f"{out.script_id} {out.step_index + 1}/{len(steps)}: {out.behavior.describe()}"
+        if out.ended:
+            return behavior, "script ended"
+        return behavior, cue.describe() if cue is not None else "until a command"
+
+    def _keep(self, out: RunnerOutput) -> RunnerOutput:
+        self.feedback.extend(out.feedback)
+        return out
+
+
+def controller_config(ablate: Ablation, camera: VirtualCamera) -> ControllerConfig:
+    """The controller for this variant, with the guide camera's field of view and the world edge as joints."""
+    cw, ch = camera.crop_size
+    f = camera.focal_px
+    guide = CameraIntrinsics(
+        hfov_deg=math.degrees(2 * math.atan(cw / 2 / f)), vfov_deg=math.degrees(2 * math.atan(ch / 2 / f))
+    )
+    base = ControllerConfig()
+    (yaw_lo, yaw_hi), (pitch_lo, pitch_hi) = camera.angle_limits()
+    return ControllerConfig(
+        ablation="none" if ablate == "full" else ablate,
+        guide=guide,
+        yaw=AxisLimits(
+            max_speed_dps=base.yaw.max_speed_dps,
+            max_accel_dps2=base.yaw.max_accel_dps2,
+            joint_range_deg=(yaw_lo, yaw_hi),
+            soft_zone_deg=WORLD_EDGE_SOFT_ZONE_DEG,
+        ),
+        pitch=AxisLimits(
+            max_speed_dps=base.pitch.max_speed_dps,
+            max_accel_dps2=base.pitch.max_accel_dps2,
+            joint_range_deg=(pitch_lo, pitch_hi),
+            soft_zone_deg=WORLD_EDGE_SOFT_ZONE_DEG,
+        ),
+    )
+
+
+def read_debug(debug: Any) -> dict[str, ActorDebug]:
+    """Per-actor augmented point, weight and h from the controller's debug record."""
+    if not isinstance(debug, ControllerDebug):
+        return {}
+    actors = set(debug.weights) | set(debug.augmented) | set(debug.h)
+    return {
+        a: ActorDebug(debug.augmented.get(a), debug.weights.get(a), debug.h.get(a)) for a in sorted(actors)
+    }
+
+
+def ensure_models(settings: Settings) -> None:
+    """Build the model files that are missing or stale (idempotent)."""
+    from lookout.vision.build import build_models
+
+    build_models(settings)
+
+
+class RealPartsFactory:
+    """Builds the real parts for each run of one `lookout sim` session."""
+
+    def __init__(self, settings: Settings, script_path: Path) -> None:
+        self.settings = settings
+        self.script = load_script(script_path)
+
+    async def __call__(
+        self,
+        ablate: Ablation,
+        start: tuple[float, float],
+        camera: VirtualCamera,
+        options: SimOptions,
+        fps: float,
+    ) -> Parts:
+        """Fresh parts for one run, the gimbal starting at (yaw, pitch) degrees."""
+        from lookout.vision.factory import load_detector, load_embedder
+
+        detector = load_detector(self.settings)
+        pipeline = TrackingPipeline(detector, load_embedder(self.settings))
+        (yaw_lo, yaw_hi), (pitch_lo, pitch_hi) = camera.angle_limits()
+        emulated = emulator_config(start, (yaw_lo, yaw_hi), (pitch_lo, pitch_hi))
+        limits = motion_limits((yaw_lo, yaw_hi), (pitch_lo, pitch_hi))
+        gimbal: SteppedGimbal | PtyGimbal
+        if options.realtime_pty:
+            gimbal = PtyGimbal(emulated, limits)
+            await gimbal.open()
+        else:
+            gimbal = SteppedGimbal(emulated, limits, watchdog_s=max(0.25, 2.5 / fps))
+        return Parts(
+            pipeline=PipelineAdapter(pipeline),
+            runner=RunnerAdapter(self.script),
+            controller=Controller(controller_config(ablate, camera)),
+            gimbal=gimbal,
+            detector=detector,
+            actors=tuple(a.id for a in self.script.actors),
+            read_debug=read_debug,
+            close=gimbal.close,
+        )
