@@ -12,6 +12,10 @@ import matplotlib.pyplot as plt
 import numpy as np
 import numpy.typing as npt
 
+from lookout.control.leniency import leniency_gain, params_from_radius
+
+LENIENCY_RADII = (0.02, 0.05, 0.1, 0.2, 0.3)
+
 SpeedTrace = tuple[Sequence[float], Sequence[float], Sequence[float]]
 """(t, yaw_dps, pitch_dps) of one run."""
 
@@ -39,8 +43,17 @@ def plot_speed_traces(traces: Mapping[str, SpeedTrace], path: Path, title: str =
     return path
 
 
+def paper_leniency_curve(r: float, d: npt.NDArray[np.float64]) -> npt.NDArray[np.float64]:
+    """The controller's h / eta for radius r: clamp(0, 1, exp(q (d - a)) + v) with (a, v, q) from r."""
+    params = params_from_radius(r)
+    return np.array([leniency_gain(float(x), params) for x in d])
+
+
 def plot_leniency_curves(
-    curve: LeniencyCurve, radii: Sequence[float], path: Path, d_max: float = 0.4
+    path: Path,
+    radii: Sequence[float] = LENIENCY_RADII,
+    curve: LeniencyCurve = paper_leniency_curve,
+    d_max: float = 0.4,
 ) -> Path:
     """h / eta against the tracked-to-augmented discrepancy d, one curve per leniency radius."""
     d = np.linspace(0.0, d_max, 400)

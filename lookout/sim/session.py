@@ -21,7 +21,7 @@ from lookout.sim.loop import (
     run_loop,
 )
 from lookout.sim.outputs import FrameLog, metrics_document, write_json, write_telemetry
-from lookout.sim.plots import SpeedTrace, plot_speed_traces
+from lookout.sim.plots import SpeedTrace, plot_leniency_curves, plot_speed_traces
 from lookout.sim.render import ActorDebug, VideoRenderer
 from lookout.vision.base import Detector, Frame
 
@@ -87,6 +87,7 @@ async def simulate(
         traces = {run.label: _speed_trace(run.result) for run in runs}
         plot = plot_speed_traces(traces, out_dir / "speed_traces.png", f"{footage.name}: commanded speeds")
         runs[0].files["speed_traces"] = plot
+        runs[0].files["leniency_curves"] = plot_leniency_curves(out_dir / "leniency_curves.png")
     return runs
 
 
