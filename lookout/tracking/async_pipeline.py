@@ -5,12 +5,12 @@ from __future__ import annotations
 
 import asyncio
 import time
-from collections.abc import AsyncIterable, AsyncIterator, Sequence
+from collections.abc import AsyncIterable, AsyncIterator
 from concurrent.futures import Executor, ThreadPoolExecutor
 from types import TracebackType
 
 from lookout.observations import ActorObservation, Box, Detection
-from lookout.tracking.pipeline import StageTimes, TrackingPipeline, frame_size
+from lookout.tracking.pipeline import DetectionPlan, StageTimes, TrackingPipeline, frame_size
 from lookout.vision.base import Frame
 
 Observations = dict[str, ActorObservation]
@@ -56,18 +56,20 @@ class AsyncTrackingPipeline:
     async def track(self, frames: AsyncIterable[Frame]) -> AsyncIterator[Observations]:
         """One observation dict per frame, in order; frame n+1 is detected while frame n is associated.
 
-        The regions of interest for frame n+1 come from the tracker state after frame n-1.
+        The detection plan (regions of interest) for frame n+1 comes from the tracker state after frame n-1.
         """
         loop = asyncio.get_running_loop()
-        rois: list[Box] = []
+        plan: DetectionPlan | None = None
         pending: tuple[Frame, asyncio.Future[tuple[list[Detection], float]]] | None = None
         try:
             async for frame in frames:
-                frame_size(frame)
+                size = frame_size(frame)
+                if plan is None:
+                    plan = self.pipeline.plan(size)
                 previous = pending
-                pending = (frame, loop.run_in_executor(self._executor, self._detect, frame, rois))
+                pending = (frame, loop.run_in_executor(self._executor, self._detect, frame, plan))
                 if previous is not None:
-                    out, rois = await self._finish(*previous)
+                    out, plan = await self._finish(*previous)
                     yield out
             if pending is not None:
                 out, _ = await self._finish(*pending)
@@ -77,21 +79,21 @@ class AsyncTrackingPipeline:
             if pending is not None:
                 await asyncio.wait([pending[1]])
 
-    def _detect(self, frame: Frame, rois: Sequence[Box]) -> tuple[list[Detection], float]:
+    def _detect(self, frame: Frame, plan: DetectionPlan) -> tuple[list[Detection], float]:
         start = time.perf_counter()
-        detections = self.pipeline.detect(frame, rois)
+        detections = self.pipeline.detect(frame, plan)
         return detections, (time.perf_counter() - start) * 1e3
 
     async def _finish(
         self, frame: Frame, detecting: asyncio.Future[tuple[list[Detection], float]]
-    ) -> tuple[Observations, list[Box]]:
+    ) -> tuple[Observations, DetectionPlan]:
         detections, detect_ms = await detecting
         loop = asyncio.get_running_loop()
-        out, rois = await loop.run_in_executor(self._executor, self._associate, frame, detections)
+        out, plan = await loop.run_in_executor(self._executor, self._associate, frame, detections)
         t = self.pipeline.last_times
         self.last_times = StageTimes(detect_ms, t.embed_ms, t.associate_ms, t.detections, t.embedded)
-        return out, rois
+        return out, plan
 
-    def _associate(self, frame: Frame, detections: list[Detection]) -> tuple[Observations, list[Box]]:
+    def _associate(self, frame: Frame, detections: list[Detection]) -> tuple[Observations, DetectionPlan]:
         out = self.pipeline.associate(frame, detections)
-        return out, self.pipeline.tracker.regions_of_interest(frame_size(frame))
+        return out, self.pipeline.plan(frame_size(frame))

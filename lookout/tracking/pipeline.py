@@ -10,17 +10,17 @@ from typing import Protocol
 import numpy as np
 import numpy.typing as npt
 
-from lookout.errors import VisionError
+from lookout.errors import ConfigError, VisionError
 from lookout.observations import ActorObservation, Box, Detection
-from lookout.tracking.tracker import Point, Tracker, select_enrollment
+from lookout.tracking.tracker import Point, Tracker, select_enrollment, square_around
 from lookout.vision.base import Embedder, Frame
 
 
 class RoiDetector(Protocol):
     """A detector that adds closer passes over regions of interest to its full-frame pass."""
 
-    def detect(self, frame: Frame, rois: Sequence[Box] = ()) -> list[Detection]:
-        """Detections in frame pixels from a full-frame pass plus one pass per region."""
+    def detect(self, frame: Frame, rois: Sequence[Box] = (), full_frame: bool = True) -> list[Detection]:
+        """Detections in frame pixels from a full-frame pass (unless disabled) plus one pass per region."""
         ...
 
 
@@ -35,6 +35,14 @@ class StageTimes:
     embedded: int
 
 
+@dataclass(frozen=True, slots=True)
+class DetectionPlan:
+    """Which detector passes a frame gets: one per region of interest, and the full frame or not."""
+
+    rois: tuple[Box, ...]
+    full_frame: bool
+
+
 def frame_size(frame: Frame) -> tuple[int, int]:
     """(width, height) of a BGR frame; VisionError when it is not H x W x 3."""
     if frame.ndim != 3 or frame.shape[2] != 3:
@@ -46,13 +54,23 @@ class TrackingPipeline:
     """Runs detector, embedder and tracker on one frame at a time, in the calling thread."""
 
     def __init__(
-        self, detector: RoiDetector, embedder: Embedder, tracker: Tracker | None = None, use_rois: bool = True
+        self,
+        detector: RoiDetector,
+        embedder: Embedder,
+        tracker: Tracker | None = None,
+        use_rois: bool = True,
+        full_frame_every: int = 1,
     ) -> None:
+        if full_frame_every < 1:
+            raise ConfigError(f"full_frame_every must be at least 1, got {full_frame_every}")
         self.detector = detector
         self.embedder = embedder
         self.tracker = tracker or Tracker()
         self.use_rois = use_rois
+        self.full_frame_every = full_frame_every
+        """With k > 1 and every actor tracked, the full-frame pass runs on every k-th frame only."""
         self.last_times = StageTimes(0.0, 0.0, 0.0, 0, 0)
+        self._frames = 0
 
     def enroll(
         self,
@@ -63,17 +81,34 @@ class TrackingPipeline:
         point: Point | None = None,
         kind: str = "person",
     ) -> Box:
-        """Enroll `actor` from one frame: the detection best fitting `box` or holding `point`."""
-        rois = [box] if box is not None and self.use_rois else []
+        """Enroll `actor` from one frame: the detection best fitting `box` (else `box` itself) or the
+        smallest one holding `point`; returns the enrolled box."""
+        size = frame_size(frame)
+        cfg = self.tracker.config
+        near = box if box is not None else (point[0], point[1], 0.0, 0.0) if point is not None else None
+        rois = [square_around(near, size, cfg.roi_scale, cfg.roi_min_px)] if near and self.use_rois else []
         detections = [d for d in self.detector.detect(frame, rois) if d.label == kind]
-        chosen = detections[select_enrollment(detections, box=box, point=point)]
-        encoding = self.embedder.embed(frame, [chosen.box])
-        self.tracker.enroll(actor, chosen.box, encoding, kind)
-        return chosen.box
+        chosen = select_enrollment(detections, box=box, point=point)
+        enrolled = detections[chosen].box if chosen is not None else box
+        assert enrolled is not None
+        self.tracker.enroll(actor, enrolled, self.embedder.embed(frame, [enrolled]), kind)
+        return enrolled
 
-    def detect(self, frame: Frame, rois: Sequence[Box]) -> list[Detection]:
-        """The detection stage alone (used by the async adapter to pipeline the stages)."""
-        return self.detector.detect(frame, rois if self.use_rois else ())
+    def plan(self, size: tuple[int, int]) -> DetectionPlan:
+        """The next frame's detector passes, from the tracker's state now (counts one frame)."""
+        self._frames += 1
+        if not self.use_rois:
+            return DetectionPlan((), True)
+        rois = tuple(self.tracker.regions_of_interest(size))
+        all_tracked = all(self.tracker.status(a).state == "tracked" for a in self.tracker.actors)
+        full = not rois or not all_tracked or (self._frames - 1) % self.full_frame_every == 0
+        return DetectionPlan(rois, full)
+
+    def detect(self, frame: Frame, plan: DetectionPlan) -> list[Detection]:
+        """The detection stage alone (the async adapter runs it apart from association)."""
+        if not plan.rois:
+            return self.detector.detect(frame)
+        return self.detector.detect(frame, plan.rois, full_frame=plan.full_frame)
 
     def associate(self, frame: Frame, detections: Sequence[Detection]) -> dict[str, ActorObservation]:
         """Embed the detections the tracker asks for and associate; updates `last_times` but detect_ms."""
@@ -103,7 +138,7 @@ class TrackingPipeline:
         """Track one frame: detect (full frame plus each actor's region), embed where needed, associate."""
         size = frame_size(frame)
         start = time.perf_counter()
-        detections = self.detect(frame, self.tracker.regions_of_interest(size))
+        detections = self.detect(frame, self.plan(size))
         detect_ms = (time.perf_counter() - start) * 1e3
         out = self.associate(frame, detections)
         t = self.last_times

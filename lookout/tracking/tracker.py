@@ -66,20 +66,16 @@ class _LazyEmbeddings:
 
 
 def select_enrollment(
-    detections: Sequence[Detection], box: Box | None = None, point: Point | None = None
-) -> int:
-    """Index of the detection best fitting an enrollment `box` (highest IoU) or `point` (smallest
-    box containing it); raises DataError when none fits."""
+    detections: Sequence[Detection], box: Box | None = None, point: Point | None = None, min_iou: float = 0.3
+) -> int | None:
+    """Index of the detection best fitting an enrollment `box` (highest IoU, None below `min_iou`:
+    enroll the box itself) or holding `point` (the smallest such box; DataError when none does)."""
     if (box is None) == (point is None):
         raise DataError("enrollment needs exactly one of a box or a point")
-    if not detections:
-        raise DataError("no detection to enroll from in this frame")
-    boxes = np.array([d.box for d in detections], dtype=np.float64)
+    boxes = np.array([d.box for d in detections], dtype=np.float64).reshape(-1, 4)
     if box is not None:
         iou = costs.iou_matrix([box], boxes)[0]
-        if iou.max() <= 0.0:
-            raise DataError(f"no detection overlaps the enrollment box {box}")
-        return int(iou.argmax())
+        return int(iou.argmax()) if iou.size and iou.max() >= min_iou else None
     assert point is not None
     px, py = point
     inside = (boxes[:, 0] <= px) & (px <= boxes[:, 0] + boxes[:, 2])
@@ -88,6 +84,16 @@ def select_enrollment(
         raise DataError(f"no detection contains the enrollment point {point}")
     area = np.where(inside, boxes[:, 2] * boxes[:, 3], np.inf)
     return int(area.argmin())
+
+
+def square_around(box: Box, frame_size: tuple[int, int], scale: float, min_side: float) -> Box:
+    """The square `scale` box heights (or widths) on a side centred on `box`, shifted inside the frame."""
+    x, y, w, h = box
+    fw, fh = frame_size
+    side = min(max(scale * max(w, h), min_side), float(fw), float(fh))
+    cx = min(max(x + w / 2.0, side / 2.0), fw - side / 2.0)
+    cy = min(max(y + h / 2.0, side / 2.0), fh - side / 2.0)
+    return (cx - side / 2.0, cy - side / 2.0, side, side)
 
 
 class Tracker:
@@ -172,20 +178,12 @@ class Tracker:
 
     def regions_of_interest(self, frame_size: tuple[int, int]) -> list[Box]:
         """Square boxes around each actor's predicted position (widening while lost), inside the frame."""
-        fw, fh = frame_size
         cfg = self.config
         rois: list[Box] = []
         for track in self._tracks.values():
-            if track.status.state == "tracked":
-                x, y, w, h = track.smoother.predicted(1)
-            else:
-                x, y, w, h = track.last_box
-            side = max(cfg.roi_scale * max(w, h), cfg.roi_min_px)
-            side *= 1.0 + cfg.roi_growth * track.status.lost_updates
-            side = min(side, float(fw), float(fh))
-            cx = min(max(x + w / 2.0, side / 2.0), fw - side / 2.0)
-            cy = min(max(y + h / 2.0, side / 2.0), fh - side / 2.0)
-            rois.append((cx - side / 2.0, cy - side / 2.0, side, side))
+            box = track.smoother.predicted(1) if track.status.state == "tracked" else track.last_box
+            grow = 1.0 + cfg.roi_growth * track.status.lost_updates
+            rois.append(square_around(box, frame_size, cfg.roi_scale * grow, cfg.roi_min_px))
         return rois
 
     def _associate(

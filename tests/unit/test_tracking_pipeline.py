@@ -38,7 +38,7 @@ class ScriptedDetector:
     def __init__(self) -> None:
         self.rois: list[list[Box]] = []
 
-    def detect(self, frame: np.ndarray, rois: Sequence[Box] = ()) -> list[Detection]:
+    def detect(self, frame: np.ndarray, rois: Sequence[Box] = (), full_frame: bool = True) -> list[Detection]:
         self.rois.append(list(rois))
         return [Detection(box, 0.9) for _, box in scene(int(frame[0, 0, 0]))]
 
@@ -107,10 +107,12 @@ async def test_async_track_detects_the_next_frame_while_associating() -> None:
     overlapped: list[bool] = []
 
     class WatchingDetector(ScriptedDetector):
-        def detect(self, frame: np.ndarray, rois: Sequence[Box] = ()) -> list[Detection]:
+        def detect(
+            self, frame: np.ndarray, rois: Sequence[Box] = (), full_frame: bool = True
+        ) -> list[Detection]:
             if int(frame[0, 0, 0]) == 2:
                 next_detect_started.set()
-            return super().detect(frame, rois)
+            return super().detect(frame, rois, full_frame)
 
     class WaitingEmbedder(ColourEmbedder):
         def embed(self, frame: np.ndarray, boxes: Sequence[Box]) -> np.ndarray:
@@ -130,10 +132,12 @@ async def test_async_track_does_not_block_the_event_loop() -> None:
     release = threading.Event()
 
     class BlockingDetector(ScriptedDetector):
-        def detect(self, frame: np.ndarray, rois: Sequence[Box] = ()) -> list[Detection]:
+        def detect(
+            self, frame: np.ndarray, rois: Sequence[Box] = (), full_frame: bool = True
+        ) -> list[Detection]:
             if int(frame[0, 0, 0]) == 1:
                 assert release.wait(timeout=5.0), "the event loop was blocked"
-            return super().detect(frame, rois)
+            return super().detect(frame, rois, full_frame)
 
     pipe = TrackingPipeline(BlockingDetector(), ColourEmbedder())
     pipe.enroll(render(0), "red", point=(30, 70))

@@ -216,6 +216,7 @@ def test_enrollment_from_a_box_or_a_point() -> None:
         Detection((300, 0, 40, 90), 0.8),
     ]
     assert select_enrollment(dets, box=(298, 2, 40, 88)) == 2
+    assert select_enrollment(dets, box=(500, 200, 40, 90)) is None  # no detection fits: the box itself
     assert select_enrollment(dets, point=(30, 40)) == 1  # the smallest box holding the point
     with pytest.raises(DataError, match="no detection contains"):
         select_enrollment(dets, point=(600, 300))
