@@ -82,8 +82,11 @@ def _read_single(path: Path) -> tuple[list[Path], list[Box | None]]:
         for line, row in enumerate(csv.DictReader(f), start=2):
             try:
                 files.append(path / row["file"])
+                if not int(row["present"]):
+                    truth.append(None)
+                    continue
                 box = (float(row["x"]) - 1, float(row["y"]) - 1, float(row["w"]), float(row["h"]))
-                truth.append(box if int(row["present"]) and box[2] > 0 and box[3] > 0 else None)
+                truth.append(box if box[2] > 0 and box[3] > 0 else None)
             except (KeyError, ValueError) as exc:
                 raise DataError(f"{table}:{line}: bad annotation row: {exc}") from exc
     if not files:
