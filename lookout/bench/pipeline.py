@@ -1,0 +1,196 @@
+"""`lookout bench pipeline`: per-stage latency and full-pipeline throughput of detection + tracking."""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import json
+import statistics
+import time
+from collections.abc import AsyncIterator, Sequence
+from pathlib import Path
+from typing import Any
+
+import cv2
+import numpy as np
+
+from lookout.cli.config import settings_from_args
+from lookout.errors import DataError
+from lookout.observations import Box, Detection
+from lookout.tracking.async_pipeline import AsyncTrackingPipeline
+from lookout.tracking.config import TrackerConfig
+from lookout.tracking.costs import iou_matrix
+from lookout.tracking.footage import Footage
+from lookout.tracking.pipeline import RoiDetector, StageTimes, TrackingPipeline
+from lookout.tracking.tracker import Tracker
+from lookout.vision.base import Embedder, Frame
+
+BENCH_SIZE = (640, 360)
+SPEED_SEQUENCE = "otb/Skating1"
+RECALL_SEQUENCES = (
+    "otb/Skating1",
+    "otb/Subway",
+    "otb/Crossing",
+    "otb/Human3_f0001-0199",
+    "uav123_10fps/group3_2",
+)
+
+
+def _resized(frames: Sequence[Frame], size: tuple[int, int]) -> tuple[list[Frame], float, float]:
+    h, w = frames[0].shape[:2]
+    sx, sy = size[0] / w, size[1] / h
+    if (w, h) == size:
+        return list(frames), 1.0, 1.0
+    return [np.asarray(cv2.resize(f, size, interpolation=cv2.INTER_AREA), np.uint8) for f in frames], sx, sy
+
+
+def _enroll_actors(pipe: TrackingPipeline, frame: Frame, first: Box, actors: int) -> None:
+    """The annotated person plus the largest other people of the first frame, up to `actors`."""
+    pipe.enroll(frame, "actor1", box=first)
+    others = [d for d in pipe.detector.detect(frame) if d.label == "person"]
+    others = [d for d in others if iou_matrix([first], [d.box])[0, 0] < 0.1]
+    others.sort(key=lambda d: -d.box[2] * d.box[3])
+    for k, det in enumerate(others[: actors - 1], start=2):
+        pipe.enroll(frame, f"actor{k}", box=det.box)
+
+
+def _pipeline(args: argparse.Namespace, detector: RoiDetector, embedder: Embedder) -> TrackingPipeline:
+    tracker = Tracker(TrackerConfig(seed=args.seed))
+    return TrackingPipeline(
+        detector, embedder, tracker, use_rois=not args.no_rois, full_frame_every=args.full_frame_every
+    )
+
+
+async def _frames(frames: Sequence[Frame]) -> AsyncIterator[Frame]:
+    for frame in frames:
+        yield frame
+
+
+async def _pipelined_fps(pipe: TrackingPipeline, frames: Sequence[Frame]) -> float:
+    async with AsyncTrackingPipeline(pipe) as ap:
+        start = time.perf_counter()
+        count = 0
+        async for _ in ap.track(_frames(frames)):
+            count += 1
+        return count / (time.perf_counter() - start)
+
+
+def _association_ms(detections: int, actors: int, seed: int) -> float:
+    """Mean Tracker.update time with given encodings, `actors` crowded actors among `detections` people."""
+    rng = np.random.default_rng(seed)
+    dim = 128
+    looks = rng.normal(size=(detections, dim))
+    looks /= np.linalg.norm(looks, axis=1, keepdims=True)
+    tracker = Tracker(TrackerConfig(seed=seed))
+    boxes: list[Box] = [(20.0 + 28.0 * k, 100.0 + 3.0 * (k % 4), 40.0, 100.0) for k in range(detections)]
+    for a in range(actors):
+        tracker.enroll(f"actor{a + 1}", boxes[3 * a + 1], np.repeat(looks[3 * a + 1][None], 40, 0))
+    times = []
+    for step in range(200):
+        noisy = looks + rng.normal(scale=0.05, size=looks.shape)
+        noisy = (noisy / np.linalg.norm(noisy, axis=1, keepdims=True)).astype(np.float32)
+        dets = [Detection((x + step % 3, y, w, h), 0.9) for x, y, w, h in boxes]
+        start = time.perf_counter()
+        tracker.update(dets, noisy, BENCH_SIZE)
+        times.append(time.perf_counter() - start)
+    return statistics.fmean(times[20:]) * 1e3
+
+
+def _recall(
+    args: argparse.Namespace, detector: RoiDetector, embedder: Embedder, root: Path
+) -> dict[str, float]:
+    """Recall of the annotated person (visible frames with a tracked box of IoU >= 0.5), per sequence."""
+    out: dict[str, float] = {}
+    for name in RECALL_SEQUENCES:
+        footage = Footage.open(root / name)
+        truth = footage.truth or []
+        pipe = _pipeline(args, detector, embedder)
+        visible = found = 0
+        for k, frame in enumerate(footage.frames()):
+            if k == 0:
+                first = truth[0]
+                if first is None:
+                    raise DataError(f"{footage.path}: the target is hidden in the first frame")
+                pipe.enroll(frame, "actor1", box=first)
+                continue
+            obs = pipe.step(frame)["actor1"]
+            target = truth[k]
+            if target is None:
+                continue
+            visible += 1
+            if obs.visible and obs.box is not None and iou_matrix([obs.box], [target])[0, 0] >= 0.5:
+                found += 1
+        out[name] = found / max(visible, 1)
+    return out
+
+
+def _run(args: argparse.Namespace) -> int:
+    from lookout.vision.factory import load_detector, load_embedder
+
+    settings = settings_from_args(args)
+    root = Path(args.data) if args.data else settings.data / "tracking"
+    detector, embedder = load_detector(settings), load_embedder(settings, args.embedder)
+    footage = Footage.open(root / SPEED_SEQUENCE)
+    raw = [f for _, f in zip(range(args.frames + 1), footage.frames(), strict=False)]
+    frames, sx, sy = _resized(raw, BENCH_SIZE)
+    first = footage.first_box()
+    if first is None:
+        raise DataError(f"{footage.path}: no annotated box")
+    first = (first[0] * sx, first[1] * sy, first[2] * sx, first[3] * sy)
+
+    pipe = _pipeline(args, detector, embedder)
+    _enroll_actors(pipe, frames[0], first, args.actors)
+    stages: list[StageTimes] = []
+    start = time.perf_counter()
+    for frame in frames[1:]:
+        pipe.step(frame)
+        stages.append(pipe.last_times)
+    fps_sync = len(stages) / (time.perf_counter() - start)
+
+    pipe = _pipeline(args, detector, embedder)
+    _enroll_actors(pipe, frames[0], first, args.actors)
+    fps = asyncio.run(_pipelined_fps(pipe, frames[1:]))
+
+    result: dict[str, Any] = {
+        "fps": round(fps, 2),
+        "fps_sync": round(fps_sync, 2),
+        "detect_ms": round(statistics.fmean(s.detect_ms for s in stages), 2),
+        "embed_ms": round(statistics.fmean(s.embed_ms for s in stages), 2),
+        "associate_ms": round(statistics.fmean(s.associate_ms for s in stages), 3),
+        "associate_20_ms": round(_association_ms(20, 3, args.seed), 3),
+        "detections_mean": round(statistics.fmean(s.detections for s in stages), 1),
+        "embedded_mean": round(statistics.fmean(s.embedded for s in stages), 2),
+        "actors": len(pipe.tracker.actors),
+        "frames": len(stages),
+        "frame_size": list(BENCH_SIZE),
+        "embedder": args.embedder or settings.vision.embedder,
+        "rois": not args.no_rois,
+        "full_frame_every": args.full_frame_every,
+    }
+    if not args.no_recall:
+        recall = _recall(args, detector, embedder, root)
+        result["recall"] = {k: round(v, 3) for k, v in recall.items()}
+        result["recall_mean"] = round(statistics.fmean(recall.values()), 3)
+    if args.json:
+        print(json.dumps(result))
+    else:
+        for key, value in result.items():
+            print(f"{key:18s} {value}")
+    return 0
+
+
+def register(subparsers: Any) -> None:
+    """Add `lookout bench pipeline`."""
+    parser = subparsers.add_parser("pipeline", help="detector + embedder + tracker latency and throughput")
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.add_argument(
+        "--data", default=None, help="tracking footage root (default: settings data/tracking)"
+    )
+    parser.add_argument("--frames", type=int, default=150, help="frames of the speed run")
+    parser.add_argument("--actors", type=int, default=3, help="enrolled actors in the speed run")
+    parser.add_argument("--embedder", choices=("histogram", "cnn", "fused"), default=None)
+    parser.add_argument("--no-rois", action="store_true", help="full-frame detector pass only")
+    parser.add_argument("--full-frame-every", type=int, default=1, metavar="K")
+    parser.add_argument("--no-recall", action="store_true", help="skip the recall run over the sequences")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.set_defaults(func=_run)

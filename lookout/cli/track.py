@@ -1,0 +1,118 @@
+"""`lookout track SEQ --out FILE`: track enrolled actors through footage and write their boxes."""
+
+from __future__ import annotations
+
+import argparse
+import csv
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any, TextIO
+
+from lookout.cli.config import settings_from_args
+from lookout.errors import ConfigError, DataError
+from lookout.observations import ActorObservation, Box
+from lookout.tracking.config import ABLATIONS, TrackerConfig
+from lookout.tracking.footage import Footage
+from lookout.tracking.pipeline import TrackingPipeline
+from lookout.tracking.tracker import Point, Tracker
+
+
+def _numbers(text: str, count: int, what: str) -> tuple[float, ...]:
+    try:
+        values = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        values = ()
+    if len(values) != count:
+        raise ConfigError(f"{what}: expected {count} comma-separated numbers, got {text!r}")
+    return values
+
+
+def _enrollments(args: argparse.Namespace, footage: Footage) -> list[tuple[Box | None, Point | None]]:
+    """(box, point) per actor, boxes given 1-based as in annotations and returned 0-based."""
+    boxes: list[tuple[Box | None, Point | None]] = []
+    for text in args.enroll or []:
+        x, y, w, h = _numbers(text, 4, "--enroll")
+        if w <= 0 or h <= 0:
+            raise ConfigError(f"--enroll: box {text!r} has no area")
+        boxes.append(((x - 1, y - 1, w, h), None))
+    for text in args.enroll_point or []:
+        px, py = _numbers(text, 2, "--enroll-point")
+        boxes.append((None, (px - 1, py - 1)))
+    if not boxes:
+        first = footage.first_box()
+        if first is None or (footage.truth and footage.truth[0] is None):
+            raise DataError(f"{footage.path}: no annotated box in the first frame; give --enroll x,y,w,h")
+        boxes.append((first, None))
+    return boxes
+
+
+def _write_csv(out: TextIO, rows: Sequence[tuple[int, int, ActorObservation]]) -> None:
+    writer = csv.writer(out)
+    writer.writerow(["frame", "actor", "state", "x", "y", "w", "h"])
+    for frame, _, obs in rows:
+        box = obs.box if obs.visible else None
+        coords = ["", "", "", ""] if box is None else [f"{box[0] + 1:.1f}", f"{box[1] + 1:.1f}"]
+        if box is not None:
+            coords += [f"{box[2]:.1f}", f"{box[3]:.1f}"]
+        writer.writerow([frame, obs.actor, obs.state, *coords])
+
+
+def _write_mot(out: TextIO, rows: Sequence[tuple[int, int, ActorObservation]]) -> None:
+    for frame, ident, obs in rows:
+        if obs.visible and obs.box is not None:
+            x, y, w, h = obs.box
+            out.write(f"{frame},{ident},{x + 1:.2f},{y + 1:.2f},{w:.2f},{h:.2f},1,-1,-1,-1\n")
+
+
+def _track(args: argparse.Namespace) -> int:
+    from lookout.vision.factory import load_detector, load_embedder
+
+    settings = settings_from_args(args)
+    footage = Footage.open(Path(args.sequence))
+    enrollments = _enrollments(args, footage)
+    config = TrackerConfig.ablated(args.ablation, seed=args.seed)
+    pipeline = TrackingPipeline(
+        load_detector(settings),
+        load_embedder(settings, args.embedder),
+        Tracker(config),
+        use_rois=not args.no_rois,
+        full_frame_every=args.full_frame_every,
+    )
+    actors = [f"actor{k + 1}" for k in range(len(enrollments))]
+    rows: list[tuple[int, int, ActorObservation]] = []
+    for index, frame in enumerate(footage.frames(), start=1):
+        if args.frames and index > args.frames:
+            break
+        if index == 1:
+            for ident, (actor, (box, point)) in enumerate(zip(actors, enrollments, strict=True), start=1):
+                enrolled = pipeline.enroll(frame, actor, box=box, point=point)
+                rows.append((index, ident, ActorObservation(actor, enrolled, "tracked")))
+            continue
+        observations = pipeline.step(frame)
+        rows.extend((index, k, observations[a]) for k, a in enumerate(actors, start=1))
+    if not rows:
+        raise DataError(f"{footage.path}: no frames")
+    out_path = Path(args.out)
+    out_path.parent.mkdir(parents=True, exist_ok=True)
+    with out_path.open("w", newline="") as out:
+        (_write_mot if args.format == "mot" else _write_csv)(out, rows)
+    frames = rows[-1][0]
+    print(f"tracked {len(actors)} actor(s) over {frames} frames -> {out_path}")
+    return 0
+
+
+def register(subparsers: Any) -> None:
+    """Add the `track` command."""
+    parser = subparsers.add_parser("track", help="track enrolled actors through a sequence or video")
+    parser.add_argument("sequence", metavar="SEQ", help="img/+annotations.csv folder, MOT folder or video")
+    parser.add_argument("--enroll", action="append", metavar="X,Y,W,H", help="enroll the actor in this box")
+    parser.add_argument("--enroll-point", action="append", metavar="X,Y", help="enroll the person here")
+    parser.add_argument("--out", required=True, help="output file")
+    parser.add_argument("--format", choices=("csv", "mot"), default="csv")
+    parser.add_argument("--embedder", choices=("histogram", "cnn", "fused"), default=None)
+    parser.add_argument("--ablation", choices=ABLATIONS, default="full", help="a Table 2 tracker variant")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the gallery thinning")
+    parser.add_argument("--no-rois", action="store_true", help="full-frame detector pass only")
+    parser.add_argument("--full-frame-every", type=int, default=1, metavar="K")
+    parser.add_argument("--frames", type=int, default=0, help="stop after this many frames")
+    parser.set_defaults(func=_track)
