@@ -55,8 +55,6 @@ class TrackerConfig:
     """Kalman measurement noise (pixels) of a detector box."""
     roi_scale: float = 3.0
     """Side of a region of interest as a multiple of the actor's box height."""
-    roi_min_px: float = 96.0
-    """Smallest side of a region of interest."""
     roi_growth: float = 0.25
     """A lost actor's region widens by this fraction of its side per update lost."""
     seed: int = 0
@@ -78,8 +76,8 @@ class TrackerConfig:
         for name in ("thin_margin", "smooth_process_std", "smooth_measurement_std", "roi_growth"):
             if getattr(self, name) < 0:
                 problems.append(f"{name} must not be negative")
-        if self.roi_scale <= 0 or self.roi_min_px <= 0:
-            problems.append("roi_scale and roi_min_px must be positive")
+        if self.roi_scale <= 0:
+            problems.append("roi_scale must be positive")
         if self.history not in ("managed", "last_l"):
             problems.append(f"history must be 'managed' or 'last_l', not {self.history!r}")
         if problems:

@@ -12,8 +12,9 @@ import numpy.typing as npt
 
 from lookout.errors import ConfigError, VisionError
 from lookout.observations import ActorObservation, Box, Detection
-from lookout.tracking.tracker import Point, Tracker, select_enrollment, square_around
+from lookout.tracking.tracker import Point, Tracker, select_enrollment
 from lookout.vision.base import Embedder, Frame
+from lookout.vision.roi import square_around
 
 
 class RoiDetector(Protocol):
@@ -84,9 +85,13 @@ class TrackingPipeline:
         """Enroll `actor` from one frame: the detection best fitting `box` (else `box` itself) or the
         smallest one holding `point`; returns the enrolled box."""
         size = frame_size(frame)
-        cfg = self.tracker.config
-        near = box if box is not None else (point[0], point[1], 0.0, 0.0) if point is not None else None
-        rois = [square_around(near, size, cfg.roi_scale, cfg.roi_min_px)] if near and self.use_rois else []
+        if box is None and point is not None:
+            h = size[1] / 6.0  # a point's region: half the frame height on a side
+            near: Box | None = (point[0] - h / 4.0, point[1] - h / 2.0, h / 2.0, h)
+        else:
+            near = box
+        scale = self.tracker.config.roi_scale
+        rois = [square_around(near, size, scale)] if near is not None and self.use_rois else []
         detections = [d for d in self.detector.detect(frame, rois) if d.label == kind]
         chosen = select_enrollment(detections, box=box, point=point)
         enrolled = detections[chosen].box if chosen is not None else box

@@ -15,6 +15,7 @@ from lookout.tracking.config import TrackerConfig
 from lookout.tracking.gallery import Gallery
 from lookout.tracking.recovery import TrackStatus, step
 from lookout.tracking.smoothing import BoxSmoother
+from lookout.vision.roi import plan_rois
 
 EmbedFn = Callable[[Sequence[int]], npt.NDArray[np.float32]]
 """Lazy embeddings: given detection indices, one unit row per index, in that order."""
@@ -84,16 +85,6 @@ def select_enrollment(
         raise DataError(f"no detection contains the enrollment point {point}")
     area = np.where(inside, boxes[:, 2] * boxes[:, 3], np.inf)
     return int(area.argmin())
-
-
-def square_around(box: Box, frame_size: tuple[int, int], scale: float, min_side: float) -> Box:
-    """The square `scale` box heights (or widths) on a side centred on `box`, shifted inside the frame."""
-    x, y, w, h = box
-    fw, fh = frame_size
-    side = min(max(scale * max(w, h), min_side), float(fw), float(fh))
-    cx = min(max(x + w / 2.0, side / 2.0), fw - side / 2.0)
-    cy = min(max(y + h / 2.0, side / 2.0), fh - side / 2.0)
-    return (cx - side / 2.0, cy - side / 2.0, side, side)
 
 
 class Tracker:
@@ -176,15 +167,20 @@ class Tracker:
         self.embedded_last_update = lazy.computed
         return out
 
+    def predicted_boxes(self) -> dict[str, Box]:
+        """Where to look for each actor next: its predicted box while tracked, else its last box,
+        enlarged by roi_growth per update lost."""
+        out: dict[str, Box] = {}
+        for actor, track in self._tracks.items():
+            status = track.status
+            x, y, w, h = track.smoother.predicted(1) if status.state == "tracked" else track.last_box
+            grow = 1.0 + self.config.roi_growth * status.lost_updates
+            out[actor] = (x + w / 2 * (1 - grow), y + h / 2 * (1 - grow), w * grow, h * grow)
+        return out
+
     def regions_of_interest(self, frame_size: tuple[int, int]) -> list[Box]:
-        """Square boxes around each actor's predicted position (widening while lost), inside the frame."""
-        cfg = self.config
-        rois: list[Box] = []
-        for track in self._tracks.values():
-            box = track.smoother.predicted(1) if track.status.state == "tracked" else track.last_box
-            grow = 1.0 + cfg.roi_growth * track.status.lost_updates
-            rois.append(square_around(box, frame_size, cfg.roi_scale * grow, cfg.roi_min_px))
-        return rois
+        """Square detector regions around each actor's predicted box, overlapping ones merged."""
+        return plan_rois(list(self.predicted_boxes().values()), frame_size, self.config.roi_scale)
 
     def _associate(
         self, tracks: list[_Track], detections: Sequence[Detection], lazy: _LazyEmbeddings
