@@ -8,13 +8,14 @@ are assumed to grow with the camera-frame speed of the same axis (small-angle ap
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 from lookout.control.config import ControllerConfig
+from lookout.control.geometry import angle_error, rotate_point, screen_angle
 from lookout.control.leniency import LeniencyFilter
 from lookout.control.limits import clamp_speed, joint_soft_stop, slew
-from lookout.control.motions import BankDriver, PanDriver, Shake
-from lookout.control.pid import Pid, angle_error
+from lookout.control.motions import BankDriver, PanDriver, Shake, wrap_deg
+from lookout.control.pid import Pid
 from lookout.control.procrustes import weighted_mean, weighted_translation
 from lookout.control.request import ControlRequest, FramingTarget, RequestKind
 from lookout.control.required import RequiredPointFilter
@@ -52,15 +53,26 @@ class ControlOutput:
     debug: ControllerDebug
 
 
+@dataclass(frozen=True, slots=True)
+class _Step:
+    scale: Point  # S_z
+    transition_s: float
+    dt: float
+    turn: Point  # camera (yaw, pitch) turn since the previous update, deg
+    jump: bool  # required points may jump now (behavior or zoom change): no target velocity
+
+
 @dataclass(slots=True)
 class _Actor:
     weight: WeightRamp
     leniency: LeniencyFilter | None = None
     required: RequiredPointFilter | None = None
     target: Point = (0.5, 0.5)
+    member: bool = False
     ramp_s: float = 1.0
     visible: bool = False
     tracked: Point | None = None
+    rate: Point = (0.0, 0.0)  # smoothed world angular velocity of the augmented point (deg/s)
 
 
 class Controller:
@@ -85,9 +97,11 @@ class Controller:
         self._request: ControlRequest | None = None
         self._output: Speeds = (0.0, 0.0, 0.0)
         self._angles: Speeds = (0.0, 0.0, 0.0)  # dead-reckoned (yaw, pitch, roll) without telemetry
+        self._seen_angles: Speeds | None = None  # camera angles at the previous update
         self._fade_from: Speeds = (0.0, 0.0, 0.0)
         self._fade_start = 0.0
         self._pan: PanDriver | None = None
+        self._level = 1.0  # zoom level of the previous update
         for pid in self._pid:
             pid.reset()
 
@@ -116,7 +130,11 @@ class Controller:
         if telemetry is not None:
             self._bank.observe(telemetry.acc[0], dt)
 
-        yaw, pitch, debug = self._framing(request, observation, dt, changed)
+        turn = (0.0, 0.0)
+        if self._seen_angles is not None:
+            turn = (wrap_deg(angles[0] - self._seen_angles[0]), angles[1] - self._seen_angles[1])
+        self._seen_angles = angles
+        yaw, pitch, debug = self._framing(request, observation, dt, changed, turn)
         if request.kind == "pan" and self._pan is not None:
             yaw, pitch = self._pan.speeds((angles[0], angles[1]))
         elif request.kind == "hold":
@@ -132,14 +150,13 @@ class Controller:
             fade = smoothstep((t - self._fade_start) / max(request.transition_s, 1e-3))
             yaw, pitch, roll = (fade * new + (1.0 - fade) * old for new, old in
                                 zip((yaw, pitch, roll), self._fade_from, strict=True))
+            alpha = dt / (self.config.speed_smoothing_s + dt)
+            yaw, pitch, roll = (old + alpha * (new - old) for new, old in
+                                zip((yaw, pitch, roll), self._output, strict=True))
         out = self._limit((yaw, pitch, roll), telemetry, dt)
         self._output = out
         self._angles = (angles[0] + out[0] * dt, angles[1] + out[1] * dt, angles[2] + out[2] * dt)
-        debug = ControllerDebug(
-            kind=request.kind, tracked=debug.tracked, augmented=debug.augmented, required=debug.required,
-            weights=debug.weights, h=debug.h, error=debug.error, error_deg=debug.error_deg,
-            confidence=debug.confidence, fade=fade,
-        )
+        debug = replace(debug, kind=request.kind, fade=fade)
         return ControlOutput(SpeedCommand(out[0], out[1], out[2]), release=False, debug=debug)
 
     def _camera_angles(self, telemetry: Telemetry | None) -> Speeds:
@@ -163,11 +180,13 @@ class Controller:
             actor.ramp_s = request.transition_s
 
     def _framing(
-        self, request: ControlRequest, observation: FrameObservation, dt: float, changed: bool
+        self, request: ControlRequest, observation: FrameObservation, dt: float, changed: bool, turn: Point
     ) -> tuple[float, float, ControllerDebug]:
         cfg = self.config
         level = nearest_level(request.zoom, cfg.zoom_levels)
         scale = zoom_scale(cfg.guide, cfg.star_camera, level) if cfg.scale_required_for_zoom else (1.0, 1.0)
+        step = _Step(scale, request.transition_s, dt, turn, jump=changed or level != self._level)
+        self._level = level
         members = {target.actor: target for target in request.targets} if request.kind in (
             "frame", "bank") else {}
         for actor_id in members:
@@ -189,7 +208,7 @@ class Controller:
             if visible and obs.box is not None:
                 actor.tracked = tracked_point(obs.box, observation.frame_size)
                 tracked[actor_id] = actor.tracked
-            self._update_points(actor, target, scale, request.transition_s, dt)
+            self._update_points(actor, target, step)
             weight = actor.weight.step(visible and target is not None and actor.tracked is not None,
                                        actor.ramp_s, dt)
             if target is None and weight <= 0.0:
@@ -215,24 +234,33 @@ class Controller:
             tx, ty = cfg.guide.half_tangents()
             error_deg = (angle_error(centre[0] + error[0], centre[0], tx),
                          angle_error(centre[1] + error[1], centre[1], ty))
-            yaw = confidence * self._pid[0].update(error_deg[0], dt, cfg.yaw.max_speed_dps)
-            pitch = confidence * self._pid[1].update(error_deg[1], dt, cfg.pitch.max_speed_dps)
+            total = sum(weights[i] for i in ids)
+            ff = [cfg.feedforward * sum(weights[i] * self._actors[i].rate[axis] for i in ids) / total
+                  for axis in (0, 1)]
+            yaw = confidence * (self._pid[0].update(error_deg[0], dt, cfg.yaw.max_speed_dps) + ff[0])
+            pitch = confidence * (self._pid[1].update(error_deg[1], dt, cfg.pitch.max_speed_dps) + ff[1])
         debug = ControllerDebug(tracked=tracked, augmented=augmented, required=required, weights=weights,
                                 h=hs, error=error, error_deg=error_deg, confidence=confidence)
         return yaw, pitch, debug
 
-    def _update_points(
-        self, actor: _Actor, target: FramingTarget | None, scale: Point, transition_s: float, dt: float
-    ) -> None:
+    def _update_points(self, actor: _Actor, target: FramingTarget | None, step: _Step) -> None:
+        velocity = (0.0, 0.0)
         if target is not None:
-            actor.target = scale_point(target.at, scale)
+            new = scale_point(target.at, step.scale)
+            if actor.member and not step.jump and step.dt > 0.0:
+                velocity = ((new[0] - actor.target[0]) / step.dt, (new[1] - actor.target[1]) / step.dt)
+            actor.target = new
+        actor.member = target is not None
         if not self.full:
             actor.required = RequiredPointFilter(actor.target)  # raw: no glide
             return
         if actor.required is None:
             actor.required = RequiredPointFilter(actor.target)
         else:
-            actor.required.update(actor.target, transition_s, dt)
+            actor.required.update(actor.target, step.transition_s, step.dt, velocity)
+        if actor.leniency is not None and self.config.compensate_camera_rotation and step.turn != (0.0, 0.0):
+            half = self.config.guide.half_tangents()
+            actor.leniency.move_to(rotate_point(actor.leniency.point, step.turn, half))
         if not actor.visible or actor.tracked is None:
             return  # the augmented point holds while the actor is not seen
         if actor.leniency is None or actor.weight.weight <= 0.0:
@@ -240,10 +268,21 @@ class Controller:
             cfg = self.config
             actor.leniency = LeniencyFilter(actor.tracked, radii, cfg.eta, cfg.measurement_variance,
                                             cfg.leniency_reference_hz)
+            actor.rate = (0.0, 0.0)
             return
         if target is not None:
             actor.leniency.set_radii(target.leniency)
-        actor.leniency.update(actor.tracked, dt)
+        before = actor.leniency.point
+        after = actor.leniency.update(actor.tracked, step.dt)
+        if step.dt > 0.0:
+            # The augmented point's own angular velocity (camera turn removed above), low-passed.
+            half = self.config.guide.half_tangents()
+            alpha = step.dt / (self.config.feedforward_tau_s + step.dt)
+            rate = [
+                r + alpha * ((screen_angle(a, k) - screen_angle(b, k)) / step.dt - r)
+                for r, a, b, k in zip(actor.rate, after, before, half, strict=True)
+            ]
+            actor.rate = (rate[0], rate[1])
 
     def _augmented_point(self, actor: _Actor) -> Point | None:
         if not self.full:
@@ -267,5 +306,6 @@ class Controller:
             value = clamp_speed(speed, limits)
             if self.full:
                 value = slew(value, previous, limits, dt)
-            out.append(joint_soft_stop(value, joint, limits))
+            value = joint_soft_stop(value, joint, limits)
+            out.append(0.0 if abs(value) < cfg.stop_below_dps else value)
         return (out[0], out[1], out[2])

@@ -15,6 +15,7 @@ from lookout.tracking.config import TrackerConfig
 from lookout.tracking.gallery import Gallery
 from lookout.tracking.recovery import TrackStatus, step
 from lookout.tracking.smoothing import BoxSmoother
+from lookout.vision.roi import plan_rois
 
 EmbedFn = Callable[[Sequence[int]], npt.NDArray[np.float32]]
 """Lazy embeddings: given detection indices, one unit row per index, in that order."""
@@ -66,20 +67,16 @@ class _LazyEmbeddings:
 
 
 def select_enrollment(
-    detections: Sequence[Detection], box: Box | None = None, point: Point | None = None
-) -> int:
-    """Index of the detection best fitting an enrollment `box` (highest IoU) or `point` (smallest
-    box containing it); raises DataError when none fits."""
+    detections: Sequence[Detection], box: Box | None = None, point: Point | None = None, min_iou: float = 0.3
+) -> int | None:
+    """Index of the detection best fitting an enrollment `box` (highest IoU, None below `min_iou`:
+    enroll the box itself) or holding `point` (the smallest such box; DataError when none does)."""
     if (box is None) == (point is None):
         raise DataError("enrollment needs exactly one of a box or a point")
-    if not detections:
-        raise DataError("no detection to enroll from in this frame")
-    boxes = np.array([d.box for d in detections], dtype=np.float64)
+    boxes = np.array([d.box for d in detections], dtype=np.float64).reshape(-1, 4)
     if box is not None:
         iou = costs.iou_matrix([box], boxes)[0]
-        if iou.max() <= 0.0:
-            raise DataError(f"no detection overlaps the enrollment box {box}")
-        return int(iou.argmax())
+        return int(iou.argmax()) if iou.size and iou.max() >= min_iou else None
     assert point is not None
     px, py = point
     inside = (boxes[:, 0] <= px) & (px <= boxes[:, 0] + boxes[:, 2])
@@ -170,23 +167,20 @@ class Tracker:
         self.embedded_last_update = lazy.computed
         return out
 
+    def predicted_boxes(self) -> dict[str, Box]:
+        """Where to look for each actor next: its predicted box while tracked, else its last box,
+        enlarged by roi_growth per update lost."""
+        out: dict[str, Box] = {}
+        for actor, track in self._tracks.items():
+            status = track.status
+            x, y, w, h = track.smoother.predicted(1) if status.state == "tracked" else track.last_box
+            grow = 1.0 + self.config.roi_growth * status.lost_updates
+            out[actor] = (x + w / 2 * (1 - grow), y + h / 2 * (1 - grow), w * grow, h * grow)
+        return out
+
     def regions_of_interest(self, frame_size: tuple[int, int]) -> list[Box]:
-        """Square boxes around each actor's predicted position (widening while lost), inside the frame."""
-        fw, fh = frame_size
-        cfg = self.config
-        rois: list[Box] = []
-        for track in self._tracks.values():
-            if track.status.state == "tracked":
-                x, y, w, h = track.smoother.predicted(1)
-            else:
-                x, y, w, h = track.last_box
-            side = max(cfg.roi_scale * max(w, h), cfg.roi_min_px)
-            side *= 1.0 + cfg.roi_growth * track.status.lost_updates
-            side = min(side, float(fw), float(fh))
-            cx = min(max(x + w / 2.0, side / 2.0), fw - side / 2.0)
-            cy = min(max(y + h / 2.0, side / 2.0), fh - side / 2.0)
-            rois.append((cx - side / 2.0, cy - side / 2.0, side, side))
-        return rois
+        """Square detector regions around each actor's predicted box, overlapping ones merged."""
+        return plan_rois(list(self.predicted_boxes().values()), frame_size, self.config.roi_scale)
 
     def _associate(
         self, tracks: list[_Track], detections: Sequence[Detection], lazy: _LazyEmbeddings

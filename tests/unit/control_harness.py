@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -15,7 +16,7 @@ from lookout.observations import ActorObservation, FrameObservation
 
 FRAME = (640, 360)
 GUIDE = CameraIntrinsics(hfov_deg=53.0, vfov_deg=31.4)
-GIMBAL_HZ = 80
+ABLATIONS = ("none", "binary-weights", "standard")
 
 
 @dataclass(frozen=True)
@@ -63,20 +64,21 @@ def run_loop(
     noise: float = 0.006,
     at: tuple[float, float] = (0.5, 0.45),
     leniency: tuple[float, float] = (0.05, 0.05),
+    walk: Callable[[float], tuple[float, float]] = actor_world,
 ) -> LoopResult:
     """Frame one actor with the given controller ablation; the camera follows the command ideally."""
     rng = np.random.default_rng(seed)
     controller = Controller(ControllerConfig(ablation=ablation, guide=GUIDE), seed=seed)  # type: ignore[arg-type]
     request = ControlRequest(kind="frame", targets=(FramingTarget("a", at, leniency),), transition_s=1.0)
     dt = 1.0 / fps
-    yaw, pitch = actor_world(0.0)
+    yaw, pitch = walk(0.0)
     yaw -= (at[0] - 0.5) * GUIDE.hfov_deg
     pitch -= (at[1] - 0.5) * GUIDE.vfov_deg
     screens, visibles, angles, speeds = [], [], [], []
     command = (0.0, 0.0)
     for k in range(int(duration_s * fps)):
         t = k * dt
-        wy, wp = actor_world(t)
+        wy, wp = walk(t)
         sx = 0.5 + (wy - yaw) / GUIDE.hfov_deg
         sy = 0.5 + (wp - pitch) / GUIDE.vfov_deg
         visible = not dropout[0] <= t < dropout[1]
@@ -98,3 +100,23 @@ def run_loop(
         yaw += command[0] * dt
         pitch += command[1] * dt
     return LoopResult(np.array(screens), np.array(visibles), np.array(angles), np.array(speeds), dt)
+
+
+def main() -> None:
+    """Print the harness figures (full, binary-weights and standard control) for docs/benchmarks.md."""
+    at = (0.5, 0.45)
+    for fps in (10.0, 30.0):
+        for leniency in ((0.05, 0.05), (0.03, 0.03)):
+            runs = {ab: run_loop(ab, fps=fps, leniency=leniency) for ab in ABLATIONS}
+            std = runs["standard"]
+            for ab, r in runs.items():
+                p95 = r.framing_error_p95(at)
+                print(
+                    f"fps {fps:4.0f} leniency {leniency[0]:.2f} {ab:15s} jerk_rms {r.jerk_rms:8.1f} deg/s^3 "
+                    f"({r.jerk_rms / std.jerk_rms:5.3f} x standard)  in_frame {r.in_frame_ratio:.3f}  "
+                    f"framing_p95 {p95:.4f} ({p95 / std.framing_error_p95(at):.2f} x standard)"
+                )
+
+
+if __name__ == "__main__":
+    main()
