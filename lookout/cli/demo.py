@@ -16,15 +16,14 @@ from lookout.settings import REPO_ROOT
 from lookout.sim.demo_data import demo_video
 from lookout.sim.footage import VideoFootage
 
-DEMO_SCRIPT = REPO_ROOT / "examples" / "demo.json"
+DEMO_SCRIPT = REPO_ROOT / "examples" / "demo-walker.json"
 DEMO_CROP = (480, 360)
 DEMO_HFOV_DEG = 80.0
 
 
 def _demo(args: argparse.Namespace) -> int:
     console = Console()
-    if args.in_process:
-        args.realtime_pty = False
+    args.realtime_pty = not args.in_process
     settings = settings_from_args(args)
     script = args.script or DEMO_SCRIPT
     if not script.is_file():
@@ -69,5 +68,5 @@ def register(subparsers: Any) -> None:
     parser.add_argument("--script", type=Path, default=None, help=f"script file (default {DEMO_SCRIPT.name})")
     parser.add_argument("--out", type=Path, default=None, help="output folder (default: <cache>/demo/run)")
     parser.add_argument("--in-process", action="store_true", help="step the emulator in sim time instead")
-    add_sim_options(parser)
-    parser.set_defaults(func=_demo, ablate=None, crop=DEMO_CROP, world_hfov=DEMO_HFOV_DEG, realtime_pty=True)
+    add_sim_options(parser, DEMO_CROP, DEMO_HFOV_DEG)
+    parser.set_defaults(func=_demo, ablate=None)

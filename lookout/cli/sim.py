@@ -27,14 +27,18 @@ def parse_size(text: str) -> tuple[int, int]:
     return w, h
 
 
-def add_sim_options(parser: argparse.ArgumentParser) -> None:
+def add_sim_options(
+    parser: argparse.ArgumentParser, crop: tuple[int, int] = (640, 360), hfov_deg: float = 90.0
+) -> None:
     """The options `lookout sim` and `lookout demo` share."""
-    parser.add_argument("--crop", type=parse_size, default=(640, 360), help="guide crop size WxH (640x360)")
-    parser.add_argument("--world-hfov", type=float, default=90.0, help="field of view of the footage (deg)")
+    shown = f"{crop[0]}x{crop[1]}"
+    parser.add_argument("--crop", type=parse_size, default=crop, help=f"guide crop size WxH ({shown})")
+    parser.add_argument(
+        "--world-hfov", type=float, default=hfov_deg, help=f"field of view of the footage ({hfov_deg:g} deg)"
+    )
     parser.add_argument("--fps", type=float, default=None, help="footage frame rate (default: the source's)")
     parser.add_argument("--limit", type=int, default=None, help="simulate at most this many frames")
     parser.add_argument("--compare", action="store_true", help="also run standard control for the plots")
-    parser.add_argument("--realtime-pty", action="store_true", help="gimbal emulator on a pty, in real time")
     parser.add_argument("--no-video", action="store_true", help="skip the annotated video")
 
 
@@ -115,4 +119,5 @@ def register(subparsers: Any) -> None:
     parser.add_argument("--ablate", choices=["standard", "binary-weights"], default=None)
     parser.add_argument("--out", type=Path, required=True, help="output folder")
     add_sim_options(parser)
+    parser.add_argument("--realtime-pty", action="store_true", help="gimbal emulator on a pty, in real time")
     parser.set_defaults(func=_sim)

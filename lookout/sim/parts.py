@@ -9,7 +9,6 @@ from typing import Any
 from lookout.control.config import AxisLimits, CameraIntrinsics, ControllerConfig
 from lookout.control.controller import Controller, ControllerDebug
 from lookout.control.request import ControlRequest
-from lookout.errors import DataError
 from lookout.gimbal.interface import Telemetry
 from lookout.observations import Box, FrameObservation
 from lookout.script.loader import load_script
@@ -20,12 +19,9 @@ from lookout.sim.camera import VirtualCamera
 from lookout.sim.gimbals import PtyGimbal, SteppedGimbal, emulator_config, motion_limits
 from lookout.sim.render import ActorDebug
 from lookout.sim.session import Ablation, Parts, SimOptions
-from lookout.tracking.costs import iou_matrix
 from lookout.tracking.pipeline import TrackingPipeline
 from lookout.vision.base import Frame
 
-ENROLL_MIN_IOU = 0.3
-"""A first box is enrolled only from a detection overlapping it this much; otherwise the next frame is tried."""
 WORLD_EDGE_SOFT_ZONE_DEG = 2.0
 """The controller slows toward the world edge (the sim's joint limit) across this many degrees."""
 
@@ -37,11 +33,7 @@ class PipelineAdapter:
         self.pipeline = pipeline
 
     def enroll(self, actor: str, frame: Frame, box: Box) -> None:
-        """Enroll `actor` from the detection that best fits `box`; DataError when none fits it well."""
-        people = [d.box for d in self.pipeline.detect(frame, [box]) if d.label == "person"]
-        best = float(iou_matrix([box], people)[0].max()) if people else 0.0
-        if best < ENROLL_MIN_IOU:
-            raise DataError(f"no person detection fits the enrollment box {box} (best IoU {best:.2f})")
+        """Enroll `actor` from the detection that best fits `box` (the box itself when none fits)."""
         self.pipeline.enroll(frame, actor, box=box)
 
     def process(self, frame: Frame, t: float) -> FrameObservation:

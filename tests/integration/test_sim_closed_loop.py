@@ -1,4 +1,4 @@
-"""Closed loop on real footage: `lookout sim` with the real tracker, runner, controller and emulated gimbal."""
+"""Closed loop on real footage: `lookout sim` with the real tracker, runner, controller, emulated gimbal."""
 
 from __future__ import annotations
 
