@@ -25,6 +25,9 @@ class TrackerConfig:
     """Gate: incompatible when the lowest cosine distance to the gallery exceeds this."""
     max_avg_appearance_cost: float = 0.3
     """Gate: incompatible when the average of the N lowest cosine distances exceeds this."""
+    isolated_max_avg_appearance_cost: float = 2.0
+    """Gate for an uncrowded tracked actor, whose cost is IoU only: incompatible when the average
+    appearance cost exceeds this (2.0, the largest cosine distance, is off: the paper)."""
     n_lowest: int = 5
     """N: how many of the lowest gallery distances are averaged."""
     gallery_size: int = 200
@@ -65,7 +68,8 @@ class TrackerConfig:
         for name in ("tau_overlap", "max_iou_cost"):
             if not 0.0 < getattr(self, name) <= 1.0:
                 problems.append(f"{name} must be in (0, 1]")
-        for name in ("max_min_appearance_cost", "max_avg_appearance_cost", "distinct_cost"):
+        appearance_fields = ("max_min_appearance_cost", "max_avg_appearance_cost", "distinct_cost")
+        for name in (*appearance_fields, "isolated_max_avg_appearance_cost"):
             if not 0.0 <= getattr(self, name) <= 2.0:
                 problems.append(f"{name} must be in [0, 2]")
         for name in ("n_lowest", "gallery_size", "gallery_period", "recovery_short", "recovery_long"):

@@ -75,13 +75,26 @@ def uses_appearance(iou_cost: FloatArray, tracked: BoolArray, config: TrackerCon
     return np.asarray(crowded(iou_cost, config.tau_overlap) | ~tracked, dtype=np.bool_)
 
 
+def isolated_gate_on(config: TrackerConfig) -> bool:
+    """Whether uncrowded tracked actors are gated on appearance too (not the paper's default)."""
+    return config.isolated_max_avg_appearance_cost < 2.0
+
+
+def needs_costs(iou_cost: FloatArray, tracked: BoolArray, config: TrackerConfig) -> BoolArray:
+    """Per track: whether its appearance costs must be computed (used in the cost or in a gate)."""
+    if isolated_gate_on(config):
+        return np.ones(len(tracked), dtype=np.bool_)
+    return uses_appearance(iou_cost, tracked, config)
+
+
 def dynamic_cost(inputs: CostInputs, config: TrackerConfig) -> FloatArray:
     """The n x m cost matrix of the pseudo-code, gated pairs at INCOMPATIBLE.
 
     Tracked and uncrowded: IoU cost only. Tracked and crowded: IoU + lowest + average appearance.
     Lost or recovering: lowest + average appearance only (no motion gating). Gates: IoU cost above
     max_iou_cost (tracked tracks), lowest appearance above max_min_appearance_cost or average above
-    max_avg_appearance_cost (wherever appearance is used).
+    max_avg_appearance_cost (wherever appearance is used); optionally, the average above
+    isolated_max_avg_appearance_cost for uncrowded tracked tracks.
     """
     iou_cost, tracked = inputs.iou_cost, inputs.tracked
     appearance = uses_appearance(iou_cost, tracked, config)[:, None]
@@ -94,6 +107,8 @@ def dynamic_cost(inputs: CostInputs, config: TrackerConfig) -> FloatArray:
         (inputs.min_cost > config.max_min_appearance_cost)
         | (inputs.avg_cost > config.max_avg_appearance_cost)
     )
+    if isolated_gate_on(config):
+        gated |= track_rows & ~appearance & (inputs.avg_cost > config.isolated_max_avg_appearance_cost)
     return np.where(gated, INCOMPATIBLE, cost)
 
 
@@ -101,7 +116,7 @@ def needs_embedding(
     iou_cost: FloatArray, tracked: BoolArray, allowed: BoolArray, config: TrackerConfig
 ) -> BoolArray:
     """Per detection: whether any track's association needs its appearance encoding."""
-    appearance = uses_appearance(iou_cost, tracked, config)[:, None]
+    appearance = needs_costs(iou_cost, tracked, config)[:, None]
     reachable = allowed & (~tracked[:, None] | (iou_cost <= config.max_iou_cost))
     return np.asarray((appearance & reachable).any(axis=0), dtype=np.bool_)
 

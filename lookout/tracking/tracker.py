@@ -197,7 +197,7 @@ class Tracker:
         avg_cost = np.full((n, m), 2.0)
         if need.size:
             queries = lazy.get([int(j) for j in need])
-            for i in np.flatnonzero(costs.uses_appearance(iou_cost, tracked, cfg)):
+            for i in np.flatnonzero(costs.needs_costs(iou_cost, tracked, cfg)):
                 lo, avg = costs.appearance_costs(tracks[i].gallery.encodings, queries, cfg.n_lowest)
                 min_cost[i, need], avg_cost[i, need] = lo, avg
         inputs = costs.CostInputs(iou_cost, min_cost, avg_cost, tracked, allowed)

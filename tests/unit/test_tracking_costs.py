@@ -120,3 +120,12 @@ def test_assign_is_globally_optimal_and_drops_gated_pairs() -> None:
     gated = np.array([[costs.INCOMPATIBLE, 0.4], [costs.INCOMPATIBLE, costs.INCOMPATIBLE]])
     assert costs.assign(gated) == [(0, 1)]
     assert costs.assign(np.empty((2, 0))) == []
+
+
+def test_optional_isolated_gate_rejects_an_unlike_uncrowded_detection() -> None:
+    cfg = TrackerConfig(isolated_max_avg_appearance_cost=0.2)
+    inputs = _inputs([[0.2, 1.0]], [[0.15, 0.0]], [[0.25, 0.0]], [True])
+    assert costs.dynamic_cost(inputs, cfg)[0, 0] == costs.INCOMPATIBLE
+    assert costs.dynamic_cost(inputs, CFG)[0, 0] == pytest.approx(0.2)  # the paper: IoU alone
+    need = costs.needs_embedding(inputs.iou_cost, inputs.tracked, inputs.allowed, cfg)
+    assert need.tolist() == [True, False]
