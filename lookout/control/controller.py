@@ -1,5 +1,12 @@
 """The controller: a behavior's request plus the tracker's observation in, camera-frame speeds out.
 
+Per frame and actor: tracked point -> augmented point (leniency Kalman filter, turned with the camera) and
+required point (S_z, then a critically damped glide) -> weighted Procrustes translation T^c -> angle error
+through the guide camera's pinhole -> PID plus feed-forward of the augmented points' motion, scaled by
+min(1, sum of weights). Pan, bank, shake and hold add or replace speeds; then velocity fading from the
+previous behavior, a speed low-pass, and the speed, acceleration and joint limits. The `standard`
+ablation skips every filter, ramp, fade, low-pass and the acceleration limit.
+
 Sign convention (as SimpleBGC and the simulator's virtual camera): positive yaw turns the view right (+x on
 screen), positive pitch turns it down (+y), so a positive screen error gives a positive speed. Joint angles
 are assumed to grow with the camera-frame speed of the same axis (small-angle approximation).
@@ -7,6 +14,7 @@ are assumed to grow with the camera-frame speed of the same axis (small-angle ap
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 
@@ -115,15 +123,22 @@ class Controller:
     ) -> ControlOutput:
         """Speeds for time `t` (s); `behavior_changed` marks the first instant of a new behavior.
 
+        Without the flag a change is still seen when the kind, the framed actors or a per-behavior
+        setting (zoom, shake, bank gain, transition) differ from the previous request.
+
         A None request (manual mode) gives zero speed with `release` set and resets the controller.
         """
         if request is None:
             self.reset()
             return ControlOutput(SpeedCommand(), release=True, debug=ControllerDebug())
+        if telemetry is not None and not all(
+            math.isfinite(v) for v in (*telemetry.imu_angles, *telemetry.joint_angles, *telemetry.acc)
+        ):
+            telemetry = None  # a corrupt sample: dead-reckon this once rather than steer by NaN
         dt = 0.0 if self._last_t is None else min(max(t - self._last_t, 0.0), self.config.max_dt_s)
         self._last_t = t
         angles = self._camera_angles(telemetry)
-        changed = behavior_changed or self._request is None or request.kind != self._request.kind
+        changed = behavior_changed or _new_behavior(self._request, request)
         if changed:
             self._begin_behavior(t, request, angles)
         self._request = request
@@ -153,6 +168,12 @@ class Controller:
             alpha = dt / (self.config.speed_smoothing_s + dt)
             yaw, pitch, roll = (old + alpha * (new - old) for new, old in
                                 zip((yaw, pitch, roll), self._output, strict=True))
+        if not all(math.isfinite(v) for v in (yaw, pitch, roll)):
+            # A non-finite request value got through: forget the framing state and slow down to a stop.
+            self._actors.clear()
+            for pid in self._pid:
+                pid.reset()
+            yaw, pitch, roll = (v if math.isfinite(v) else 0.0 for v in (yaw, pitch, roll))
         out = self._limit((yaw, pitch, roll), telemetry, dt)
         self._output = out
         self._angles = (angles[0] + out[0] * dt, angles[1] + out[1] * dt, angles[2] + out[2] * dt)
@@ -189,10 +210,13 @@ class Controller:
         self._level = level
         members = {target.actor: target for target in request.targets} if request.kind in (
             "frame", "bank") else {}
+        at_rest = dt == 0.0  # first update: the speed fade alone keeps the start smooth
         for actor_id in members:
             if actor_id not in self._actors:
-                self._actors[actor_id] = _Actor(WeightRamp(binary=cfg.ablation != "none"),
-                                                ramp_s=request.transition_s if changed else cfg.appear_s)
+                seen = observation.actor(actor_id).visible
+                ramp = WeightRamp(binary=cfg.ablation != "none", weight=1.0 if at_rest and seen else 0.0)
+                ramp_s = request.transition_s if changed else cfg.appear_s
+                self._actors[actor_id] = _Actor(ramp, ramp_s=ramp_s, visible=seen)
         tracked: dict[str, Point] = {}
         augmented: dict[str, Point] = {}
         required: dict[str, Point] = {}
@@ -201,7 +225,7 @@ class Controller:
         for actor_id, actor in list(self._actors.items()):
             target = members.get(actor_id)
             obs = observation.actor(actor_id)
-            visible = obs.visible and obs.box is not None
+            visible = obs.box is not None and obs.visible and all(math.isfinite(v) for v in obs.box)
             if visible != actor.visible:
                 actor.ramp_s = cfg.appear_s if visible else cfg.disappear_s
                 actor.visible = visible
@@ -309,3 +333,15 @@ class Controller:
             value = joint_soft_stop(value, joint, limits)
             out.append(0.0 if abs(value) < cfg.stop_below_dps else value)
         return (out[0], out[1], out[2])
+
+
+def _new_behavior(previous: ControlRequest | None, request: ControlRequest) -> bool:
+    """True when `request` cannot be the same behavior as `previous` (a path only moves its points)."""
+    if previous is None:
+        return True
+    return (
+        previous.kind != request.kind
+        or [t.actor for t in previous.targets] != [t.actor for t in request.targets]
+        or (previous.zoom, previous.shake, previous.bank_gain, previous.transition_s, previous.pan)
+        != (request.zoom, request.shake, request.bank_gain, request.transition_s, request.pan)
+    )

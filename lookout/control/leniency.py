@@ -3,9 +3,9 @@
 The filter is a 1-D constant-position (random walk) model per axis, in screen fractions: each step the
 process variance is Q = h(d^LE) and the measurement variance R is fixed. The paper gives no R; its caps
 eta (0.05, 0.01) only limit how much of a noisy tracker update passes if h stays below R, so R is of the
-order of one screen fraction squared: R = 1 (OpenCV's default measurement covariance). On the closed-loop
-harness (tests/unit/control_harness.py) a smaller R frames a walking actor tighter but jerks more; the
-controller's feed-forward of the augmented point's own motion recovers most of that framing instead.
+order of one screen fraction squared (OpenCV's default measurement covariance is 1). The default R = 0.5
+was picked on the closed-loop harness (tests/unit/control_harness.py) and the uav123 replay
+(tests/integration/test_control_uav_replay.py): a larger R is smoother but lags, a smaller one jerks.
 To keep the response time in seconds the same at other frame rates, Q is scaled by s = dt * reference_hz
 and R by 1 / s (exactly the paper's per-step values at the reference rate, 30 Hz).
 """
@@ -18,6 +18,11 @@ from dataclasses import dataclass
 import numpy as np
 from filterpy.kalman import KalmanFilter
 from numpy.typing import NDArray
+
+from lookout.errors import ConfigError
+
+MIN_RADIUS = 0.005
+"""Radii below this (screen fraction) are used as this: the controller never fails on a radius."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -32,7 +37,7 @@ class LeniencyParams:
 def params_from_radius(r: float) -> LeniencyParams:
     """The paper's mapping from a leniency radius (screen fraction) to (a, v, q)."""
     if not r > 0.0:
-        raise ValueError(f"leniency radius must be positive, got {r}")
+        raise ConfigError(f"leniency radius must be positive, got {r}")
     return LeniencyParams(a=1.2 * r - 0.005, v=42.0 * (r - 0.5) ** 8, q=20.0 / (r + 0.01))
 
 
@@ -55,13 +60,13 @@ class LeniencyFilter:
         point: tuple[float, float],
         radii: tuple[float, float],
         eta: tuple[float, float],
-        measurement_variance: float = 1.0,
+        measurement_variance: float = 0.5,
         reference_hz: float = 30.0,
     ) -> None:
         self._eta = eta
         self._r0 = measurement_variance
         self._reference_hz = reference_hz
-        self._params = (params_from_radius(radii[0]), params_from_radius(radii[1]))
+        self.set_radii(radii)
         self._filters = (self._make(point[0]), self._make(point[1]))
         self.h: tuple[float, float] = (0.0, 0.0)
 
@@ -71,8 +76,9 @@ class LeniencyFilter:
         return (float(self._filters[0].x[0, 0]), float(self._filters[1].x[0, 0]))
 
     def set_radii(self, radii: tuple[float, float]) -> None:
-        """Use the leniency radii of the behavior now running."""
-        self._params = (params_from_radius(radii[0]), params_from_radius(radii[1]))
+        """Use the leniency radii of the behavior now running (each at least MIN_RADIUS)."""
+        rx, ry = (r if r >= MIN_RADIUS else MIN_RADIUS for r in radii)  # also maps NaN to the minimum
+        self._params = (params_from_radius(rx), params_from_radius(ry))
 
     def reset(self, point: tuple[float, float]) -> None:
         """Start over at `point` (after the actor's weight has faded to zero)."""

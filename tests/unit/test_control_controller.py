@@ -81,17 +81,26 @@ def test_zoom_scales_required_points_about_the_centre() -> None:
 
 
 def test_weights_ramp_on_appearance_and_disappearance() -> None:
-    c = Controller()
-    seen = [c.update(k * DT, frame(("a", (0.5, 0.5))), obs(k * DT, a=(0.6, 0.5))) for k in range(15)]
-    lost = [c.update((15 + k) * DT, frame(("a", (0.5, 0.5))), obs((15 + k) * DT, a=None)) for k in range(15)]
-    w = np.array([o.debug.weights["a"] for o in seen + lost if "a" in o.debug.weights])
+    c, cfg = Controller(), ControllerConfig()
+    request = frame(("a", (0.5, 0.5)))
+    points = [None] * 3 + [(0.6, 0.5)] * 15 + [None] * 20
+    outs = [c.update(k * DT, request, obs(k * DT, a=p)) for k, p in enumerate(points)]
+    w = np.array([o.debug.weights.get("a", 0.0) for o in outs])
+    assert w[2] == 0.0
     assert w.max() == 1.0
-    assert w[0] == 0.0
-    assert np.abs(np.diff(w)).max() <= 1.5 * DT / 0.6 + 1e-9
-    assert lost[-1].debug.weights.get("a", 0.0) == 0.0
-    yaw = speeds(seen + lost)[:, 0]
-    assert np.abs(np.diff(yaw)).max() <= ControllerConfig().yaw.max_accel_dps2 * DT + 1e-9
+    up, down = np.diff(w[2:18]), np.diff(w[17:])
+    assert up.max() <= 1.5 * DT / cfg.appear_s + 1e-9
+    assert -down.min() <= 1.5 * DT / cfg.disappear_s + 1e-9
+    assert w[-1] == 0.0
+    yaw = speeds(outs)[:, 0]
+    assert np.abs(np.diff(yaw)).max() <= cfg.yaw.max_accel_dps2 * DT + 1e-9
     assert yaw[-1] == 0.0  # a lost lone actor fades the motion out
+
+
+def test_an_actor_seen_from_the_start_has_full_weight() -> None:
+    out = Controller().update(0.0, frame(("a", (0.5, 0.5))), obs(0.0, a=(0.6, 0.5)))
+    assert out.debug.weights["a"] == 1.0
+    assert out.speed.yaw_dps == 0.0  # the speed still fades in from rest
 
 
 def test_behavior_change_hands_over_between_actors_without_speed_step() -> None:
@@ -284,3 +293,47 @@ def test_the_augmented_point_turns_with_the_camera() -> None:
         gaps.append(out.debug.augmented["a"][0] - out.debug.tracked["a"][0])
     assert abs(gaps[0]) < 0.005
     assert gaps[1] > 0.02  # without it the augmented point trails the camera's own motion
+
+
+def test_non_finite_inputs_never_reach_the_gimbal() -> None:
+    c = Controller()
+    nan = float("nan")
+    bad_box = FrameObservation(0.0, FRAME, {"a": ActorObservation("a", (nan, 10.0, 20.0, 80.0))})
+    bad_tel = Telemetry(0.0, (nan, nan, nan), (0.0, 0.0, 0.0), acc=(nan, 0.0, 1.0))
+    for k in range(20):
+        t = k * DT
+        observation = bad_box if k % 2 else obs(t, a=(0.7, 0.4))
+        out = c.update(t, frame(("a", (0.5, 0.5))), observation, bad_tel if k % 3 else None)
+        assert all(np.isfinite((out.speed.yaw_dps, out.speed.pitch_dps, out.speed.roll_dps)))
+    assert out.speed.yaw_dps != 0.0
+
+
+def test_a_behavior_change_is_seen_without_the_flag() -> None:
+    c = Controller()
+    outs = []
+    for k in range(30):
+        t = k * DT
+        request = frame(("a", (0.5, 0.5))) if k < 10 else frame(("b", (0.5, 0.5)), transition_s=2.0)
+        outs.append(c.update(t, request, obs(t, a=(0.6, 0.5), b=(0.4, 0.5))))
+    assert outs[10].debug.fade == 0.0
+    assert 0.0 < outs[20].debug.fade < 1.0
+    moving = [
+        c.update(k * DT, frame(("b", (0.3 + 0.01 * k, 0.5)), transition_s=2.0), obs(k * DT, b=(0.4, 0.5)))
+        for k in range(30, 40)
+    ]
+    assert all(o.debug.fade == 1.0 for o in moving)  # a moving required point is the same behavior
+
+
+def test_a_non_finite_request_stops_the_camera() -> None:
+    c = Controller()
+    for k in range(10):
+        c.update(k * DT, frame(("a", (0.5, 0.5))), obs(k * DT, a=(0.8, 0.5)))
+    before = c.update(1.0, frame(("a", (0.5, 0.5))), obs(1.0, a=(0.8, 0.5))).speed.yaw_dps
+    outs = [c.update(1.0 + k * DT, frame(("a", (float("nan"), 0.5))), obs(1.0 + k * DT, a=(0.8, 0.5)))
+            for k in range(1, 30)]
+    yaw = np.array([before] + [o.speed.yaw_dps for o in outs])
+    assert np.all(np.isfinite(yaw))
+    assert yaw[0] > 0.0
+    assert np.all(np.diff(yaw) <= 1e-9)  # only slowing down, within the acceleration limit
+    assert np.abs(np.diff(yaw)).max() <= ControllerConfig().yaw.max_accel_dps2 * DT + 1e-9
+    assert yaw[-1] == 0.0
