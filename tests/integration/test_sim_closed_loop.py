@@ -8,29 +8,41 @@ from pathlib import Path
 import pytest
 
 from lookout.cli import main
-from lookout.settings import REPO_ROOT
 
-SCRIPT = REPO_ROOT / "examples" / "sim-frame-person.json"
+OFF_CENTRE = {
+    "lookout_script_version": 1,
+    "name": "frame-left",
+    "actors": [{"id": "person", "kind": "person"}],
+    "commands": {"automatic": "lookout go", "manual": "lookout stop", "next": "lookout next",
+                 "restart": "lookout again"},
+    "scripts": [{"id": "main", "call_phrase": "lookout main", "steps": [
+        {"behavior": {"type": "frame", "transition_s": 1.0,
+                      "targets": [{"actor": "person", "at": [0.3, 0.45], "leniency": [0.05, 0.05]}]}}
+    ]}],
+}
 
 
 @pytest.mark.slow
-def test_subway_walker_stays_framed(tracking_root: Path, tmp_path: Path) -> None:
-    """A small walker crosses the Subway world; the 240x180 guide crop has to pan to keep them framed."""
+def test_camera_turns_to_put_the_person_left(tracking_root: Path, tmp_path: Path) -> None:
+    """group3_2's first 8 s: the crop starts centred on the person; the script wants them at x = 0.3."""
+    script = tmp_path / "frame-left.json"
+    script.write_text(json.dumps(OFF_CENTRE))
     out = tmp_path / "out"
     code = main([
-        "sim", "--sequence", str(tracking_root / "otb" / "Subway"), "--script", str(SCRIPT),
-        "--out", str(out), "--crop", "240x180", "--world-hfov", "70",
+        "sim", "--sequence", str(tracking_root / "uav123_10fps" / "group3_2"), "--script", str(script),
+        "--out", str(out), "--limit", "80",
     ])
     assert code == 0
-    metrics = json.loads((out / "metrics.json").read_text())
-    person = metrics["actors"]["person"]
-    assert person["visible_frames"] == 175
-    assert person["in_frame_ratio"] >= 0.95
-    assert person["framing_error_mean"] < 0.15
-    # the walker crosses most of the world: the camera must have turned right to follow
+    person = json.loads((out / "metrics.json").read_text())["actors"]["person"]
+    assert person["visible_frames"] == 80
+    assert person["in_frame_ratio"] == 1.0
     frames = [json.loads(line) for line in (out / "frames.jsonl").read_text().splitlines()]
-    assert frames[-1]["crop"][0] - frames[0]["crop"][0] > 50
-    ticks = (out / "telemetry.jsonl").read_text().splitlines()
-    assert len(ticks) >= 175 * 2
+    assert len(frames) == 80
+    # to put the person at 0.3 of a 640 px crop the camera turns right by about 0.2 x 640 px
+    assert frames[-1]["crop"][0] - frames[0]["crop"][0] > 60
+    late = [f for f in frames[40:] if f["truth"] is not None]
+    xs = [(f["truth"][0] + f["truth"][2] / 2) / 640 for f in late]
+    assert abs(sum(xs) / len(xs) - 0.3) < 0.1
+    assert len((out / "telemetry.jsonl").read_text().splitlines()) == 80 * 8
     for name in ("annotated.avi", "speed_traces.png", "leniency_curves.png"):
         assert (out / name).stat().st_size > 0
