@@ -104,7 +104,7 @@ class PtyGimbal:
         self.server = PtyServer(Emulator(config))
         self.clock = MonotonicClock()
         self.driver = SimpleBGCGimbal("", DriverConfig(limits=limits), self.clock)
-        self._start = 0.0
+        self._start: float | None = None
         self._frames = 0
         self._samples: list[Telemetry] = []
         self._reader: asyncio.Task[None] | None = None
@@ -118,10 +118,11 @@ class PtyGimbal:
             if self.driver.latest() is not None:
                 break
             await asyncio.sleep(0.005)
-        self._start = self.clock.now()
 
     def elapsed(self) -> float:
-        """Real seconds since the run began."""
+        """Real seconds since the run began: since the first call (the loop's first frame)."""
+        if self._start is None:
+            self._start = self.clock.now()
         return self.clock.now() - self._start
 
     def set_speed(self, command: SpeedCommand) -> None:
@@ -138,7 +139,7 @@ class PtyGimbal:
     async def advance(self, seconds: float) -> list[Telemetry]:
         """Sleep to the next frame boundary after now (frames that fell behind are skipped by the caller)."""
         self._frames = max(self._frames + 1, math.ceil(self.elapsed() / seconds))
-        await asyncio.sleep(max(0.0, self._start + self._frames * seconds - self.clock.now()))
+        await asyncio.sleep(max(0.0, self._frames * seconds - self.elapsed()))
         samples, self._samples = self._samples, []
         return samples
 
@@ -154,10 +155,10 @@ class PtyGimbal:
             self.server.stop()
 
     def _rebased(self, sample: Telemetry) -> Telemetry:
-        t = sample.t - self._start
+        t = sample.t - (self._start if self._start is not None else sample.t)
         return Telemetry(t, sample.imu_angles, sample.joint_angles, sample.gyro, sample.acc)
 
     async def _collect(self) -> None:
         async for sample in self.driver.telemetry():
-            if self._start:
+            if self._start is not None:
                 self._samples.append(self._rebased(sample))

@@ -133,7 +133,7 @@ async def run_loop(
     previous_behavior: str | None = None
     period = 1.0 / fps
     first: int | None = None
-    for n, world in enumerate(frames):
+    for world in frames:
         first = world.index if first is None else first
         t = (world.index - first) * period
         telemetry = gimbal.latest()
@@ -169,7 +169,7 @@ async def run_loop(
         if on_frame is not None:
             on_frame(
                 FrameContext(
-                    n, t, image, view, telemetry, observation, request, output.speed, output.debug,
+                    world.index, t, image, view, telemetry, observation, request, output.speed, output.debug,
                     behavior, cue, truth, tuple(enrolled),
                 )
             )
