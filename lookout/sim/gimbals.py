@@ -137,7 +137,12 @@ class PtyGimbal:
         return self._rebased(sample)
 
     async def advance(self, seconds: float) -> list[Telemetry]:
-        """Sleep to the next frame boundary after now (frames that fell behind are skipped by the caller)."""
+        """Sleep to the next frame boundary after now (frames that fell behind are skipped by the caller).
+
+        The clock restarts after the first frame, so warm-up and enrollment do not count as lateness.
+        """
+        if self._frames == 0:
+            self._start = self.clock.now() - seconds
         self._frames = max(self._frames + 1, math.ceil(self.elapsed() / seconds))
         await asyncio.sleep(max(0.0, self._frames * seconds - self.elapsed()))
         samples, self._samples = self._samples, []

@@ -27,7 +27,7 @@ from lookout.vision.base import Detector, Frame
 
 Ablation = Literal["full", "standard", "binary-weights"]
 ENROLL_MIN_SCORE = 0.5
-ENROLL_MIN_HEIGHT = 0.12
+ENROLL_MIN_HEIGHT = 0.08
 ENROLL_MARGIN = 0.02
 
 
