@@ -24,6 +24,9 @@ PAD_VALUE = 127
 EDGE_MARGIN = 0.01
 """An ROI detection within this fraction of the crop side of an inner crop edge is cut off: dropped."""
 
+MAX_LOG_SCALE = 8.0
+"""Box size logits are capped here (a box at most e^8 anchors wide) so exp cannot overflow."""
+
 FloatArray = npt.NDArray[np.float32]
 
 
@@ -67,9 +70,10 @@ class YoloDetector:
         self,
         model_path: Path,
         input_size: int = 416,
-        roi_input_size: int = 416,
+        roi_input_size: int = 224,
         threads: int = 2,
         score_threshold: float = 0.25,
+        roi_score_threshold: float = 0.1,
         nms_iou: float = 0.45,
         classes: Sequence[str] = DEFAULT_CLASSES,
         spinning: bool = False,
@@ -80,6 +84,7 @@ class YoloDetector:
         self.input_size = input_size
         self.roi_input_size = roi_input_size
         self.score_threshold = score_threshold
+        self.roi_score_threshold = roi_score_threshold
         self.nms_iou = nms_iou
         self.session = make_session(model_path, threads, spinning)
         meta = self.session.get_modelmeta().custom_metadata_map
@@ -156,7 +161,8 @@ class YoloDetector:
     ) -> None:
         fh, fw = frame.shape[:2]
         for i, place in enumerate(places):
-            b, s, k = self._decode([o[i] for o in outputs], input_height)
+            threshold = self.score_threshold if place.roi is None else self.roi_score_threshold
+            b, s, k = self._decode([o[i] for o in outputs], input_height, threshold)
             if not len(s):
                 continue
             b[:, 0] = (b[:, 0] - place.pad[0]) / place.scale + place.origin[0]
@@ -179,7 +185,7 @@ class YoloDetector:
             labels.append(k)
 
     def _decode(
-        self, heads: list[FloatArray], input_height: int
+        self, heads: list[FloatArray], input_height: int, threshold: float
     ) -> tuple[FloatArray, FloatArray, npt.NDArray[np.int64]]:
         """Boxes (x, y, w, h in input pixels), scores and label indices above threshold, over all heads."""
         out_b, out_s, out_k = [], [], []
@@ -191,13 +197,13 @@ class YoloDetector:
             objectness = _sigmoid(t[:, 4])
             class_prob = _sigmoid(t[:, 5 + self._class_ids])
             score = objectness[:, None] * class_prob  # (A, K, gh, gw)
-            a, k, gy, gx = np.nonzero(score > self.score_threshold)
+            a, k, gy, gx = np.nonzero(score > threshold)
             if not len(a):
                 continue
             cx = (_sigmoid(t[a, 0, gy, gx]) + gx) * stride
             cy = (_sigmoid(t[a, 1, gy, gx]) + gy) * stride
-            w = np.exp(t[a, 2, gy, gx]) * head.anchors[a, 0]
-            h = np.exp(t[a, 3, gy, gx]) * head.anchors[a, 1]
+            w = np.exp(np.minimum(t[a, 2, gy, gx], MAX_LOG_SCALE)) * head.anchors[a, 0]
+            h = np.exp(np.minimum(t[a, 3, gy, gx], MAX_LOG_SCALE)) * head.anchors[a, 1]
             out_b.append(np.stack([cx - w / 2, cy - h / 2, w, h], axis=1).astype(np.float32))
             out_s.append(score[a, k, gy, gx].astype(np.float32))
             out_k.append(k.astype(np.int64))
@@ -206,15 +212,14 @@ class YoloDetector:
         return np.concatenate(out_b), np.concatenate(out_s), np.concatenate(out_k)
 
     def _merge(self, boxes: FloatArray, scores: FloatArray, labels: npt.NDArray[np.int64]) -> list[Detection]:
-        keep = cv2.dnn.NMSBoxesBatched(
-            boxes.tolist(), scores.tolist(), labels.tolist(), self.score_threshold, self.nms_iou
-        )
+        keep = cv2.dnn.NMSBoxesBatched(boxes.tolist(), scores.tolist(), labels.tolist(), 0.0, self.nms_iou)
         order = sorted((int(i) for i in np.asarray(keep).reshape(-1)), key=lambda i: -float(scores[i]))
-        return [
-            Detection(tuple(float(v) for v in boxes[i]), float(scores[i]), self.labels[int(labels[i])])  # type: ignore[arg-type]
-            for i in order
-        ]
+        out = []
+        for i in order:
+            x, y, w, h = (float(v) for v in boxes[i])
+            out.append(Detection((x, y, w, h), float(scores[i]), self.labels[int(labels[i])]))
+        return out
 
 
 def _sigmoid(x: FloatArray) -> FloatArray:
-    return np.asarray(1.0 / (1.0 + np.exp(-x)), dtype=np.float32)
+    return np.asarray(1.0 / (1.0 + np.exp(-np.clip(x, -60.0, 60.0))), dtype=np.float32)
