@@ -44,6 +44,8 @@ class TrackerConfig:
     """R after a short loss: sequential matches needed to leave recovery."""
     recovery_long: int = 4
     """R after a long loss."""
+    recovery_continuity: bool = False
+    """True: the R matches of a recovery must chain (each within the IoU gate of the previous one)."""
     recovery: bool = True
     """False is the "No Recovery" ablation: one match of a lost actor makes it tracked (R = 1)."""
     uncrowded_encodings_only: bool = True

@@ -66,6 +66,8 @@ class CostInputs:
     """n x m, average of the N lowest cosine distances."""
     tracked: BoolArray
     """n, True for a track in normal tracking (not lost, not recovering)."""
+    recovering: BoolArray
+    """n, True for a track in recovery."""
     allowed: BoolArray
     """n x m, False where the pair can never match (for example a label other than the actor's kind)."""
 
@@ -91,7 +93,8 @@ def dynamic_cost(inputs: CostInputs, config: TrackerConfig) -> FloatArray:
     """The n x m cost matrix of the pseudo-code, gated pairs at INCOMPATIBLE.
 
     Tracked and uncrowded: IoU cost only. Tracked and crowded: IoU + lowest + average appearance.
-    Lost or recovering: lowest + average appearance only (no motion gating). Gates: IoU cost above
+    Lost or recovering: lowest + average appearance only (no motion gating; with recovery_continuity
+    a recovering track stays within the IoU gate of its last candidate). Gates: IoU cost above
     max_iou_cost (tracked tracks), lowest appearance above max_min_appearance_cost or average above
     max_avg_appearance_cost (wherever appearance is used); optionally, the average above
     isolated_max_avg_appearance_cost for uncrowded tracked tracks.
@@ -107,6 +110,8 @@ def dynamic_cost(inputs: CostInputs, config: TrackerConfig) -> FloatArray:
         (inputs.min_cost > config.max_min_appearance_cost)
         | (inputs.avg_cost > config.max_avg_appearance_cost)
     )
+    if config.recovery_continuity:
+        gated |= inputs.recovering[:, None] & (iou_cost > config.max_iou_cost)
     if isolated_gate_on(config):
         gated |= track_rows & ~appearance & (inputs.avg_cost > config.isolated_max_avg_appearance_cost)
     return np.where(gated, INCOMPATIBLE, cost)

@@ -200,7 +200,8 @@ class Tracker:
             for i in np.flatnonzero(costs.needs_costs(iou_cost, tracked, cfg)):
                 lo, avg = costs.appearance_costs(tracks[i].gallery.encodings, queries, cfg.n_lowest)
                 min_cost[i, need], avg_cost[i, need] = lo, avg
-        inputs = costs.CostInputs(iou_cost, min_cost, avg_cost, tracked, allowed)
+        recovering = np.array([t.status.state == "recovering" for t in tracks], dtype=np.bool_)
+        inputs = costs.CostInputs(iou_cost, min_cost, avg_cost, tracked, recovering, allowed)
         pairs = costs.assign(costs.dynamic_cost(inputs, cfg))
         return dict(pairs), costs.crowded(iou_cost, cfg.tau_overlap)
 

@@ -55,6 +55,7 @@ def _inputs(
         np.array(min_cost, float),
         np.array(avg_cost, float),
         np.array(tracked),
+        np.zeros(len(tracked), dtype=bool),
         np.ones_like(iou, dtype=bool),
     )
 
@@ -94,7 +95,12 @@ def test_lost_track_uses_appearance_alone_without_motion_gating() -> None:
 def test_disallowed_pairs_are_gated() -> None:
     inputs = _inputs([[0.1]], [[0.0]], [[0.0]], [True])
     inputs = costs.CostInputs(
-        inputs.iou_cost, inputs.min_cost, inputs.avg_cost, inputs.tracked, np.array([[False]])
+        inputs.iou_cost,
+        inputs.min_cost,
+        inputs.avg_cost,
+        inputs.tracked,
+        inputs.recovering,
+        np.array([[False]]),
     )
     assert costs.dynamic_cost(inputs, CFG)[0, 0] == costs.INCOMPATIBLE
 
@@ -129,3 +135,14 @@ def test_optional_isolated_gate_rejects_an_unlike_uncrowded_detection() -> None:
     assert costs.dynamic_cost(inputs, CFG)[0, 0] == pytest.approx(0.2)  # the paper: IoU alone
     need = costs.needs_embedding(inputs.iou_cost, inputs.tracked, inputs.allowed, cfg)
     assert need.tolist() == [True, False]
+
+
+def test_recovery_continuity_keeps_a_recovery_on_one_candidate() -> None:
+    cfg = TrackerConfig(recovery_continuity=True)
+    base = _inputs([[0.2, 1.0]], [[0.05, 0.05]], [[0.1, 0.1]], [False])
+    rec = costs.CostInputs(
+        base.iou_cost, base.min_cost, base.avg_cost, base.tracked, np.array([True]), base.allowed
+    )
+    assert costs.dynamic_cost(rec, cfg)[0, 0] == pytest.approx(0.15)
+    assert costs.dynamic_cost(rec, cfg)[0, 1] == costs.INCOMPATIBLE
+    assert costs.dynamic_cost(rec, CFG)[0, 1] == pytest.approx(0.15)  # the paper: appearance alone
