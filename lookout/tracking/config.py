@@ -1,4 +1,10 @@
-"""Every constant of the LookOut tracker, with the paper's behaviour as the default."""
+"""Every constant of the LookOut tracker, with the paper's behaviour as the default.
+
+The paper gives no numbers for the thresholds. The appearance gates are set from cosine distances measured
+with the default (histogram) embedder on the shared footage: same person, lowest distance to earlier
+encodings 5/50/95 % = 0.01-0.02 / 0.02-0.05 / 0.06-0.10; other people 0.06-0.28 / 0.11-0.29 / 0.23-0.53.
+recovery_continuity is on by default because it measured better (docs/benchmarks.md, Tracker pipeline).
+"""
 
 from __future__ import annotations
 
@@ -21,9 +27,9 @@ class TrackerConfig:
     """A detection whose IoU cost to a track's box is below this competes for it spatially (IoU > 0.05)."""
     max_iou_cost: float = 0.7
     """Gate: a tracked actor and a detection with IoU cost above this are incompatible (IoU < 0.3)."""
-    max_min_appearance_cost: float = 0.25
+    max_min_appearance_cost: float = 0.10
     """Gate: incompatible when the lowest cosine distance to the gallery exceeds this."""
-    max_avg_appearance_cost: float = 0.3
+    max_avg_appearance_cost: float = 0.15
     """Gate: incompatible when the average of the N lowest cosine distances exceeds this."""
     isolated_max_avg_appearance_cost: float = 2.0
     """Gate for an uncrowded tracked actor, whose cost is IoU only: incompatible when the average
@@ -44,7 +50,7 @@ class TrackerConfig:
     """R after a short loss: sequential matches needed to leave recovery."""
     recovery_long: int = 4
     """R after a long loss."""
-    recovery_continuity: bool = False
+    recovery_continuity: bool = True
     """True: the R matches of a recovery must chain (each within the IoU gate of the previous one)."""
     recovery: bool = True
     """False is the "No Recovery" ablation: one match of a lost actor makes it tracked (R = 1)."""

@@ -138,11 +138,12 @@ def test_optional_isolated_gate_rejects_an_unlike_uncrowded_detection() -> None:
 
 
 def test_recovery_continuity_keeps_a_recovery_on_one_candidate() -> None:
-    cfg = TrackerConfig(recovery_continuity=True)
+    cfg = TrackerConfig(max_min_appearance_cost=0.25, max_avg_appearance_cost=0.3)
+    paper = TrackerConfig(max_min_appearance_cost=0.25, max_avg_appearance_cost=0.3, recovery_continuity=False)
     base = _inputs([[0.2, 1.0]], [[0.05, 0.05]], [[0.1, 0.1]], [False])
     rec = costs.CostInputs(
         base.iou_cost, base.min_cost, base.avg_cost, base.tracked, np.array([True]), base.allowed
     )
     assert costs.dynamic_cost(rec, cfg)[0, 0] == pytest.approx(0.15)
     assert costs.dynamic_cost(rec, cfg)[0, 1] == costs.INCOMPATIBLE
-    assert costs.dynamic_cost(rec, CFG)[0, 1] == pytest.approx(0.15)  # the paper: appearance alone
+    assert costs.dynamic_cost(rec, paper)[0, 1] == pytest.approx(0.15)  # the paper: appearance alone
