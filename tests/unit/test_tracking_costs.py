@@ -139,7 +139,9 @@ def test_optional_isolated_gate_rejects_an_unlike_uncrowded_detection() -> None:
 
 def test_recovery_continuity_keeps_a_recovery_on_one_candidate() -> None:
     cfg = TrackerConfig(max_min_appearance_cost=0.25, max_avg_appearance_cost=0.3)
-    paper = TrackerConfig(max_min_appearance_cost=0.25, max_avg_appearance_cost=0.3, recovery_continuity=False)
+    paper = TrackerConfig(
+        max_min_appearance_cost=0.25, max_avg_appearance_cost=0.3, recovery_continuity=False
+    )
     base = _inputs([[0.2, 1.0]], [[0.05, 0.05]], [[0.1, 0.1]], [False])
     rec = costs.CostInputs(
         base.iou_cost, base.min_cost, base.avg_cost, base.tracked, np.array([True]), base.allowed
