@@ -10,11 +10,12 @@ from lookout.gimbal import commands as c
 from lookout.gimbal import realtime as rt
 from lookout.gimbal.codec import Frame, FrameParser, encode
 from lookout.gimbal.commands import Cmd
+from lookout.gimbal.driver_config import DriverConfig
 from lookout.gimbal.emulator import Emulator, EmulatorConfig
 from lookout.gimbal.interface import SpeedCommand, Telemetry
 from lookout.gimbal.pty_server import PtyServer
 from lookout.gimbal.safety import ControlCore, MotionLimits
-from lookout.gimbal.simplebgc import DriverConfig, SimpleBGCGimbal
+from lookout.gimbal.simplebgc import SimpleBGCGimbal
 from lookout.runtime.clock import MonotonicClock
 
 TICK_HZ = 80.0
@@ -103,7 +104,7 @@ class PtyGimbal:
     def __init__(self, config: EmulatorConfig, limits: MotionLimits) -> None:
         self.server = PtyServer(Emulator(config))
         self.clock = MonotonicClock()
-        self.driver = SimpleBGCGimbal("", DriverConfig(limits=limits), self.clock)
+        self.driver = SimpleBGCGimbal("", DriverConfig(limits=limits, loop="thread"), self.clock)
         self._start: float | None = None
         self._frames = 0
         self._samples: list[Telemetry] = []
