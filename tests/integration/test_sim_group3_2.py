@@ -26,6 +26,9 @@ def test_full_controller_frames_smoother_than_standard(tracking_root: Path, tmp_
     standard = json.loads((out / "standard" / "metrics.json").read_text())
     assert full["controller"] == "full"
     assert standard["controller"] == "standard"
+    # both cameras really followed someone (a tracker that loses everyone would pass the ratios vacuously)
+    assert full["camera"]["speed_rms_dps"] > 0.5
+    assert standard["camera"]["speed_rms_dps"] > 0.5
     f, s = full["actors"]["person"], standard["actors"]["person"]
     assert f["visible_frames"] == s["visible_frames"] == 421 - 47
     assert f["in_frame_ratio"] >= 0.98
