@@ -67,7 +67,9 @@ class TrackerConfig:
     roi_scale: float = 3.0
     """Side of a region of interest as a multiple of the actor's box height."""
     roi_growth: float = 0.25
-    """A lost actor's region widens by this fraction of its side per update lost."""
+    """A lost actor's region widens by this fraction of its side per update lost..."""
+    roi_max_growth: float = 2.0
+    """...up to this factor: a wider crop is shrunk so much that small people vanish (measured)."""
     seed: int = 0
     """Seed of the random gallery thinning."""
 
@@ -90,6 +92,8 @@ class TrackerConfig:
                 problems.append(f"{name} must not be negative")
         if self.roi_scale <= 0:
             problems.append("roi_scale must be positive")
+        if self.roi_max_growth < 1:
+            problems.append("roi_max_growth must be at least 1")
         if self.history not in ("managed", "last_l"):
             problems.append(f"history must be 'managed' or 'last_l', not {self.history!r}")
         if problems:

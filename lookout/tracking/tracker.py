@@ -174,7 +174,8 @@ class Tracker:
         for actor, track in self._tracks.items():
             status = track.status
             x, y, w, h = track.smoother.predicted(1) if status.state == "tracked" else track.last_box
-            grow = 1.0 + self.config.roi_growth * status.lost_updates
+            cfg = self.config
+            grow = min(1.0 + cfg.roi_growth * status.lost_updates, cfg.roi_max_growth)
             out[actor] = (x + w / 2 * (1 - grow), y + h / 2 * (1 - grow), w * grow, h * grow)
         return out
 

@@ -202,6 +202,9 @@ def test_regions_of_interest_follow_the_actor_and_widen_while_lost() -> None:
         tracker.update([], np.empty((0, DIM), np.float32), FRAME)
         sides.append(tracker.regions_of_interest(FRAME)[0][2])
     assert sides[0] < sides[1] < sides[2] <= FRAME[1]
+    for _ in range(20):
+        tracker.update([], np.empty((0, DIM), np.float32), FRAME)
+    assert tracker.regions_of_interest(FRAME)[0][2] == pytest.approx(180.0 * 2.0)  # roi_max_growth
     x, y, w, h = tracker.regions_of_interest(FRAME)[0]
     assert x >= 0
     assert y >= 0
