@@ -60,8 +60,11 @@ def _run(footage: Footage, pipe: TrackingPipeline, first: int, last: int) -> lis
 
 @pytest.mark.xfail(
     strict=False,
-    reason="known failure: after the occlusion the histogram appearance of the re-detected walker is 0.39-0.45"
-    " from its gallery, beyond the gates (0.10/0.15), so it is never re-acquired (it never takes a wrong box)",
+    reason=(
+        "known failure, measured: at 218-219 the right walker's box, cut by the trees, has IoU < 0.5"
+        " with the annotation (scored FP); after 257 the re-detected walker is 0.39-0.45 (histogram"
+        " cosine) from its gallery, beyond the 0.10/0.15 gates, so it is never re-acquired"
+    ),
 )
 def test_enrolled_person_keeps_its_id_through_a_full_occlusion(
     tracking_root: Path, settings: Settings, cache: DiskCache
