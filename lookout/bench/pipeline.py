@@ -55,7 +55,7 @@ def _enroll_actors(pipe: TrackingPipeline, frame: Frame, first: Box, actors: int
 
 
 def _pipeline(args: argparse.Namespace, detector: RoiDetector, embedder: Embedder) -> TrackingPipeline:
-    tracker = Tracker(TrackerConfig(seed=args.seed))
+    tracker = Tracker(TrackerConfig(seed=args.seed, roi_scale=args.roi_scale))
     return TrackingPipeline(
         detector, embedder, tracker, use_rois=not args.no_rois, full_frame_every=args.full_frame_every
     )
@@ -128,6 +128,7 @@ def _run(args: argparse.Namespace) -> int:
     from lookout.vision.factory import load_detector, load_embedder
 
     settings = settings_from_args(args)
+    args.roi_scale = settings.vision.roi_scale
     root = Path(args.data) if args.data else settings.data / "tracking"
     detector, embedder = load_detector(settings), load_embedder(settings, args.embedder)
     footage = Footage.open(root / SPEED_SEQUENCE)
@@ -163,7 +164,7 @@ def _run(args: argparse.Namespace) -> int:
         "actors": len(pipe.tracker.actors),
         "frames": len(stages),
         "frame_size": list(BENCH_SIZE),
-        "embedder": args.embedder or settings.vision.embedder,
+        "embedder": args.embedder,
         "rois": not args.no_rois,
         "full_frame_every": args.full_frame_every,
     }
@@ -188,7 +189,12 @@ def register(subparsers: Any) -> None:
     )
     parser.add_argument("--frames", type=int, default=150, help="frames of the speed run")
     parser.add_argument("--actors", type=int, default=3, help="enrolled actors in the speed run")
-    parser.add_argument("--embedder", choices=("histogram", "cnn", "fused"), default=None)
+    parser.add_argument(
+        "--embedder",
+        choices=("histogram", "cnn", "fused"),
+        default="histogram",
+        help="appearance embedder (the tracker's appearance gates are measured for histogram)",
+    )
     parser.add_argument("--no-rois", action="store_true", help="full-frame detector pass only")
     parser.add_argument("--full-frame-every", type=int, default=1, metavar="K")
     parser.add_argument("--no-recall", action="store_true", help="skip the recall run over the sequences")

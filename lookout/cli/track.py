@@ -70,7 +70,7 @@ def _track(args: argparse.Namespace) -> int:
     settings = settings_from_args(args)
     footage = Footage.open(Path(args.sequence))
     enrollments = _enrollments(args, footage)
-    config = TrackerConfig.ablated(args.ablation, seed=args.seed)
+    config = TrackerConfig.ablated(args.ablation, seed=args.seed, roi_scale=settings.vision.roi_scale)
     pipeline = TrackingPipeline(
         load_detector(settings),
         load_embedder(settings, args.embedder),
@@ -109,7 +109,12 @@ def register(subparsers: Any) -> None:
     parser.add_argument("--enroll-point", action="append", metavar="X,Y", help="enroll the person here")
     parser.add_argument("--out", required=True, help="output file")
     parser.add_argument("--format", choices=("csv", "mot"), default="csv")
-    parser.add_argument("--embedder", choices=("histogram", "cnn", "fused"), default=None)
+    parser.add_argument(
+        "--embedder",
+        choices=("histogram", "cnn", "fused"),
+        default="histogram",
+        help="appearance embedder (the tracker's appearance gates are measured for histogram)",
+    )
     parser.add_argument("--ablation", choices=ABLATIONS, default="full", help="a Table 2 tracker variant")
     parser.add_argument("--seed", type=int, default=0, help="seed of the gallery thinning")
     parser.add_argument("--no-rois", action="store_true", help="full-frame detector pass only")

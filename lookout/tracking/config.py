@@ -64,8 +64,8 @@ class TrackerConfig:
     """Kalman process noise (pixels per update^2) on box centre and size."""
     smooth_measurement_std: float = 4.0
     """Kalman measurement noise (pixels) of a detector box."""
-    roi_scale: float = 3.0
-    """Side of a region of interest as a multiple of the actor's box height."""
+    roi_scale: float = 1.5
+    """Side of a region of interest in box heights (as VisionSettings.roi_scale, measured by vision)."""
     roi_growth: float = 0.25
     """A lost actor's region widens by this fraction of its side per update lost..."""
     roi_max_growth: float = 2.0

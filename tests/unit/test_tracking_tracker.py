@@ -194,7 +194,7 @@ def test_regions_of_interest_follow_the_actor_and_widen_while_lost() -> None:
     tracker = _enrolled(people, {"red": (0, (300, 100, 20, 60))})
     tracker.update(*people.frame([(0, (300, 100, 20, 60))]), FRAME)
     (roi,) = tracker.regions_of_interest(FRAME)
-    assert roi[2] == roi[3] == pytest.approx(180.0)
+    assert roi[2] == roi[3] == pytest.approx(90.0)  # 1.5 box heights
     assert roi[0] < 310 < roi[0] + roi[2]
     assert roi[1] < 130 < roi[1] + roi[3]
     sides = []
@@ -204,7 +204,7 @@ def test_regions_of_interest_follow_the_actor_and_widen_while_lost() -> None:
     assert sides[0] < sides[1] < sides[2] <= FRAME[1]
     for _ in range(20):
         tracker.update([], np.empty((0, DIM), np.float32), FRAME)
-    assert tracker.regions_of_interest(FRAME)[0][2] == pytest.approx(180.0 * 2.0)  # roi_max_growth
+    assert tracker.regions_of_interest(FRAME)[0][2] == pytest.approx(90.0 * 2.0)  # roi_max_growth
     x, y, w, h = tracker.regions_of_interest(FRAME)[0]
     assert x >= 0
     assert y >= 0
