@@ -122,7 +122,7 @@ class Chromium:
     def __init__(self, binary: str, width: int = 1440, height: int = 900) -> None:
         self._binary = binary
         self._size = (width, height)
-        self._profile = tempfile.TemporaryDirectory(prefix="lookout-chromium-")
+        self._profile = tempfile.TemporaryDirectory(prefix="lookout-chromium-", ignore_cleanup_errors=True)
         self._process: asyncio.subprocess.Process | None = None
         self._session: aiohttp.ClientSession | None = None
         self._pages: list[Page] = []

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import shutil
 from pathlib import Path
 
@@ -14,7 +15,10 @@ from lookout.cli import main
 @pytest.fixture(autouse=True)
 def _needs_apt() -> None:
     if shutil.which("apt-get") is None or shutil.which("dpkg-deb") is None:
-        pytest.skip("the demo footage comes from Debian's opencv-doc package (needs apt-get and dpkg-deb)")
+        message = "the demo footage comes from Debian's opencv-doc package (needs apt-get and dpkg-deb)"
+        if os.environ.get("CI"):
+            pytest.fail(message)
+        pytest.skip(message)
 
 
 def _lines(path: Path) -> list[dict[str, object]]:
