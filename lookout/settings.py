@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 from pydantic import BaseModel, Field, ValidationError
 from pydantic_settings import (
@@ -40,14 +40,27 @@ class GimbalSettings(BaseModel):
     max_speed_dps: float = Field(180.0, gt=0)
     max_accel_dps2: float = Field(720.0, gt=0)
     watchdog_ms: float = Field(100.0, gt=0)
+    board_timeout_ms: int = Field(250, ge=0, le=65535, description="Board-side CONTROL watchdog; 0 = off")
+    telemetry_hz: float = Field(50.0, gt=0, le=500)
+    control_loop: Literal["process", "thread", "asyncio"] = "process"
+    roll_limits_deg: tuple[float, float] | None = (-40.0, 40.0)
+    pitch_limits_deg: tuple[float, float] | None = (-85.0, 55.0)
+    yaw_limits_deg: tuple[float, float] | None = (-160.0, 160.0)
+    axis_signs: tuple[float, float, float] = Field((1.0, 1.0, 1.0), description="roll, pitch, yaw: +1 or -1")
 
 
 class VisionSettings(BaseModel):
     """Detector and embedder settings."""
 
     threads: int = Field(2, ge=1, description="onnxruntime intra-op threads")
-    detector_input: int = Field(416, ge=32, multiple_of=32)
+    spinning: bool = Field(False, description="let onnxruntime threads spin while waiting for work")
+    detector_input: int = Field(416, ge=32, multiple_of=32, description="full-frame pass input (long side)")
+    roi_input: int = Field(416, ge=32, multiple_of=32, description="region-of-interest pass input side")
+    roi_scale: float = Field(3.0, gt=1, description="ROI side in box heights around a predicted actor")
     score_threshold: float = Field(0.25, ge=0, le=1)
+    nms_iou: float = Field(0.45, gt=0, le=1)
+    embedder: Literal["histogram", "cnn", "fused"] = Field("histogram", description="appearance embedder")
+    embedder_input: tuple[int, int] = Field((128, 64), description="CNN embedder crop size (height, width)")
 
 
 class Settings(BaseSettings):
@@ -91,9 +104,7 @@ def load_settings(config_file: Path | None = None, **overrides: Any) -> Settings
         return Settings(**overrides)
     except ValidationError as exc:
         where = str(config_file or default_config_file())
-        details = "; ".join(
-            f"{'.'.join(str(p) for p in err['loc'])}: {err['msg']}" for err in exc.errors()
-        )
+        details = "; ".join(f"{'.'.join(str(p) for p in err['loc'])}: {err['msg']}" for err in exc.errors())
         raise ConfigError(f"invalid settings ({where} or LOOKOUT_* variables): {details}") from exc
     except Exception as exc:  # a TOML syntax error surfaces as a decoder error
         raise ConfigError(f"{config_file or default_config_file()}: {exc}") from exc
