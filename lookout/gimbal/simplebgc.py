@@ -120,6 +120,7 @@ class SimpleBGCGimbal:
         self._loop: asyncio.AbstractEventLoop | None = None
         self._supervisor: asyncio.Task[None] | None = None
         self._homing: c.Control | None = None
+        self._release: c.Control | None = None
         self._poll_every = 0
         self._closing = False
         self.write_drops = 0
@@ -169,6 +170,12 @@ class SimpleBGCGimbal:
     def latest(self) -> Telemetry | None:
         """The newest telemetry sample, or None before the first one."""
         return self._latest
+
+    def release(self, released: bool = True) -> None:
+        """Hand control back to the board (NO_CONTROL each tick, e.g. manual mode) or take it again."""
+        self._release = c.Control.release() if released else None
+        if self.process is not None:
+            self.process.shared.set_released(released)
 
     def telemetry(self) -> AsyncIterator[Telemetry]:
         """Every telemetry sample from now on."""
@@ -477,7 +484,8 @@ class SimpleBGCGimbal:
 
     def _tick(self) -> bool:
         try:
-            payload, events = self.step.payload(self.clock.now(), self._latest, self._homing)
+            override = self._homing or self._release
+            payload, events = self.step.payload(self.clock.now(), self._latest, override)
             for kind in events:
                 self._emit_threadsafe(kind, _event_text(kind, self.config))
             self.wire_stats.record(time.perf_counter())

@@ -1,0 +1,423 @@
+"""The LookOut daemon and async embedding API: camera -> tracker -> script runner -> controller -> gimbal.
+
+One event loop runs, under the Supervisor, the tasks for frame capture (latest-frame channel),
+perception (the pipelined tracker in an executor), the 80 Hz gimbal control task, telemetry and gimbal
+events, speech listening, speech feedback and a watchdog. Any hardware failure leaves the gimbal safe
+(zero speed, control released) and is said to the operator.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import logging
+from collections.abc import AsyncIterator, Callable
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+from types import TracebackType
+
+from lookout.audio.microphone import Microphone
+from lookout.audio.recogniser import Recogniser, listen
+from lookout.audio.speaker import Speaker, announce
+from lookout.camera.base import CameraFrame, GuideCamera
+from lookout.control.controller import Controller, ControlOutput
+from lookout.errors import CameraError, ConfigError, DataError, InferenceStalledError, LookOutError
+from lookout.gimbal.interface import Gimbal, GimbalEvent, SpeedCommand
+from lookout.observations import Box, FrameObservation
+from lookout.runtime.clock import Clock, MonotonicClock
+from lookout.runtime.events import OperatorEvent, Severity
+from lookout.runtime.lookout_state import DaemonOptions, LookOutState, script_phrases
+from lookout.runtime.perception import Perception
+from lookout.runtime.queues import LatestChannel
+from lookout.runtime.state import SharedState
+from lookout.runtime.supervisor import RestartPolicy, Supervisor
+from lookout.script.loader import load_script
+from lookout.script.model import CommandName, ScriptFile
+from lookout.script.runner import RunnerOutput, ScriptRunner
+from lookout.settings import Settings
+from lookout.tracking.pipeline import TrackingPipeline
+from lookout.tracking.tracker import Point
+from lookout.vision.base import Detector, Embedder
+
+log = logging.getLogger(__name__)
+
+ZERO = SpeedCommand()
+FrameHook = Callable[[CameraFrame, FrameObservation, RunnerOutput, ControlOutput], None]
+"""Called after each frame is tracked and controlled (the debug video)."""
+
+
+class LookOut:
+    """A running LookOut: `await start()`, then enroll, command, hear, read `events()` and `state`."""
+
+    def __init__(
+        self,
+        settings: Settings,
+        script_file: Path | ScriptFile,
+        camera: GuideCamera,
+        gimbal: Gimbal,
+        microphone: Microphone | None = None,
+        speaker: Speaker | None = None,
+        clock: Clock | None = None,
+        detector: Detector | None = None,
+        embedder: Embedder | None = None,
+        *,
+        recogniser: Recogniser | None = None,
+        controller: Controller | None = None,
+        options: DaemonOptions | None = None,
+        on_frame: FrameHook | None = None,
+    ) -> None:
+        self.settings = settings
+        self.script = script_file if isinstance(script_file, ScriptFile) else load_script(script_file)
+        self.camera, self.gimbal = camera, gimbal
+        self.microphone, self.speaker, self.recogniser = microphone, speaker, recogniser
+        self.clock: Clock = clock or MonotonicClock()
+        self.options = options or DaemonOptions()
+        self.controller = controller or Controller()
+        self._detector, self._embedder = detector, embedder
+        self._on_frame = on_frame
+        self.shared = SharedState()
+        # Shutdown and restart deadlines are real-world safety limits: always on the real clock.
+        self.supervisor = Supervisor(MonotonicClock(), safe_stop=self._safe_stop, on_event=self.shared.emit)
+        self.runner = ScriptRunner(self.script)
+        self._actors = {a.id: a for a in self.script.actors}
+        self._frames: LatestChannel[CameraFrame] = LatestChannel(1)
+        self._executor = ThreadPoolExecutor(max_workers=2, thread_name_prefix="lookout-perception")
+        self._perception: Perception | None = None
+        self._out: RunnerOutput | None = None
+        self._command: tuple[float, ControlOutput] | None = None
+        self._holds: dict[str, bool] = {}  # reason -> also release control
+        self._released: bool | None = None
+        self._safe = False
+        self._gimbal_closed = False
+        self._started = False
+        self._stopped = False
+        self._last_frame_t: float | None = None
+        self._last_result_t: float | None = None
+        self.frames_seen = 0
+        self.results_seen = 0
+
+    # ------------------------------------------------------------ public API
+
+    async def start(self) -> None:
+        """Open the gimbal (held still, released), load the models, start every task in manual mode."""
+        if self._started:
+            raise RuntimeError("LookOut already started")
+        self._started = True
+        detector = self._detector or await asyncio.to_thread(_load_detector, self.settings)
+        embedder = self._embedder or await asyncio.to_thread(_load_embedder, self.settings)
+        self._perception = Perception(TrackingPipeline(detector, embedder), self._executor)  # type: ignore[arg-type]
+        await self.gimbal.open()
+        self._send(ZERO, release=True)
+        self._apply(self.runner.start(self.clock.now()))
+        sup, opts = self.supervisor, self.options
+        events = self.shared.subscribe()
+        if self.speaker is not None:
+            sup.start("speaker", lambda: announce(events, self.speaker), stop=events.close)  # type: ignore[arg-type]
+        else:
+            events.close()
+        sup.start("control", self._control_loop, critical=True)
+        sup.start("telemetry", self._telemetry_loop)
+        sup.start("gimbal-events", self._gimbal_events)
+        camera_restart = (
+            RestartPolicy(opts.camera_restarts, opts.camera_backoff_s) if opts.camera_restarts else None
+        )
+        sup.start("capture", self._capture, critical=True, restart=camera_restart)
+        sup.start("perception", self._perceive, critical=True, restart=RestartPolicy(2, 0.5))
+        if self.microphone is not None:
+            sup.start("speech", self._listen, restart=RestartPolicy(2, 1.0))
+        sup.start("watchdog", self._watchdog, critical=True)
+        self.say(
+            "info",
+            f"LookOut ready: {self.script.name}, manual mode; say "
+            f"{self.script.commands.phrase('automatic')!r} to go automatic",
+            "daemon",
+        )
+
+    async def stop(self) -> None:
+        """Zero speed, stop every task in order, release the gimbal and disconnect; idempotent."""
+        if self._stopped:
+            return
+        self._stopped = True
+        self._safe = True
+        if self._started:
+            self._send(ZERO, release=True)
+        await self.supervisor.shutdown()
+        await self._close_gimbal()
+        if self._perception is not None:
+            self._perception.fail_pending(LookOutError("LookOut stopped"))
+        self._executor.shutdown(wait=False, cancel_futures=True)
+        self.shared.close()
+
+    async def wait(self) -> str:
+        """Wait until shutdown is requested (signal, footage end, critical failure); returns why."""
+        return await self.supervisor.wait()
+
+    async def __aenter__(self) -> LookOut:
+        await self.start()
+        return self
+
+    async def __aexit__(
+        self, exc_type: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
+    ) -> None:
+        await self.stop()
+
+    async def enroll(
+        self, actor: str, box: Box | None = None, point: Point | None = None, timeout_s: float = 5.0
+    ) -> Box:
+        """Enroll `actor` on the next frame from its box (or the detection holding `point`); the box used."""
+        if actor not in self._actors:
+            known = ", ".join(sorted(self._actors))
+            raise ConfigError(f"enroll: no actor {actor!r} in {self.script.name} (actors: {known})")
+        if (box is None) == (point is None):
+            raise DataError(f"enroll {actor}: give exactly one of a box or a point")
+        values = box if box is not None else point
+        assert values is not None
+        if not all(isinstance(v, int | float) and v == v and abs(v) != float("inf") for v in values):
+            raise DataError(f"enroll {actor}: {values} is not a finite box or point")
+        if box is not None and (box[2] <= 0 or box[3] <= 0):
+            raise DataError(f"enroll {actor}: box {box} has no area (x, y, w, h with w, h > 0)")
+        if self._perception is None:
+            raise RuntimeError("LookOut.enroll before start()")
+        done = self._perception.request_enroll(actor, box, point, self._actors[actor].kind)
+        try:
+            enrolled = await asyncio.wait_for(asyncio.shield(done), timeout_s)
+        except TimeoutError as exc:
+            done.cancel()
+            raise CameraError(f"enroll {actor}: no camera frame within {timeout_s} s") from exc
+        x, y, w, h = enrolled
+        self.say("info", f"{actor} enrolled", "daemon")
+        log.info("enrolled %s at (%.0f, %.0f, %.0f, %.0f)", actor, x, y, w, h)
+        return enrolled
+
+    def command(self, name: CommandName) -> RunnerOutput:
+        """Carry out a command (automatic, manual, next, restart); ScriptError for an unknown one."""
+        out = self.runner.command(self.clock.now(), name)
+        self._apply(out)
+        return out
+
+    def hear(self, phrase: str) -> RunnerOutput:
+        """Feed a recognised phrase (a command, a call phrase or a speech cue)."""
+        out = self.runner.hear(self.clock.now(), phrase)
+        self._apply(out)
+        return out
+
+    def events(self) -> AsyncIterator[OperatorEvent]:
+        """Every OperatorEvent from now on; the iteration ends when LookOut stops."""
+        return aiter(self.shared.subscribe())
+
+    def say(self, severity: Severity, text: str, source: str) -> None:
+        """Emit an operator event (spoken by the speaker task)."""
+        level = {"info": logging.INFO, "warning": logging.WARNING, "error": logging.ERROR}[severity]
+        log.log(level, "%s: %s", source, text)
+        self.shared.emit(OperatorEvent(t=self.clock.now(), severity=severity, text=text, source=source))
+
+    @property
+    def state(self) -> LookOutState:
+        """A snapshot of the daemon's state."""
+        out = self._out
+        cmd = self._command[1].speed if self._command is not None else ZERO
+        return LookOutState(
+            mode=self.shared.script.mode,
+            script_id=out.script_id if out else None,
+            step=out.step_index if out else 0,
+            behavior=out.behavior.describe() if out else "",
+            holds=tuple(sorted(self._holds)),
+            released=bool(self._released),
+            enrolled=tuple(sorted(self._perception.enrolled)) if self._perception else (),
+            frames=self.frames_seen,
+            results=self.results_seen,
+            observation=self.shared.observation,
+            telemetry=self.shared.telemetry,
+            command=cmd,
+        )
+
+    @property
+    def phrases(self) -> tuple[str, ...]:
+        """Every phrase the script file listens for (commands, call phrases, speech cues)."""
+        return script_phrases(self.script)
+
+    # ------------------------------------------------------------ runner and gimbal
+
+    def _apply(self, out: RunnerOutput) -> None:
+        self._out = out
+        for fb in out.feedback:
+            self.shared.emit(OperatorEvent(t=self.clock.now(), text=fb.text, source=f"script {fb.kind}"))
+        if not self._safe:
+            self.shared.update_script(
+                mode=out.mode, script_id=out.script_id, step=out.step_index, step_started_t=out.step_started_t
+            )
+        if out.mode == "manual":
+            self._command = None
+
+    def _speed_now(self) -> tuple[SpeedCommand, bool]:
+        """(speed, release) for this control tick."""
+        manual = self._out is None or self._out.mode == "manual"
+        release = self._safe or manual or any(self._holds.values())
+        if self._safe or manual or self._holds or self._command is None:
+            return ZERO, release
+        made, output = self._command
+        if self.clock.now() - made > self.options.command_ttl_s:
+            return ZERO, release
+        return output.speed, release or output.release
+
+    def _send(self, speed: SpeedCommand, release: bool) -> None:
+        if self._gimbal_closed:
+            return
+        if release != self._released:
+            self._released = release
+            set_released = getattr(self.gimbal, "release", None)
+            if set_released is not None:
+                set_released(release)
+        self.gimbal.set_speed(speed)
+
+    def _hold(self, reason: str, text: str, severity: Severity, release: bool) -> None:
+        if reason not in self._holds:
+            self._holds[reason] = release
+            self._send(ZERO, release or self._released is True)
+            self.say(severity, text, reason)
+
+    def _unhold(self, reason: str, text: str) -> None:
+        if self._holds.pop(reason, None) is not None:
+            self.say("info", text, reason)
+
+    def _go_manual(self, why: str) -> None:
+        if self._out is not None and self._out.mode == "automatic":
+            log.info("manual mode: %s", why)
+            self._apply(self.runner.command(self.clock.now(), "manual"))
+
+    async def _safe_stop(self) -> None:
+        """The supervisor's safe-stop path: zero speed, then NO_CONTROL, then disconnect."""
+        self._safe = True
+        self.shared.update_script(mode="safe_stop")
+        self._send(ZERO, release=True)
+        await self._close_gimbal()
+
+    async def _close_gimbal(self) -> None:
+        if self._gimbal_closed or not self._started:
+            return
+        self._gimbal_closed = True
+        try:
+            await self.gimbal.close()
+        except Exception as exc:
+            self.say("error", f"gimbal did not close cleanly: {exc}", "gimbal")
+
+    # ------------------------------------------------------------ tasks
+
+    async def _control_loop(self) -> None:
+        period = 1.0 / self.options.control_hz
+        while True:
+            speed, release = self._speed_now()
+            self._send(speed, release)
+            await self.clock.sleep(period)
+
+    async def _telemetry_loop(self) -> None:
+        async for sample in self.gimbal.telemetry():
+            self.shared.set_telemetry(sample)
+
+    async def _gimbal_events(self) -> None:
+        async for event in self.gimbal.events():
+            self._on_gimbal_event(event)
+
+    def _on_gimbal_event(self, event: GimbalEvent) -> None:
+        if event.fatal:
+            self.supervisor.emergency_stop(f"gimbal: {event.message}")
+        elif event.kind == "disconnected":
+            self._hold("gimbal", f"gimbal lost: {event.message}; gimbal stopped, manual mode", "error", True)
+            self._go_manual("gimbal lost")
+        elif event.kind == "reconnected":
+            self._unhold("gimbal", f"{event.message}; manual mode until told to go")
+        elif event.kind == "telemetry_lost":
+            self._hold("telemetry", "gimbal telemetry lost; gimbal stopped", "error", False)
+        elif event.kind == "telemetry_recovered":
+            self._unhold("telemetry", "gimbal telemetry back")
+        elif event.kind in ("board_error", "link_errors", "watchdog"):
+            self.say("warning", event.message, "gimbal")
+        else:
+            log.info("gimbal: %s", event.message)
+
+    async def _capture(self) -> None:
+        async for frame in self.camera.frames():
+            self._last_frame_t = self.clock.now()
+            if self._last_result_t is None:
+                self._last_result_t = self._last_frame_t  # the first result is due from the first frame
+            self.frames_seen += 1
+            self._frames.put(frame)
+        if self.options.end_of_footage == "stop":
+            self.say("info", f"{self.camera.name} ended", "capture")
+            self.supervisor.request_shutdown(f"{self.camera.name} ended")
+            return
+        raise CameraError(f"camera lost: {self.camera.name} stopped delivering frames")
+
+    async def _perceive(self) -> None:
+        assert self._perception is not None
+        async for frame, observation in self._perception.track(aiter(self._frames)):
+            self._last_result_t = self.clock.now()
+            self.results_seen += 1
+            self._on_observation(frame, observation)
+
+    def _on_observation(self, frame: CameraFrame, observation: FrameObservation) -> None:
+        self.shared.set_observation(observation)
+        out = self.runner.observe(observation)
+        self._apply(out)
+        output = self.controller.update(
+            observation.t,
+            out.request,
+            observation,
+            self.gimbal.latest(),
+            behavior_changed=bool(out.transitions),
+        )
+        if out.mode == "automatic":
+            self._command = (self.clock.now(), output)
+        if self._on_frame is not None:
+            try:
+                self._on_frame(frame, observation, out, output)
+            except Exception as exc:  # the debug video must never stop the loop
+                log.error("frame hook failed", exc_info=exc)
+                self._on_frame = None
+                self.say("warning", f"debug output stopped: {exc}", "debug")
+
+    async def _listen(self) -> None:
+        assert self.microphone is not None
+        if self.recogniser is None:
+            from lookout.audio.recogniser import PocketSphinxRecogniser
+
+            self.recogniser = await asyncio.to_thread(PocketSphinxRecogniser, self.phrases)
+        async for heard in listen(self.microphone, self.recogniser):
+            self.say("info", f"heard {heard.phrase}", "speech")
+            self.hear(heard.phrase)
+
+    async def _watchdog(self) -> None:
+        opts = self.options
+        while True:
+            await self.clock.sleep(opts.watchdog_period_s)
+            now = self.clock.now()
+            if self._last_frame_t is None:
+                continue
+            frame_age = now - self._last_frame_t
+            if frame_age > opts.camera_timeout_s:
+                self._hold(
+                    "camera",
+                    f"camera lost: no frame for {frame_age:.1f} s; gimbal stopped and released",
+                    "error",
+                    True,
+                )
+                self._go_manual("camera lost")
+                continue
+            self._unhold("camera", "camera back; manual mode until told to go")
+            result_age = now - (self._last_result_t or self._last_frame_t)
+            if result_age > opts.inference_deadline_s:
+                stall = InferenceStalledError(f"no tracking result for {result_age:.1f} s")
+                self._hold("inference", f"inference stalled: {stall}; gimbal stopped", "error", False)
+            else:
+                self._unhold("inference", "tracking resumed")
+
+
+def _load_detector(settings: Settings) -> Detector:
+    from lookout.vision.factory import load_detector
+
+    return load_detector(settings)
+
+
+def _load_embedder(settings: Settings) -> Embedder:
+    from lookout.vision.factory import load_embedder
+
+    return load_embedder(settings)
