@@ -27,7 +27,7 @@ from lookout.runtime.clock import Clock, MonotonicClock
 from lookout.runtime.events import OperatorEvent, Severity
 from lookout.runtime.lookout_state import DaemonOptions, LookOutState, script_phrases
 from lookout.runtime.perception import Perception
-from lookout.runtime.queues import LatestChannel
+from lookout.runtime.queues import FifoChannel, LatestChannel
 from lookout.runtime.state import SharedState
 from lookout.runtime.supervisor import RestartPolicy, Supervisor
 from lookout.script.loader import load_script
@@ -90,6 +90,7 @@ class LookOut:
         self._gimbal_closed = False
         self._started = False
         self._stopped = False
+        self._rehearsal: FifoChannel[str] | None = None
         self._last_frame_t: float | None = None
         self._last_result_t: float | None = None
         self.frames_seen = 0
@@ -163,14 +164,14 @@ class LookOut:
     async def enroll(
         self, actor: str, box: Box | None = None, point: Point | None = None, timeout_s: float = 5.0
     ) -> Box:
-        """Enroll `actor` on the next frame from its box (or the detection holding `point`); the box used."""
+        """Enroll `actor` on the next frame from its box, the detection holding `point`, or (neither) the
+        detection nearest the frame centre; returns the box used."""
         if actor not in self._actors:
             known = ", ".join(sorted(self._actors))
             raise ConfigError(f"enroll: no actor {actor!r} in {self.script.name} (actors: {known})")
-        if (box is None) == (point is None):
-            raise DataError(f"enroll {actor}: give exactly one of a box or a point")
-        values = box if box is not None else point
-        assert values is not None
+        if box is not None and point is not None:
+            raise DataError(f"enroll {actor}: give a box or a point, not both")
+        values = box if box is not None else point or ()
         if not all(isinstance(v, int | float) and v == v and abs(v) != float("inf") for v in values):
             raise DataError(f"enroll {actor}: {values} is not a finite box or point")
         if box is not None and (box[2] <= 0 or box[3] <= 0):
@@ -199,6 +200,16 @@ class LookOut:
         out = self.runner.hear(self.clock.now(), phrase)
         self._apply(out)
         return out
+
+    def rehearse(self) -> FifoChannel[str]:
+        """Until it is closed, recognised phrases go to this channel instead of acting (trigger check)."""
+        self._rehearsal = FifoChannel()
+        return self._rehearsal
+
+    @property
+    def listening(self) -> bool:
+        """True when a microphone feeds the recogniser."""
+        return self.microphone is not None
 
     def events(self) -> AsyncIterator[OperatorEvent]:
         """Every OperatorEvent from now on; the iteration ends when LookOut stops."""
@@ -329,9 +340,9 @@ class LookOut:
             self._hold("telemetry", "gimbal telemetry lost; gimbal stopped", "error", False)
         elif event.kind == "telemetry_recovered":
             self._unhold("telemetry", "gimbal telemetry back")
-        elif event.kind in ("board_error", "link_errors", "watchdog"):
+        elif event.kind in ("board_error", "link_errors"):
             self.say("warning", event.message, "gimbal")
-        else:
+        else:  # connected, and the driver's own watchdog, which recovers by itself within a tick
             log.info("gimbal: %s", event.message)
 
     async def _capture(self) -> None:
@@ -382,6 +393,9 @@ class LookOut:
 
             self.recogniser = await asyncio.to_thread(PocketSphinxRecogniser, self.phrases)
         async for heard in listen(self.microphone, self.recogniser):
+            if self._rehearsal is not None and not self._rehearsal.closed:
+                self._rehearsal.put_nowait(heard.phrase)  # only checked, not acted on
+                continue
             self.say("info", f"heard {heard.phrase}", "speech")
             self.hear(heard.phrase)
 

@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import asyncio
+import math
 from collections import deque
 from collections.abc import AsyncIterator
 from concurrent.futures import Executor
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from lookout.camera.base import CameraFrame
+from lookout.errors import DataError
 from lookout.observations import Box, FrameObservation
 from lookout.tracking.async_pipeline import AsyncTrackingPipeline
 from lookout.tracking.pipeline import TrackingPipeline, frame_size
@@ -18,7 +20,8 @@ from lookout.vision.base import Frame
 
 @dataclass(frozen=True, slots=True)
 class EnrollRequest:
-    """Enroll `actor` (of `kind`) on the next frame from a box or a point; `done` gets the enrolled box."""
+    """Enroll `actor` (of `kind`) on the next frame from a box, a point, or (neither) the detection nearest
+    the frame centre; `done` gets the enrolled box."""
 
     actor: str
     box: Box | None
@@ -32,6 +35,7 @@ class Perception:
 
     def __init__(self, pipeline: TrackingPipeline, executor: Executor) -> None:
         self.pipeline = pipeline
+        self._executor = executor
         self._async = AsyncTrackingPipeline(pipeline, executor)
         self._requests: deque[EnrollRequest] = deque()
         self.latest: CameraFrame | None = None
@@ -68,6 +72,8 @@ class Perception:
             if req.done.done():  # the caller gave up waiting
                 continue
             try:
+                if req.box is None and req.point is None:
+                    req = replace(req, box=await self._nearest_centre(frame, req.kind))
                 box = await self._async.enroll(
                     frame.image, req.actor, box=req.box, point=req.point, kind=req.kind
                 )
@@ -76,6 +82,17 @@ class Perception:
                 continue
             self.enrolled[req.actor] = box
             req.done.set_result(box)
+
+    async def _nearest_centre(self, frame: CameraFrame, kind: str) -> Box:
+        """The detection of `kind` whose centre is nearest the frame centre; DataError when none."""
+        detections = await asyncio.get_running_loop().run_in_executor(
+            self._executor, self.pipeline.detector.detect, frame.image
+        )
+        w, h = frame_size(frame.image)
+        found = [d.box for d in detections if d.label == kind]
+        if not found:
+            raise DataError(f"no {kind} detected in the frame to enroll")
+        return min(found, key=lambda b: math.hypot(b[0] + b[2] / 2 - w / 2, b[1] + b[3] / 2 - h / 2))
 
     def fail_pending(self, error: Exception) -> None:
         """Fail every queued enrollment with `error` (the camera or the daemon stopped)."""

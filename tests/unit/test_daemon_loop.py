@@ -171,8 +171,8 @@ async def test_bad_enrollment_is_refused_with_a_clear_error() -> None:
             await lo.enroll("nobody", box=PERSON)
         with pytest.raises(DataError, match="no area"):
             await lo.enroll("person", box=(1.0, 1.0, 0.0, 5.0))
-        with pytest.raises(DataError, match="exactly one"):
-            await lo.enroll("person")
+        with pytest.raises(DataError, match="not both"):
+            await lo.enroll("person", box=PERSON, point=(3.0, 3.0))
         with pytest.raises(DataError, match="finite"):
             await lo.enroll("person", point=(float("nan"), 3.0))
     assert all(c.yaw_dps == 0 for _, c in gimbal.commands)

@@ -1,0 +1,154 @@
+"""`lookout run`: LookOut live: guide camera, gimbal, speech, guided startup, then the script."""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import contextlib
+import sys
+from pathlib import Path
+from typing import Any
+
+from lookout.audio.microphone import Microphone, SoundDeviceMicrophone, WavMicrophone
+from lookout.audio.speaker import EspeakSpeaker, Speaker
+from lookout.camera.base import GuideCamera
+from lookout.camera.replay import FolderCamera, VideoFileCamera, open_camera
+from lookout.cli.config import settings_from_args
+from lookout.errors import ScriptError
+from lookout.gimbal.pty_server import PtyServer
+from lookout.gimbal.simplebgc import SimpleBGCGimbal, driver_config
+from lookout.runtime.clock import MonotonicClock
+from lookout.runtime.daemon import LookOut
+from lookout.runtime.debug_video import DebugVideo
+from lookout.runtime.lookout_state import DaemonOptions
+from lookout.runtime.startup import StartupPlan, guided_startup, parse_enroll
+from lookout.script.loader import load_script
+from lookout.settings import Settings
+
+TYPED_COMMANDS = {"go": "automatic", "stop": "manual", "next": "next", "again": "restart"}
+
+
+class TerminalOperator:
+    """Startup prompts on the terminal."""
+
+    async def ask(self, prompt: str) -> str:
+        """Print `prompt`, read a line."""
+        return await asyncio.to_thread(input, f"{prompt}: ")
+
+
+def _camera(args: argparse.Namespace, settings: Settings, clock: MonotonicClock) -> GuideCamera:
+    fps = args.fps or settings.camera.fps
+    if args.video:
+        return VideoFileCamera(Path(args.video), clock, fps)
+    if args.frames:
+        return FolderCamera(Path(args.frames), clock, fps or 30.0)
+    return open_camera(args.camera if args.camera is not None else settings.camera.source, clock, fps)
+
+
+def _device(value: str | None) -> int | str | None:
+    return int(value) if value is not None and value.isdigit() else value
+
+
+async def _run(args: argparse.Namespace, settings: Settings) -> int:
+    try:
+        script = load_script(Path(args.script))
+    except ScriptError as exc:
+        print(str(exc), file=sys.stderr)  # every issue, one line each; nothing has moved
+        return 2
+    boxes = parse_enroll(args.enroll)
+    clock = MonotonicClock()
+    camera = _camera(args, settings, clock)
+    replay = bool(args.video or args.frames)
+    microphone: Microphone | None = None
+    if args.wav:
+        microphone = WavMicrophone(Path(args.wav), clock, realtime=True)
+    elif not args.no_speech:
+        microphone = SoundDeviceMicrophone(_device(settings.audio.input_device), clock)
+    speaker: Speaker | None = None
+    if not args.no_speech:
+        a = settings.audio
+        speaker = EspeakSpeaker(a.voice, a.words_per_minute, _device(a.output_device))
+    server = PtyServer() if args.emulate else None
+    port = server.start() if server is not None else args.port
+    video = (
+        DebugVideo(Path(args.debug_video), script, getattr(camera, "fps", None) or 30.0)
+        if args.debug_video
+        else None
+    )
+    options = DaemonOptions(end_of_footage="stop" if replay else "lost", camera_restarts=0 if replay else 3)
+    gimbal = SimpleBGCGimbal(port, driver_config(settings.gimbal), clock)
+    lo = LookOut(
+        settings, script, camera, gimbal, microphone, speaker, clock, options=options, on_frame=video
+    )
+    printer = asyncio.ensure_future(_print_events(lo))
+    typed: asyncio.Future[None] | None = None
+    try:
+        await lo.start()
+        lo.supervisor.install_signal_handlers()
+        operator = TerminalOperator() if sys.stdin.isatty() else None
+        plan = StartupPlan(boxes, rehearse=args.rehearse, automatic=args.automatic)
+        await guided_startup(lo, plan, operator, lambda text: print(text, flush=True))
+        if operator is not None:
+            typed = asyncio.ensure_future(_typed_commands(lo))
+        if args.duration is not None:
+            with contextlib.suppress(TimeoutError):
+                await asyncio.wait_for(lo.wait(), args.duration)
+        else:
+            await lo.wait()
+    finally:
+        if typed is not None:
+            typed.cancel()
+        await lo.stop()
+        if video is not None:
+            video.close()
+        if server is not None:
+            server.stop()
+        with contextlib.suppress(asyncio.CancelledError):
+            await printer
+    return 1 if lo.supervisor.safe_stop_reason else 0
+
+
+async def _print_events(lo: LookOut) -> None:
+    start = lo.clock.now()
+    async for event in lo.events():
+        print(f"{event.t - start:8.2f} {event.severity:7s} {event.text}", flush=True)
+
+
+async def _typed_commands(lo: LookOut) -> None:
+    print("type go, stop, next, again or quit", flush=True)
+    while True:
+        line = (await asyncio.to_thread(sys.stdin.readline)).strip().lower()
+        if line in ("quit", "q") or (not line and sys.stdin.closed):
+            lo.supervisor.request_shutdown("operator quit")
+            return
+        if line in TYPED_COMMANDS:
+            lo.command(TYPED_COMMANDS[line])  # type: ignore[arg-type]
+        elif line:
+            print(f"unknown command {line!r}; type go, stop, next, again or quit", flush=True)
+
+
+def _run_cmd(args: argparse.Namespace) -> int:
+    return asyncio.run(_run(args, settings_from_args(args)))
+
+
+def register(subparsers: Any) -> None:
+    """Add the `run` command."""
+    p = subparsers.add_parser("run", help="run LookOut live: camera, gimbal, speech, a script")
+    p.add_argument("--script", required=True, help="script file (JSON)")
+    source = p.add_mutually_exclusive_group()
+    source.add_argument("--camera", help="guide camera: device index, device path or stream URL")
+    source.add_argument("--video", help="replay a video file as the guide camera")
+    source.add_argument("--frames", help="replay a folder of images as the guide camera")
+    p.add_argument("--fps", type=float, help="camera rate (replays: default 30 or the file's)")
+    gimbal = p.add_mutually_exclusive_group(required=True)
+    gimbal.add_argument("--port", help="the SimpleBGC gimbal's serial port")
+    gimbal.add_argument("--emulate", action="store_true", help="an emulated SimpleBGC gimbal on a pty")
+    p.add_argument("--wav", help="replay this 16 kHz mono WAV file as the microphone")
+    p.add_argument("--enroll", action="append", default=[], metavar="ACTOR=X,Y,W,H",
+                   help="enroll an actor from this box on the first frame (repeatable)")  # fmt: skip
+    p.add_argument("--no-speech", action="store_true", help="no spoken feedback, no sound-card microphone")
+    p.add_argument("--rehearse", action="store_true", help="say each trigger once at startup to check it")
+    p.add_argument("--automatic", action="store_true", help="go automatic right after startup")
+    p.add_argument("--duration", type=float, help="stop after this many seconds")
+    p.add_argument("--debug-video", metavar="OUT", help="write the annotated debug video (.avi) here")
+    p.set_defaults(func=_run_cmd)
