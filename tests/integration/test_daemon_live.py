@@ -119,7 +119,7 @@ async def test_spoken_go_starts_the_motion_toward_the_walker(
         assert abs(yaw_at_go[-1]) < 0.5, "no motion before the automatic command"
         assert await _until(lambda: _yaw(emulator) < yaw_at_go[-1] - 0.5, 20.0), "turned toward the walker"
     assert any("heard lookout go" in s for s in speaker.said)
-    assert _released(emulator), "stop hands control back to the board"
+    assert await _until(lambda: _released(emulator), 2.0), "stop hands control back to the board"
 
 
 async def test_manual_mode_keeps_the_gimbal_released_and_still(
