@@ -26,7 +26,7 @@ from lookout.gimbal.safety import ControlStep
 from lookout.gimbal.ticker import TickStats, run_ticks, set_realtime
 
 if TYPE_CHECKING:
-    from lookout.gimbal.simplebgc import DriverConfig
+    from lookout.gimbal.driver_config import DriverConfig
 
 _REQ, _TEL, _HOME, _CTRL = 0, 6, 12, 18
 _SIZE = 21
@@ -40,6 +40,7 @@ class SharedState:
     def __init__(self, buffer: mmap.mmap) -> None:
         self._mmap = buffer
         self.array = memoryview(buffer).cast("d")
+        self._last: dict[int, list[float]] = {}
 
     @classmethod
     def create(cls) -> tuple[SharedState, int]:
@@ -62,11 +63,14 @@ class SharedState:
 
     def _get(self, base: int, n: int) -> list[float]:
         a = self.array
-        while True:
+        for _ in range(64):
             seq = a[base]
             values = [float(v) for v in a[base + 1 : base + 1 + n].tolist()]
             if seq == a[base] and int(seq) % 2 == 0:
+                self._last[base] = values
                 return values
+        # The writer was preempted mid-write; never spin on it (a real-time reader could starve it).
+        return self._last.get(base, [0.0] * n)
 
     def post_request(self, command: SpeedCommand, t: float) -> None:
         """Publish the newest speed request, made at monotonic time `t`."""
@@ -90,15 +94,9 @@ class SharedState:
         """Run an ANGLE-mode move to board `angles` instead of speeds, or stop doing so (None)."""
         self._put(_HOME, (1.0, *angles, speed_dps) if angles else (0.0, 0.0, 0.0, 0.0, 0.0))
 
-    def set_released(self, released: bool) -> None:
-        """Send NO_CONTROL (the board's own control) instead of speeds, or stop doing so."""
-        self._put(_HOME, (2.0 if released else 0.0, 0.0, 0.0, 0.0, 0.0))
-
     def homing(self) -> c.Control | None:
-        """The homing (or release) CONTROL to send, if one runs."""
+        """The homing CONTROL to send, if one runs."""
         active, r, p, y, speed = self._get(_HOME, 5)
-        if active == 2.0:
-            return c.Control.release()
         return c.Control.angles(r, p, y, speed) if active else None
 
     def set_link(self, connected: bool) -> None:
@@ -149,9 +147,9 @@ class ControlProcess:
         self._proc.stdin.close()
 
     @property
-    def alive(self) -> bool:
-        """True while the process runs."""
-        return self._proc.poll() is None
+    def pid(self) -> int:
+        """The control process's id."""
+        return self._proc.pid
 
     def receive(self) -> list[tuple[str, Any]]:
         """Every message waiting on the pipe: ('ready', realtime), ('event', kind), ('stats', n)."""
@@ -198,7 +196,7 @@ def _child_main(memfd: int, pipe_w: int, parent_pid: int, port: str, config: Dri
         config.limits, config.watchdog_s, config.telemetry_timeout_s, config.signs, config.high_res_speed
     )
     stats = TickStats(1.0 / config.control_hz)
-    state = {"fd": -1, "generation": -1}
+    state = {"fd": -1, "generation": -1, "since_open": 0}
     out = os.fdopen(pipe_w, "w", buffering=1)
 
     def send(kind: str, value: Any) -> None:
@@ -216,13 +214,17 @@ def _child_main(memfd: int, pipe_w: int, parent_pid: int, port: str, config: Dri
 
     def relink() -> None:
         generation, connected = shared.link()
-        if generation == state["generation"]:
+        state["since_open"] += 1
+        retry = connected and state["fd"] < 0 and state["since_open"] >= 40  # every 0.5 s while lost
+        if generation == state["generation"] and not retry:
             return
+        state["since_open"] = 0
         if state["fd"] >= 0:
             os.close(state["fd"])
             state["fd"] = -1
-        state["generation"] = generation
-        step.core.reset()
+        if generation != state["generation"]:
+            state["generation"] = generation
+            step.core.reset()
         if connected:
             with contextlib.suppress(OSError):
                 state["fd"] = os.open(port, os.O_WRONLY | os.O_NOCTTY | os.O_NONBLOCK)

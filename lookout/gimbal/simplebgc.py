@@ -6,13 +6,9 @@ import asyncio
 import contextlib
 import logging
 import os
-import sys
 import termios
 import threading
-import time
 from collections.abc import AsyncIterator
-from dataclasses import dataclass, field
-from typing import Any, Literal
 
 import serial
 import serial_asyncio
@@ -22,62 +18,14 @@ from lookout.gimbal import commands as c
 from lookout.gimbal import realtime as rt
 from lookout.gimbal.codec import Frame, FrameParser, encode_v2
 from lookout.gimbal.commands import Cmd, Vec3
-from lookout.gimbal.control_process import ControlProcess
+from lookout.gimbal.control_runner import ControlRunner
+from lookout.gimbal.driver_config import DriverConfig
 from lookout.gimbal.interface import GimbalEvent, SpeedCommand, Telemetry
-from lookout.gimbal.safety import ControlStep, MotionLimits
 from lookout.gimbal.streams import Fanout
-from lookout.gimbal.ticker import AsyncTicker, ThreadTicker, TickStats
+from lookout.gimbal.ticker import TickStats
 from lookout.runtime.clock import Clock, MonotonicClock
-from lookout.settings import GimbalSettings
 
 log = logging.getLogger(__name__)
-
-STREAM_FLAGS = c.CustomFlag.IMU_ANGLES | c.CustomFlag.FRAME_CAM_ANGLE | c.CustomFlag.GYRO | c.CustomFlag.ACC
-
-
-@dataclass(frozen=True, slots=True)
-class DriverConfig:
-    """How the driver talks to the board and how fast it may move it."""
-
-    baud: int = 115200
-    control_hz: float = 80.0
-    limits: MotionLimits = field(default_factory=MotionLimits)
-    watchdog_s: float = 0.1  # host-side: zero speed when no fresh request for this long
-    board_timeout_ms: int = 250  # board-side CONTROL_CONFIG TIMEOUT_MS (0 disables it)
-    telemetry_hz: float = 50.0
-    telemetry_timeout_s: float = 0.5  # no telemetry for this long: stop, soft limits are blind
-    signs: Vec3 = (1.0, 1.0, 1.0)  # roll, pitch, yaw: LookOut convention -> board convention
-    loop: Literal["process", "thread", "asyncio"] = "process"  # where the control loop runs
-    spin_s: float = 0.001  # thread loop: wake this early, then spin to the deadline holding the GIL
-    rt_priority: int | None = 10  # thread loop: SCHED_FIFO priority when allowed; None = never ask
-    switch_interval_s: float | None = 0.0005  # thread loop: lower sys.setswitchinterval to this
-    high_res_speed: bool = False  # 0.001 deg/s units for slow axes; needs firmware support (unverified)
-    reply_timeout_s: float = 0.5
-    retries: int = 3
-    reconnect_initial_s: float = 0.1
-    reconnect_max_s: float = 2.0
-
-
-def driver_config(settings: GimbalSettings | None = None, **overrides: Any) -> DriverConfig:
-    """A DriverConfig from the gimbal settings section, with keyword overrides."""
-    g = settings or GimbalSettings()
-    limits = MotionLimits(
-        max_speed_dps=g.max_speed_dps,
-        max_accel_dps2=g.max_accel_dps2,
-        joint_limits=(g.roll_limits_deg, g.pitch_limits_deg, g.yaw_limits_deg),
-    )
-    values: dict[str, Any] = {
-        "baud": g.baud,
-        "control_hz": g.control_hz,
-        "limits": limits,
-        "watchdog_s": g.watchdog_ms / 1000.0,
-        "board_timeout_ms": g.board_timeout_ms,
-        "telemetry_hz": g.telemetry_hz,
-        "signs": g.axis_signs,
-        "loop": g.control_loop,
-    }
-    values.update(overrides)
-    return DriverConfig(**values)
 
 
 class _Link(asyncio.Protocol):
@@ -100,14 +48,9 @@ class SimpleBGCGimbal:
         self.config = config or DriverConfig()
         self.clock: Clock = clock or MonotonicClock()
         self.board: c.BoardInfo | None = None
-        cfg = self.config
-        self.step = ControlStep(
-            cfg.limits, cfg.watchdog_s, cfg.telemetry_timeout_s, cfg.signs, cfg.high_res_speed
-        )
-        self.core = self.step.core
         self.parser = FrameParser()
-        self.ticker: ThreadTicker | AsyncTicker | None = None
-        self.process: ControlProcess | None = None
+        self.control = ControlRunner(port, self.config, self.clock, self._write, self._emit, self.latest)
+        self._control_started = False
         self._poller: asyncio.Task[None] | None = None
         self._telemetry: Fanout[Telemetry] = Fanout()
         self._events: Fanout[GimbalEvent] = Fanout()
@@ -119,12 +62,9 @@ class SimpleBGCGimbal:
         self._link: _Link | None = None
         self._loop: asyncio.AbstractEventLoop | None = None
         self._supervisor: asyncio.Task[None] | None = None
-        self._homing: c.Control | None = None
-        self._release: c.Control | None = None
-        self._poll_every = 0
+        self._poll = False
         self._closing = False
         self.write_drops = 0
-        self.wire_stats = TickStats(1.0 / self.config.control_hz)  # when each CONTROL hit the wire
         self._last_rate_limited: dict[str, float] = {}
 
     # ------------------------------------------------------------ Gimbal interface
@@ -141,41 +81,19 @@ class SimpleBGCGimbal:
         if not start_control:
             return
         await self._first_telemetry(2.0 * self.config.telemetry_timeout_s)
-        period = 1.0 / self.config.control_hz
-        if self.config.loop == "process":
-            await self._start_process()
-        elif self.config.loop == "thread":
-            if self.config.switch_interval_s is not None:
-                # How long a thread waits for the GIL another holds; process-wide, only ever lowered.
-                sys.setswitchinterval(min(sys.getswitchinterval(), self.config.switch_interval_s))
-            self.ticker = ThreadTicker(
-                period, self._tick, self.config.spin_s, "gimbal-control", self.config.rt_priority
-            )
-        else:
-            self.ticker = AsyncTicker(period, self._tick)
-        if self.ticker is not None:
-            self.ticker.start()
-        if self._poll_every:
-            self._poller = self._loop.create_task(self._poll(), name="gimbal-poll")
+        self._control_started = True
+        await self.control.start(self._fd is not None)
+        if self._poll:
+            self._poller = self._loop.create_task(self._poll_telemetry(), name="gimbal-poll")
         self._supervisor = self._loop.create_task(self._supervise(), name="gimbal-supervisor")
 
     def set_speed(self, command: SpeedCommand) -> None:
         """Request camera speeds; the control loop sends them (clamped) until they go stale."""
-        t = self.clock.now()
-        if self.process is not None:
-            self.process.shared.post_request(command, t)
-        else:
-            self.core.request(command, t)
+        self.control.request(command, self.clock.now())
 
     def latest(self) -> Telemetry | None:
         """The newest telemetry sample, or None before the first one."""
         return self._latest
-
-    def release(self, released: bool = True) -> None:
-        """Hand control back to the board (NO_CONTROL each tick, e.g. manual mode) or take it again."""
-        self._release = c.Control.release() if released else None
-        if self.process is not None:
-            self.process.shared.set_released(released)
 
     def telemetry(self) -> AsyncIterator[Telemetry]:
         """Every telemetry sample from now on."""
@@ -188,8 +106,8 @@ class SimpleBGCGimbal:
     async def close(self) -> None:
         """Stop the control loop, send zero speed, then NO_CONTROL, stop the stream and disconnect."""
         self._closing = True
-        started = self.ticker is not None or self.process is not None
-        await self._stop_ticker()
+        started = self._control_started
+        await self.control.stop()
         for task in (self._supervisor, self._poller):
             if task is not None:
                 task.cancel()
@@ -197,7 +115,7 @@ class SimpleBGCGimbal:
                     await task
         self._supervisor = self._poller = None
         if self._fd is not None and started:
-            self._send_safe_stop()
+            self.control.safe_stop()
             self._write(
                 Cmd.DATA_STREAM_INTERVAL,
                 rt.build_stream_interval(rt.StreamInterval(Cmd.REALTIME_DATA_CUSTOM, 0)),
@@ -215,10 +133,7 @@ class SimpleBGCGimbal:
     ) -> bool:
         """Move to joint `angles` (roll, pitch, yaw) in ANGLE mode; True once within 1 deg of them."""
         s = self.config.signs
-        board = (angles[0] * s[0], angles[1] * s[1], angles[2] * s[2])
-        self._homing = c.Control.angles(*board, speed_dps)
-        if self.process is not None:
-            self.process.shared.set_homing(board, speed_dps)
+        self.control.set_homing((angles[0] * s[0], angles[1] * s[1], angles[2] * s[2]), speed_dps)
         try:
             end = self.clock.now() + timeout_s
             while self.clock.now() < end:
@@ -230,10 +145,7 @@ class SimpleBGCGimbal:
                 await self.clock.sleep(0.02)
             return False
         finally:
-            self.core.reset()
-            self._homing = None
-            if self.process is not None:
-                self.process.shared.set_homing(None)
+            self.control.set_homing(None)
 
     async def board_info(self) -> c.BoardInfo:
         """Ask the board for BOARD_INFO again."""
@@ -251,10 +163,20 @@ class SimpleBGCGimbal:
         reply = await self._ask(Cmd.REALTIME_DATA_4, b"", (Cmd.REALTIME_DATA_4, -1))
         return rt.parse_realtime_data_4(reply.payload)
 
+    async def angles(self) -> rt.Angles:
+        """Ask the board for GET_ANGLES (board signs): IMU and target angles, target speeds."""
+        reply = await self._ask(Cmd.GET_ANGLES, b"", (Cmd.GET_ANGLES, -1))
+        return rt.parse_angles(reply.payload)
+
     async def motors(self, on: bool) -> None:
         """Switch the motors on or off (normal mode); waits for CONFIRM."""
         cmd = Cmd.MOTORS_ON if on else Cmd.MOTORS_OFF
         await self._ask(cmd, b"" if on else c.build_motors_off(), (Cmd.CONFIRM, cmd))
+
+    @property
+    def wire_stats(self) -> TickStats:
+        """When each CONTROL was written (for the benchmark)."""
+        return self.control.wire_stats
 
     @property
     def connected(self) -> bool:
@@ -274,8 +196,7 @@ class SimpleBGCGimbal:
         self._transport, self._link = transport, link
         with self._write_lock:
             self._fd = transport.serial.fd
-        if self.process is not None:
-            self.process.shared.set_link(True)
+        self.control.link(True)
         try:
             self.board = await self.board_info()
             if configure:
@@ -292,24 +213,22 @@ class SimpleBGCGimbal:
         )
         await self._ask(Cmd.CONTROL_CONFIG, c.build_control_config(config), (Cmd.CONFIRM, Cmd.CONTROL_CONFIG))
         interval = max(1, round(1000.0 / self.config.telemetry_hz))
-        stream = rt.StreamInterval(Cmd.REALTIME_DATA_CUSTOM, interval, STREAM_FLAGS)
+        stream = rt.StreamInterval(Cmd.REALTIME_DATA_CUSTOM, interval, rt.STREAM_FLAGS)
         try:
             await self._ask(
                 Cmd.DATA_STREAM_INTERVAL,
                 rt.build_stream_interval(stream),
                 (Cmd.CONFIRM, Cmd.DATA_STREAM_INTERVAL),
             )
-            self._poll_every = 0
+            self._poll = False
         except GimbalError as exc:  # older firmware: ask for each sample from the control loop
             log.warning("%s: no telemetry stream (%s); polling instead", self.port, exc)
-            self._poll_every = max(1, round(self.config.control_hz / self.config.telemetry_hz))
-        self.core.reset()
+            self._poll = True
 
     def _disconnect(self) -> None:
         with self._write_lock:
             self._fd = None
-        if self.process is not None:
-            self.process.shared.set_link(False)
+        self.control.link(False)
         if self._transport is not None:
             self._transport.close()
             self._transport = None
@@ -341,50 +260,11 @@ class SimpleBGCGimbal:
     def _is_closing(self) -> bool:
         return self._closing
 
-    async def _start_process(self) -> None:
-        loop = self._loop
-        assert loop is not None
-        proc = ControlProcess(self.port, self.config)
-        self.process = proc
-        proc.shared.set_link(self._fd is not None)
-        ready = loop.create_future()
-
-        def on_message() -> None:
-            for kind, value in proc.receive():
-                if kind == "ready" and not ready.done():
-                    ready.set_result(value)
-                elif kind == "event":
-                    self._emit(kind=value, message=_event_text(value, self.config))
-            if proc.ended and not self._closing:
-                loop.remove_reader(proc.fileno)
-                self._send_safe_stop()
-                self._emit("fatal", "gimbal control process died; gimbal stopped and released", fatal=True)
-
-        loop.add_reader(proc.fileno, on_message)
-        try:
-            await asyncio.wait_for(ready, 20.0)
-        except TimeoutError as exc:
-            raise GimbalError("gimbal control process did not start") from exc
-
-    async def _poll(self) -> None:
-        request = rt.build_realtime_custom_request(STREAM_FLAGS)
+    async def _poll_telemetry(self) -> None:
+        request = rt.build_realtime_custom_request(rt.STREAM_FLAGS)
         while True:
             await asyncio.sleep(1.0 / self.config.telemetry_hz)
             self._write(Cmd.REALTIME_DATA_CUSTOM, request)
-
-    async def _stop_ticker(self) -> None:
-        if self.process is not None:
-            if self._loop is not None:
-                with contextlib.suppress(ValueError, OSError):
-                    self._loop.remove_reader(self.process.fileno)
-            await asyncio.to_thread(self.process.stop)
-            self.wire_stats.times.extend(self.process.stats.times)
-            self.wire_stats.skipped += self.process.stats.skipped
-            return
-        if isinstance(self.ticker, ThreadTicker):
-            await asyncio.to_thread(self.ticker.stop)
-        elif isinstance(self.ticker, AsyncTicker):
-            await self.ticker.stop_async()
 
     # ------------------------------------------------------------ wire
 
@@ -445,7 +325,7 @@ class SimpleBGCGimbal:
 
     def _on_frame(self, frame: Frame) -> None:
         if frame.cmd == Cmd.REALTIME_DATA_CUSTOM:
-            self._publish(rt.parse_realtime_custom(frame.payload, STREAM_FLAGS))
+            self._publish(rt.parse_realtime_custom(frame.payload, rt.STREAM_FLAGS))
         elif frame.cmd == Cmd.REALTIME_DATA_4:
             self._publish(rt.parse_realtime_data_4(frame.payload))
             self._resolve((frame.cmd, -1), frame)
@@ -463,58 +343,16 @@ class SimpleBGCGimbal:
             self._resolve((frame.cmd, -1), frame)
 
     def _publish(self, data: rt.RealtimeData) -> None:
-        s = self.config.signs
-
-        def signed(v: Vec3) -> Vec3:
-            return (v[0] * s[0], v[1] * s[1], v[2] * s[2])
-
-        sample = Telemetry(
-            self.clock.now(),
-            signed(data.imu_angles),
-            signed(data.frame_cam_angles),
-            signed(data.gyro),
-            data.acc,
-        )
+        sample = rt.to_telemetry(data, self.clock.now(), self.config.signs)
         self._latest = sample
-        if self.process is not None:
-            self.process.shared.post_telemetry(sample.t, sample.joint_angles)
+        self.control.telemetry(sample)
         self._telemetry.publish(sample)
-
-    # ------------------------------------------------------------ control loop (ticker thread or task)
-
-    def _tick(self) -> bool:
-        try:
-            override = self._homing or self._release
-            payload, events = self.step.payload(self.clock.now(), self._latest, override)
-            for kind in events:
-                self._emit_threadsafe(kind, _event_text(kind, self.config))
-            self.wire_stats.record(time.perf_counter())
-            self._write(Cmd.CONTROL, payload)
-            return True
-        except Exception as exc:  # a bug must not leave the gimbal turning
-            log.exception("gimbal control loop failed")
-            self._send_safe_stop()
-            self._emit_threadsafe(
-                "fatal", f"gimbal control stopped after an internal error: {exc}", fatal=True
-            )
-            return False
-
-    def _send_safe_stop(self) -> None:
-        self._write(Cmd.CONTROL, c.build_control(c.Control.speeds(0.0, 0.0, 0.0)))
-        self._write(Cmd.CONTROL, c.build_control(c.Control.release()))
 
     # ------------------------------------------------------------ events
 
     def _emit(self, kind: str, message: str, fatal: bool = False) -> None:
         log.log(logging.ERROR if fatal else logging.INFO, "%s", message)
         self._events.publish(GimbalEvent(self.clock.now(), kind, message, fatal))
-
-    def _emit_threadsafe(self, kind: str, message: str, fatal: bool = False) -> None:
-        loop = self._loop
-        if loop is None or loop.is_closed():
-            return
-        with contextlib.suppress(RuntimeError):
-            loop.call_soon_threadsafe(self._emit, kind, message, fatal)
 
     def _emit_rate_limited(self, kind: str, message: str, every_s: float = 5.0) -> None:
         now = self.clock.now()
@@ -528,15 +366,3 @@ class SimpleBGCGimbal:
 
     def __repr__(self) -> str:
         return f"SimpleBGCGimbal({self.port!r})"
-
-
-def _event_text(kind: str, config: DriverConfig) -> str:
-    return _EVENT_TEXT.get(kind, kind).format(ms=round(config.watchdog_s * 1000))
-
-
-_EVENT_TEXT: dict[str, str] = {
-    "watchdog": "gimbal stopped: no fresh speed request for {ms} ms",
-    "watchdog_recovered": "gimbal control resumed",
-    "telemetry_lost": "gimbal stopped: no telemetry",
-    "telemetry_recovered": "gimbal telemetry back",
-}
