@@ -6,7 +6,7 @@ import os
 from pathlib import Path
 from typing import Any, Literal
 
-from pydantic import BaseModel, Field, SecretStr, ValidationError
+from pydantic import BaseModel, Field, SecretStr, ValidationError, field_validator
 from pydantic_settings import (
     BaseSettings,
     PydanticBaseSettingsSource,
@@ -48,6 +48,20 @@ class GimbalSettings(BaseModel):
     yaw_limits_deg: tuple[float, float] | None = (-160.0, 160.0)
     axis_signs: tuple[float, float, float] = Field((1.0, 1.0, 1.0), description="roll, pitch, yaw: +1 or -1")
 
+    @field_validator("axis_signs")
+    @classmethod
+    def _unit_signs(cls, value: tuple[float, float, float]) -> tuple[float, float, float]:
+        if any(v not in (1.0, -1.0) for v in value):
+            raise ValueError(f"each axis sign must be 1 or -1, got {value}")
+        return value
+
+    @field_validator("roll_limits_deg", "pitch_limits_deg", "yaw_limits_deg")
+    @classmethod
+    def _ordered_limits(cls, value: tuple[float, float] | None) -> tuple[float, float] | None:
+        if value is not None and not value[0] < value[1]:
+            raise ValueError(f"joint limits must be (low, high) with low < high, got {value}")
+        return value
+
 
 class VisionSettings(BaseModel):
     """Detector and embedder settings."""
@@ -55,11 +69,14 @@ class VisionSettings(BaseModel):
     threads: int = Field(2, ge=1, description="onnxruntime intra-op threads")
     spinning: bool = Field(False, description="let onnxruntime threads spin while waiting for work")
     detector_input: int = Field(416, ge=32, multiple_of=32, description="full-frame pass input (long side)")
-    roi_input: int = Field(416, ge=32, multiple_of=32, description="region-of-interest pass input side")
-    roi_scale: float = Field(3.0, gt=1, description="ROI side in box heights around a predicted actor")
-    score_threshold: float = Field(0.25, ge=0, le=1)
+    roi_input: int = Field(224, ge=32, multiple_of=32, description="region-of-interest pass input side")
+    roi_scale: float = Field(1.5, gt=1, description="ROI side in box heights around a predicted actor")
+    score_threshold: float = Field(0.25, ge=0, le=1, description="full-frame pass score threshold")
+    roi_score_threshold: float = Field(0.1, ge=0, le=1, description="ROI pass score threshold")
     nms_iou: float = Field(0.45, gt=0, le=1)
-    embedder: Literal["histogram", "cnn", "fused"] = Field("histogram", description="appearance embedder")
+    embedder: Literal["histogram", "cnn", "fused"] = Field(
+        "fused", description="appearance embedder (fused: histogram and CNN, chosen by `lookout bench embed`)"
+    )
     embedder_input: tuple[int, int] = Field((128, 64), description="CNN embedder crop size (height, width)")
 
 

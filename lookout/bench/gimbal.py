@@ -17,8 +17,9 @@ from typing import Any
 import numpy as np
 
 from lookout.errors import GimbalError
+from lookout.gimbal.driver_config import driver_config
 from lookout.gimbal.interface import SpeedCommand
-from lookout.gimbal.simplebgc import SimpleBGCGimbal, driver_config
+from lookout.gimbal.simplebgc import SimpleBGCGimbal
 from lookout.settings import REPO_ROOT
 
 SLICE_S = 0.025
@@ -96,6 +97,7 @@ async def _run_once(
             gimbal.set_speed(SpeedCommand(yaw_dps=20.0 * math.sin(elapsed)))
             await asyncio.sleep(1 / 30)  # the controller posts at the guide camera's frame rate
         until = time.perf_counter()
+        switch_ms = sys.getswitchinterval() * 1000.0
     finally:
         stop.set()
         if thread is not None:
@@ -104,8 +106,8 @@ async def _run_once(
         sys.setswitchinterval(previous)
     result: dict[str, Any] = dict(gimbal.wire_stats.summary(since, until))
     result["write_drops"] = gimbal.write_drops
-    result["realtime_priority"] = bool(getattr(gimbal.process or gimbal.ticker, "realtime", False))
-    result["switch_interval_ms"] = sys.getswitchinterval() * 1000.0
+    result["realtime_priority"] = gimbal.control.realtime
+    result["switch_interval_ms"] = switch_ms
     return result
 
 
@@ -183,8 +185,10 @@ def register(subparsers: Any) -> None:
         "--switch-interval-ms", type=float, default=None, help="driver's GIL switch interval (0 = leave it)"
     )
     parser.add_argument(
-        "--spin-ms", type=float, default=None, help="thread loop: spin this long before a tick"
+        "--spin-ms", type=float, default=None, help="process and thread loops: spin this long before a tick"
     )
-    parser.add_argument("--no-rt", action="store_true", help="thread loop: do not ask for SCHED_FIFO")
+    parser.add_argument(
+        "--no-rt", action="store_true", help="process and thread loops: do not ask for SCHED_FIFO"
+    )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.set_defaults(func=_handler)

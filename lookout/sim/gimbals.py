@@ -10,11 +10,12 @@ from lookout.gimbal import commands as c
 from lookout.gimbal import realtime as rt
 from lookout.gimbal.codec import Frame, FrameParser, encode
 from lookout.gimbal.commands import Cmd
+from lookout.gimbal.driver_config import DriverConfig
 from lookout.gimbal.emulator import Emulator, EmulatorConfig
 from lookout.gimbal.interface import SpeedCommand, Telemetry
 from lookout.gimbal.pty_server import PtyServer
 from lookout.gimbal.safety import ControlCore, MotionLimits
-from lookout.gimbal.simplebgc import DriverConfig, SimpleBGCGimbal
+from lookout.gimbal.simplebgc import SimpleBGCGimbal
 from lookout.runtime.clock import MonotonicClock
 
 TICK_HZ = 80.0
@@ -103,8 +104,8 @@ class PtyGimbal:
     def __init__(self, config: EmulatorConfig, limits: MotionLimits) -> None:
         self.server = PtyServer(Emulator(config))
         self.clock = MonotonicClock()
-        self.driver = SimpleBGCGimbal("", DriverConfig(limits=limits), self.clock)
-        self._start = 0.0
+        self.driver = SimpleBGCGimbal("", DriverConfig(limits=limits, loop="thread"), self.clock)
+        self._start: float | None = None
         self._frames = 0
         self._samples: list[Telemetry] = []
         self._reader: asyncio.Task[None] | None = None
@@ -118,10 +119,11 @@ class PtyGimbal:
             if self.driver.latest() is not None:
                 break
             await asyncio.sleep(0.005)
-        self._start = self.clock.now()
 
     def elapsed(self) -> float:
-        """Real seconds since the run began."""
+        """Real seconds since the run began: since the first call (the loop's first frame)."""
+        if self._start is None:
+            self._start = self.clock.now()
         return self.clock.now() - self._start
 
     def set_speed(self, command: SpeedCommand) -> None:
@@ -136,9 +138,14 @@ class PtyGimbal:
         return self._rebased(sample)
 
     async def advance(self, seconds: float) -> list[Telemetry]:
-        """Sleep to the next frame boundary after now (frames that fell behind are skipped by the caller)."""
+        """Sleep to the next frame boundary after now (frames that fell behind are skipped by the caller).
+
+        The clock restarts after the first frame, so warm-up and enrollment do not count as lateness.
+        """
+        if self._frames == 0:
+            self._start = self.clock.now() - seconds
         self._frames = max(self._frames + 1, math.ceil(self.elapsed() / seconds))
-        await asyncio.sleep(max(0.0, self._start + self._frames * seconds - self.clock.now()))
+        await asyncio.sleep(max(0.0, self._frames * seconds - self.elapsed()))
         samples, self._samples = self._samples, []
         return samples
 
@@ -154,10 +161,10 @@ class PtyGimbal:
             self.server.stop()
 
     def _rebased(self, sample: Telemetry) -> Telemetry:
-        t = sample.t - self._start
+        t = sample.t - (self._start if self._start is not None else sample.t)
         return Telemetry(t, sample.imu_angles, sample.joint_angles, sample.gyro, sample.acc)
 
     async def _collect(self) -> None:
         async for sample in self.driver.telemetry():
-            if self._start:
+            if self._start is not None:
                 self._samples.append(self._rebased(sample))
