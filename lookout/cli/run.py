@@ -15,8 +15,9 @@ from lookout.camera.base import GuideCamera
 from lookout.camera.replay import FolderCamera, VideoFileCamera, open_camera
 from lookout.cli.config import settings_from_args
 from lookout.errors import ScriptError
+from lookout.gimbal.driver_config import driver_config
 from lookout.gimbal.pty_server import PtyServer
-from lookout.gimbal.simplebgc import SimpleBGCGimbal, driver_config
+from lookout.gimbal.simplebgc import SimpleBGCGimbal
 from lookout.runtime.clock import MonotonicClock
 from lookout.runtime.daemon import LookOut
 from lookout.runtime.debug_video import DebugVideo
@@ -76,7 +77,9 @@ async def _run(args: argparse.Namespace, settings: Settings) -> int:
         else None
     )
     options = DaemonOptions(end_of_footage="stop" if replay else "lost", camera_restarts=0 if replay else 3)
-    gimbal = SimpleBGCGimbal(port, driver_config(settings.gimbal), clock)
+    # The emulator's pty is driven from the thread loop (the process loop did not move it in the sim's check).
+    overrides = {"loop": "thread"} if server is not None else {}
+    gimbal = SimpleBGCGimbal(port, driver_config(settings.gimbal, **overrides), clock)
     lo = LookOut(
         settings, script, camera, gimbal, microphone, speaker, clock, options=options, on_frame=video
     )

@@ -94,9 +94,15 @@ class SharedState:
         """Run an ANGLE-mode move to board `angles` instead of speeds, or stop doing so (None)."""
         self._put(_HOME, (1.0, *angles, speed_dps) if angles else (0.0, 0.0, 0.0, 0.0, 0.0))
 
+    def set_released(self, released: bool) -> None:
+        """Send NO_CONTROL (the board's own control) instead of speeds, or stop doing so."""
+        self._put(_HOME, (2.0 if released else 0.0, 0.0, 0.0, 0.0, 0.0))
+
     def homing(self) -> c.Control | None:
-        """The homing CONTROL to send, if one runs."""
+        """The homing (or release) CONTROL to send, if one runs."""
         active, r, p, y, speed = self._get(_HOME, 5)
+        if active == 2.0:
+            return c.Control.release()
         return c.Control.angles(r, p, y, speed) if active else None
 
     def set_link(self, connected: bool) -> None:

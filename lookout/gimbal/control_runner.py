@@ -114,6 +114,14 @@ class ControlRunner:
         if board_angles is None:
             self.step.core.reset()
 
+    def set_released(self, released: bool) -> None:
+        """Send NO_CONTROL every tick (control handed back to the board) instead of speeds, or stop."""
+        self._homing = c.Control.release() if released else None
+        if self.process is not None:
+            self.process.shared.set_released(released)
+        if not released:
+            self.step.core.reset()
+
     def safe_stop(self) -> None:
         """Write zero speed, then NO_CONTROL."""
         self._write(Cmd.CONTROL, c.build_control(c.Control.speeds(0.0, 0.0, 0.0)))

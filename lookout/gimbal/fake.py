@@ -17,6 +17,7 @@ class FakeGimbal:
         self.commands: list[tuple[float, SpeedCommand]] = []
         self.opened = False
         self.closed = False
+        self.released = False
         self._latest = start
         self._angles = list(start.joint_angles) if start else [0.0, 0.0, 0.0]
         self._telemetry: Fanout[Telemetry] = Fanout()
@@ -30,6 +31,10 @@ class FakeGimbal:
     def set_speed(self, command: SpeedCommand) -> None:
         """Record the request with the clock's time."""
         self.commands.append((self.clock.now(), command))
+
+    def release(self, released: bool = True) -> None:
+        """Record whether control is handed back to the board."""
+        self.released = released
 
     def latest(self) -> Telemetry | None:
         """The newest sample."""

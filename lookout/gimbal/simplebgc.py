@@ -95,6 +95,10 @@ class SimpleBGCGimbal:
         """The newest telemetry sample, or None before the first one."""
         return self._latest
 
+    def release(self, released: bool = True) -> None:
+        """Hand control back to the board (NO_CONTROL each tick, e.g. manual mode) or take it again."""
+        self.control.set_released(released)
+
     def telemetry(self) -> AsyncIterator[Telemetry]:
         """Every telemetry sample from now on."""
         return self._telemetry.subscribe()

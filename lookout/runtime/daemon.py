@@ -35,7 +35,7 @@ from lookout.script.model import CommandName, ScriptFile
 from lookout.script.runner import RunnerOutput, ScriptRunner
 from lookout.settings import Settings
 from lookout.tracking.pipeline import TrackingPipeline
-from lookout.tracking.tracker import Point
+from lookout.tracking.tracker import Point, Tracker
 from lookout.vision.base import Detector, Embedder
 
 log = logging.getLogger(__name__)
@@ -62,6 +62,7 @@ class LookOut:
         *,
         recogniser: Recogniser | None = None,
         controller: Controller | None = None,
+        tracker: Tracker | None = None,
         options: DaemonOptions | None = None,
         on_frame: FrameHook | None = None,
     ) -> None:
@@ -72,7 +73,7 @@ class LookOut:
         self.clock: Clock = clock or MonotonicClock()
         self.options = options or DaemonOptions()
         self.controller = controller or Controller()
-        self._detector, self._embedder = detector, embedder
+        self._detector, self._embedder, self._tracker = detector, embedder, tracker
         self._on_frame = on_frame
         self.shared = SharedState()
         # Shutdown and restart deadlines are real-world safety limits: always on the real clock.
@@ -105,7 +106,7 @@ class LookOut:
         self._started = True
         detector = self._detector or await asyncio.to_thread(_load_detector, self.settings)
         embedder = self._embedder or await asyncio.to_thread(_load_embedder, self.settings)
-        self._perception = Perception(TrackingPipeline(detector, embedder), self._executor)  # type: ignore[arg-type]
+        self._perception = Perception(TrackingPipeline(detector, embedder, self._tracker), self._executor)  # type: ignore[arg-type]
         await self.gimbal.open()
         self._send(ZERO, release=True)
         self._apply(self.runner.start(self.clock.now()))

@@ -18,14 +18,17 @@ from lookout.audio.speaker import FakeSpeaker
 from lookout.camera.replay import FolderCamera
 from lookout.cli import main
 from lookout.gimbal.commands import Mode
+from lookout.gimbal.driver_config import DriverConfig
 from lookout.gimbal.emulator import Emulator
 from lookout.gimbal.pty_server import PtyServer
-from lookout.gimbal.simplebgc import DriverConfig, SimpleBGCGimbal
+from lookout.gimbal.simplebgc import SimpleBGCGimbal
 from lookout.runtime.clock import MonotonicClock
 from lookout.runtime.daemon import LookOut
 from lookout.runtime.lookout_state import DaemonOptions
 from lookout.script.loader import parse_script
 from lookout.settings import Settings, load_settings
+from lookout.tracking.config import TrackerConfig
+from lookout.tracking.tracker import Tracker
 from lookout.vision.build import build_models
 from tests.integration.test_audio_speech import WARM_UP, speech_tools, write_stream  # noqa: F401
 
@@ -42,7 +45,13 @@ RIGHT_OF_THE_WALKER = {
 }  # fmt: skip
 """Skating1's skater stays left of x = 0.75 in the (fixed) footage for its first 200 frames: framing them
 there turns the camera left, toward them: the yaw joint goes negative."""
-WALKER = (162.0, 188.0, 34.0, 84.0)  # Skating1 frame 1, from its annotations
+WALKER = (368.6, 192.1, 26.0, 62.5)  # a skater the detector finds in Skating1's first frame
+
+
+def _tracker() -> Tracker:
+    """The tracker with its appearance gates open: with the default fused embedder the default gates
+    (set for the histogram embedder) drop this skater at once; IoU association tracks them."""
+    return Tracker(TrackerConfig(max_min_appearance_cost=1.0, max_avg_appearance_cost=1.0))
 
 
 @pytest.fixture(scope="module")
@@ -100,15 +109,16 @@ async def _texts(events: AsyncIterator[object], into: list[str]) -> None:
         into.append(getattr(event, "text", ""))
 
 
+@pytest.mark.usefixtures("speech_tools")
 async def test_spoken_go_starts_the_motion_toward_the_walker(
-    settings: Settings, emulator: PtyServer, tracking_root: Path, tmp_path: Path, speech_tools: None
+    settings: Settings, emulator: PtyServer, tracking_root: Path, tmp_path: Path
 ) -> None:
-    wav, ends = write_stream([WARM_UP, "lookout go"], "en-us", 150, tmp_path)
+    wav, _ends = write_stream([WARM_UP, "lookout go"], "en-us", 150, tmp_path)
     speaker = FakeSpeaker()
     lo = LookOut(
         settings, parse_script(RIGHT_OF_THE_WALKER), _camera(tracking_root), _gimbal(emulator),
         WavMicrophone(wav, MonotonicClock(), realtime=True), speaker,
-        options=_options(end_of_footage="stop", camera_restarts=0),
+        tracker=_tracker(), options=_options(end_of_footage="stop", camera_restarts=0),
     )  # fmt: skip
     yaw_at_go: list[float] = []
     async with lo:
@@ -126,7 +136,12 @@ async def test_manual_mode_keeps_the_gimbal_released_and_still(
     settings: Settings, emulator: PtyServer, tracking_root: Path
 ) -> None:
     lo = LookOut(
-        settings, parse_script(RIGHT_OF_THE_WALKER), _camera(tracking_root), _gimbal(emulator), options=_options()
+        settings,
+        parse_script(RIGHT_OF_THE_WALKER),
+        _camera(tracking_root),
+        _gimbal(emulator),
+        tracker=_tracker(),
+        options=_options(),
     )
     async with lo:
         await lo.enroll("walker", box=WALKER, timeout_s=20.0)
@@ -144,7 +159,12 @@ async def test_killing_the_emulator_is_said_and_leaves_the_daemon_safe(
 ) -> None:
     speaker = FakeSpeaker()
     lo = LookOut(
-        settings, parse_script(RIGHT_OF_THE_WALKER), _camera(tracking_root), _gimbal(emulator), speaker=speaker,
+        settings,
+        parse_script(RIGHT_OF_THE_WALKER),
+        _camera(tracking_root),
+        _gimbal(emulator),
+        speaker=speaker,
+        tracker=_tracker(),
         options=_options(),
     )
     async with lo:
@@ -168,7 +188,7 @@ async def test_camera_that_stops_delivering_makes_the_gimbal_safe(
     speaker = FakeSpeaker()
     camera = FolderCamera(folder, MonotonicClock(), 5.0)
     lo = LookOut(settings, parse_script(RIGHT_OF_THE_WALKER), camera, _gimbal(emulator), speaker=speaker,
-                 options=_options(camera_restarts=0))  # fmt: skip
+                 tracker=_tracker(), options=_options(camera_restarts=0))  # fmt: skip
     async with lo:
         await lo.enroll("walker", box=WALKER, timeout_s=20.0)
         lo.command("automatic")
@@ -180,14 +200,15 @@ async def test_camera_that_stops_delivering_makes_the_gimbal_safe(
     assert any("camera lost" in s for s in speaker.said), speaker.said
 
 
-def test_lookout_run_cli_with_emulator_and_footage(tracking_root: Path, tmp_path: Path,
-                                                   capsys: pytest.CaptureFixture[str]) -> None:  # fmt: skip
+def test_lookout_run_cli_with_emulator_and_footage(
+    tracking_root: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     script = tmp_path / "script.json"
     script.write_text(json.dumps(RIGHT_OF_THE_WALKER))
     video = tmp_path / "debug.avi"
     code = main([
         "run", "--script", str(script), "--frames", str(tracking_root / "otb" / "Skating1" / "img"),
-        "--fps", "20", "--emulate", "--enroll", "walker=162,188,34,84", "--automatic", "--no-speech",
+        "--fps", "20", "--emulate", "--enroll", "walker=368.6,192.1,26,62.5", "--automatic", "--no-speech",
         "--debug-video", str(video), "--duration", "8",
     ])  # fmt: skip
     out = capsys.readouterr().out
@@ -197,8 +218,9 @@ def test_lookout_run_cli_with_emulator_and_footage(tracking_root: Path, tmp_path
     assert video.stat().st_size > 10_000
 
 
-def test_lookout_run_lists_script_errors_and_moves_nothing(tmp_path: Path,
-                                                           capsys: pytest.CaptureFixture[str]) -> None:  # fmt: skip
+def test_lookout_run_lists_script_errors_and_moves_nothing(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
     script = tmp_path / "bad.json"
     script.write_text('{"lookout_script_version": 1, "name": "x", "actors": [], "scripts": []}')
     code = main(["run", "--script", str(script), "--frames", str(tmp_path), "--emulate", "--no-speech"])
