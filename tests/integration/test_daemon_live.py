@@ -8,8 +8,10 @@ from __future__ import annotations
 
 import asyncio
 import json
+import threading
 from collections.abc import AsyncIterator, Iterator
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -226,3 +228,44 @@ def test_lookout_run_lists_script_errors_and_moves_nothing(
     code = main(["run", "--script", str(script), "--frames", str(tmp_path), "--emulate", "--no-speech"])
     assert code == 2
     assert "bad.json" in capsys.readouterr().err
+
+
+class Stallable:
+    """The real detector behind a gate: while the gate is clear, detection blocks (a stalled inference)."""
+
+    def __init__(self, detector: Any) -> None:
+        self.detector = detector
+        self.gate = threading.Event()
+        self.gate.set()
+
+    def detect(self, frame: Any, rois: Any = (), full_frame: bool = True) -> Any:
+        self.gate.wait(30.0)
+        return self.detector.detect(frame, rois, full_frame=full_frame)
+
+
+async def test_stalled_inference_stops_the_gimbal_and_is_said(
+    settings: Settings, emulator: PtyServer, tracking_root: Path
+) -> None:
+    from lookout.vision.factory import load_detector
+
+    detector = Stallable(load_detector(settings))
+    speaker = FakeSpeaker()
+    script, camera = parse_script(RIGHT_OF_THE_WALKER), _camera(tracking_root)
+    lo = LookOut(
+        settings, script, camera, _gimbal(emulator), speaker=speaker, detector=detector, tracker=_tracker(),
+        options=_options(inference_deadline_s=1.0),
+    )
+    try:
+        async with lo:
+            await lo.enroll("walker", box=WALKER, timeout_s=20.0)
+            lo.command("automatic")
+            assert await _until(lambda: _yaw(emulator) < -0.3, 20.0)
+            detector.gate.clear()
+            assert await _until(lambda: "inference" in lo.state.holds, 10.0)
+            assert await _until(lambda: abs(emulator.emulator.joint_speeds[2]) < 0.5, 5.0)
+            assert any("inference stalled" in s for s in speaker.said)
+            detector.gate.set()
+            assert await _until(lambda: "inference" not in lo.state.holds, 10.0)
+            assert lo.state.mode == "automatic"
+    finally:
+        detector.gate.set()

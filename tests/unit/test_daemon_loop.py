@@ -5,6 +5,7 @@ from __future__ import annotations
 import asyncio
 import threading
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 import pytest
@@ -66,14 +67,25 @@ async def run_for(clock: FakeClock, seconds: float, step: float = 0.02) -> None:
 Parts = tuple[LookOut, FakeGimbal, FakeSpeaker, StandingPerson]
 
 
-def _lookout(clock: FakeClock, frames: int = 400, **options: object) -> Parts:
+def _lookout(
+    clock: FakeClock, frames: int = 400, microphone: Any = None, recogniser: Any = None, **options: object
+) -> Parts:
     gimbal = FakeGimbal(clock)
     speaker = FakeSpeaker()
     detector = StandingPerson()
     camera = FakeCamera(_images(frames), clock, fps=20.0)
     lo = LookOut(
-        Settings(), parse_script(SCRIPT), camera, gimbal, speaker=speaker, clock=clock, detector=detector,
-        embedder=HistogramEmbedder(), options=DaemonOptions(camera_restarts=0, **options),  # type: ignore[arg-type]
+        Settings(),
+        parse_script(SCRIPT),
+        camera,
+        gimbal,
+        microphone,
+        speaker,
+        clock,
+        detector,
+        recogniser=recogniser,
+        embedder=HistogramEmbedder(),
+        options=DaemonOptions(camera_restarts=0, **options),  # type: ignore[arg-type]
     )
     return lo, gimbal, speaker, detector
 

@@ -1,0 +1,134 @@
+"""Guided startup on fakes: --enroll parsing, enrollment prompts, the trigger check, manual until told."""
+
+from __future__ import annotations
+
+import asyncio
+from collections.abc import AsyncIterator
+
+import numpy as np
+import pytest
+
+from lookout.audio.microphone import AudioBlock
+from lookout.audio.recogniser import Heard
+from lookout.errors import ConfigError
+from lookout.runtime.clock import FakeClock
+from lookout.runtime.startup import StartupPlan, guided_startup, parse_enroll, rehearse_triggers
+from tests.unit.test_daemon_loop import PERSON, _lookout, run_for
+
+
+class QueuedMicrophone:
+    """Yields one block each time the test puts a phrase in `said`; the recogniser hears that phrase."""
+
+    def __init__(self) -> None:
+        self.said: asyncio.Queue[str] = asyncio.Queue()
+        self.phrase = ""
+
+    async def blocks(self) -> AsyncIterator[AudioBlock]:
+        while True:
+            self.phrase = await self.said.get()
+            yield AudioBlock(0.0, np.zeros(480, np.int16))
+
+
+class EchoRecogniser:
+    """Hears exactly what the microphone was told."""
+
+    def __init__(self, mic: QueuedMicrophone) -> None:
+        self.mic = mic
+        self.phrases: tuple[str, ...] = ()
+
+    def feed(self, block: AudioBlock) -> list[Heard]:
+        return [Heard(block.t, self.mic.phrase, self.mic.phrase)]
+
+    def finish(self) -> list[Heard]:
+        return []
+
+
+class Operator:
+    """Answers every prompt with Enter and records them."""
+
+    def __init__(self) -> None:
+        self.prompts: list[str] = []
+
+    async def ask(self, prompt: str) -> str:
+        self.prompts.append(prompt)
+        return "s" if "say" in prompt and "lookout" in prompt else ""
+
+
+def test_parse_enroll_reads_boxes_and_names_bad_flags() -> None:
+    assert parse_enroll(["walker=1,2,30,40"]) == {"walker": (1.0, 2.0, 30.0, 40.0)}
+    with pytest.raises(ConfigError, match="'walker=1,2,3'"):
+        parse_enroll(["walker=1,2,3"])
+    with pytest.raises(ConfigError, match="positive"):
+        parse_enroll(["walker=1,2,0,4"])
+    with pytest.raises(ConfigError, match="actor=x,y,w,h"):
+        parse_enroll(["1,2,3,4"])
+
+
+async def test_startup_enrolls_on_enter_and_stays_manual() -> None:
+    clock = FakeClock()
+    lo, gimbal, _, _ = _lookout(clock)
+    operator = Operator()
+    told: list[str] = []
+    async with lo:
+        task = asyncio.ensure_future(guided_startup(lo, StartupPlan(), operator, told.append))
+        while not task.done():
+            await run_for(clock, 0.05)
+        task.result()
+        assert "person" in lo.state.enrolled
+        assert lo.state.mode == "manual"
+        assert any("press Enter to enroll" in p for p in operator.prompts)
+        assert any("enrolled person" in t for t in told)
+        assert any("'lookout go'" in t for t in told)
+    assert all(c.yaw_dps == 0 for _, c in gimbal.commands)
+
+
+async def test_startup_with_a_box_for_an_unknown_actor_is_refused() -> None:
+    clock = FakeClock()
+    lo, _, _, _ = _lookout(clock)
+    async with lo:
+        with pytest.raises(ConfigError, match="nobody"):
+            await guided_startup(lo, StartupPlan({"nobody": PERSON}), None, print)
+
+
+async def test_automatic_plan_goes_automatic_after_enrollment() -> None:
+    clock = FakeClock()
+    lo, _, _, _ = _lookout(clock)
+    async with lo:
+        task = asyncio.ensure_future(guided_startup(lo, StartupPlan({"person": PERSON}, automatic=True), None,
+                                                    print))  # fmt: skip
+        while not task.done():
+            await run_for(clock, 0.05)
+        task.result()
+        assert lo.state.mode == "automatic"
+
+
+async def test_trigger_check_without_a_microphone_is_skipped() -> None:
+    clock = FakeClock()
+    lo, _, _, _ = _lookout(clock)
+    told: list[str] = []
+    async with lo:
+        assert await rehearse_triggers(lo, None, told.append, 1.0) == {}
+    assert told == ["no microphone: trigger check skipped"]
+
+
+async def test_trigger_check_confirms_each_phrase_and_acts_on_none() -> None:
+    clock = FakeClock()
+    mic = QueuedMicrophone()
+    lo, _, _, _ = _lookout(clock, microphone=mic, recogniser=EchoRecogniser(mic))
+    told: list[str] = []
+    async with lo:
+        check = asyncio.ensure_future(rehearse_triggers(lo, None, told.append, 0.5))
+        await asyncio.sleep(0.01)
+        for phrase in lo.phrases:
+            if phrase != "cut to blue":  # the last one: never said
+                mic.said.put_nowait(phrase)
+        results = await check
+        assert lo.state.mode == "manual", "phrases said in the trigger check do not act"
+        mic.said.put_nowait("lookout go")
+        for _ in range(50):
+            await asyncio.sleep(0.01)
+            if lo.state.mode == "automatic":
+                break
+        assert lo.state.mode == "automatic", "after the check, phrases act again"
+    assert results == {p: p != "cut to blue" for p in lo.phrases}
+    assert "'cut to blue': not heard; check the microphone" in told
