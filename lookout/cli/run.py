@@ -77,9 +77,7 @@ async def _run(args: argparse.Namespace, settings: Settings) -> int:
         else None
     )
     options = DaemonOptions(end_of_footage="stop" if replay else "lost", camera_restarts=0 if replay else 3)
-    # The emulator's pty is driven from the thread loop (the process loop did not move it in the sim's check).
-    overrides = {"loop": "thread"} if server is not None else {}
-    gimbal = SimpleBGCGimbal(port, driver_config(settings.gimbal, **overrides), clock)
+    gimbal = SimpleBGCGimbal(port, driver_config(settings.gimbal), clock)
     lo = LookOut(
         settings, script, camera, gimbal, microphone, speaker, clock, options=options, on_frame=video
     )

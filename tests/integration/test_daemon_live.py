@@ -215,6 +215,7 @@ def test_lookout_run_cli_with_emulator_and_footage(
     ])  # fmt: skip
     out = capsys.readouterr().out
     assert code == 0, out
+    assert "safe stop" not in out
     assert "enrolled walker" in out
     assert "automatic" in out.lower()
     assert video.stat().st_size > 10_000
