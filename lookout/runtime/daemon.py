@@ -106,14 +106,16 @@ class LookOut:
         self._started = True
         detector = self._detector or await asyncio.to_thread(_load_detector, self.settings)
         embedder = self._embedder or await asyncio.to_thread(_load_embedder, self.settings)
-        self._perception = Perception(TrackingPipeline(detector, embedder, self._tracker), self._executor)  # type: ignore[arg-type]
+        pipeline = TrackingPipeline(detector, embedder, self._tracker)  # type: ignore[arg-type]
+        self._perception = Perception(pipeline, self._executor)
         await self.gimbal.open()
         self._send(ZERO, release=True)
         self._apply(self.runner.start(self.clock.now()))
         sup, opts = self.supervisor, self.options
         events = self.shared.subscribe()
-        if self.speaker is not None:
-            sup.start("speaker", lambda: announce(events, self.speaker), stop=events.close)  # type: ignore[arg-type]
+        speaker = self.speaker
+        if speaker is not None:
+            sup.start("speaker", lambda: announce(events, speaker), stop=events.close)
         else:
             events.close()
         sup.start("control", self._control_loop, critical=True)
