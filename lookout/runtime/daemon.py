@@ -34,6 +34,7 @@ from lookout.script.loader import load_script
 from lookout.script.model import CommandName, ScriptFile
 from lookout.script.runner import RunnerOutput, ScriptRunner
 from lookout.settings import Settings
+from lookout.tracking.config import TrackerConfig
 from lookout.tracking.pipeline import TrackingPipeline
 from lookout.tracking.tracker import Point, Tracker
 from lookout.vision.base import Detector, Embedder
@@ -105,8 +106,11 @@ class LookOut:
             raise RuntimeError("LookOut already started")
         self._started = True
         detector = self._detector or await asyncio.to_thread(_load_detector, self.settings)
-        embedder = self._embedder or await asyncio.to_thread(_load_embedder, self.settings)
-        pipeline = TrackingPipeline(detector, embedder, self._tracker)  # type: ignore[arg-type]
+        embedder = self._embedder or await asyncio.to_thread(
+            _load_embedder, self.settings, self.options.embedder
+        )
+        tracker = self._tracker or Tracker(TrackerConfig(roi_scale=self.settings.vision.roi_scale))
+        pipeline = TrackingPipeline(detector, embedder, tracker)  # type: ignore[arg-type]
         self._perception = Perception(pipeline, self._executor)
         await self.gimbal.open()
         self._send(ZERO, release=True)
@@ -434,7 +438,7 @@ def _load_detector(settings: Settings) -> Detector:
     return load_detector(settings)
 
 
-def _load_embedder(settings: Settings) -> Embedder:
+def _load_embedder(settings: Settings, kind: str) -> Embedder:
     from lookout.vision.factory import load_embedder
 
-    return load_embedder(settings)
+    return load_embedder(settings, kind)
