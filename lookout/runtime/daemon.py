@@ -20,13 +20,13 @@ from lookout.audio.recogniser import Recogniser, listen
 from lookout.audio.speaker import Speaker, announce
 from lookout.camera.base import CameraFrame, GuideCamera
 from lookout.control.controller import Controller, ControlOutput
-from lookout.errors import CameraError, ConfigError, DataError, InferenceStalledError, LookOutError
+from lookout.errors import CameraError, ConfigError, InferenceStalledError, LookOutError
 from lookout.gimbal.interface import Gimbal, GimbalEvent, SpeedCommand
 from lookout.observations import Box, FrameObservation
 from lookout.runtime.clock import Clock, MonotonicClock
 from lookout.runtime.events import OperatorEvent, Severity
 from lookout.runtime.lookout_state import DaemonOptions, LookOutState, script_phrases
-from lookout.runtime.perception import Perception
+from lookout.runtime.perception import Perception, check_enrollment, load_detector, load_embedder
 from lookout.runtime.queues import FifoChannel, LatestChannel
 from lookout.runtime.state import SharedState
 from lookout.runtime.supervisor import RestartPolicy, Supervisor
@@ -105,9 +105,9 @@ class LookOut:
         if self._started:
             raise RuntimeError("LookOut already started")
         self._started = True
-        detector = self._detector or await asyncio.to_thread(_load_detector, self.settings)
+        detector = self._detector or await asyncio.to_thread(load_detector, self.settings)
         embedder = self._embedder or await asyncio.to_thread(
-            _load_embedder, self.settings, self.options.embedder
+            load_embedder, self.settings, self.options.embedder
         )
         tracker = self._tracker or Tracker(TrackerConfig(roi_scale=self.settings.vision.roi_scale))
         pipeline = TrackingPipeline(detector, embedder, tracker)  # type: ignore[arg-type]
@@ -176,13 +176,7 @@ class LookOut:
         if actor not in self._actors:
             known = ", ".join(sorted(self._actors))
             raise ConfigError(f"enroll: no actor {actor!r} in {self.script.name} (actors: {known})")
-        if box is not None and point is not None:
-            raise DataError(f"enroll {actor}: give a box or a point, not both")
-        values = box if box is not None else point or ()
-        if not all(isinstance(v, int | float) and v == v and abs(v) != float("inf") for v in values):
-            raise DataError(f"enroll {actor}: {values} is not a finite box or point")
-        if box is not None and (box[2] <= 0 or box[3] <= 0):
-            raise DataError(f"enroll {actor}: box {box} has no area (x, y, w, h with w, h > 0)")
+        check_enrollment(actor, box, point)
         if self._perception is None:
             raise RuntimeError("LookOut.enroll before start()")
         done = self._perception.request_enroll(actor, box, point, self._actors[actor].kind)
@@ -430,15 +424,3 @@ class LookOut:
                 self._hold("inference", f"inference stalled: {stall}; gimbal stopped", "error", False)
             else:
                 self._unhold("inference", "tracking resumed")
-
-
-def _load_detector(settings: Settings) -> Detector:
-    from lookout.vision.factory import load_detector
-
-    return load_detector(settings)
-
-
-def _load_embedder(settings: Settings, kind: str) -> Embedder:
-    from lookout.vision.factory import load_embedder
-
-    return load_embedder(settings, kind)

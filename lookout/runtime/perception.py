@@ -12,10 +12,11 @@ from dataclasses import dataclass, replace
 from lookout.camera.base import CameraFrame
 from lookout.errors import DataError
 from lookout.observations import Box, FrameObservation
+from lookout.settings import Settings
 from lookout.tracking.async_pipeline import AsyncTrackingPipeline
 from lookout.tracking.pipeline import TrackingPipeline, frame_size
 from lookout.tracking.tracker import Point
-from lookout.vision.base import Frame
+from lookout.vision.base import Detector, Embedder, Frame
 
 
 @dataclass(frozen=True, slots=True)
@@ -100,3 +101,28 @@ class Perception:
             req = self._requests.popleft()
             if not req.done.done():
                 req.done.set_exception(error)
+
+
+def check_enrollment(actor: str, box: Box | None, point: Point | None) -> None:
+    """DataError naming what is wrong with an enrollment request: both given, not finite, no area."""
+    if box is not None and point is not None:
+        raise DataError(f"enroll {actor}: give a box or a point, not both")
+    values = box if box is not None else point or ()
+    if not all(isinstance(v, int | float) and math.isfinite(v) for v in values):
+        raise DataError(f"enroll {actor}: {values} is not a finite box or point")
+    if box is not None and (box[2] <= 0 or box[3] <= 0):
+        raise DataError(f"enroll {actor}: box {box} has no area (x, y, w, h with w, h > 0)")
+
+
+def load_detector(settings: Settings) -> Detector:
+    """The configured detector (imported late: onnxruntime loads only when the daemon starts)."""
+    from lookout.vision.factory import load_detector as load
+
+    return load(settings)
+
+
+def load_embedder(settings: Settings, kind: str) -> Embedder:
+    """The appearance embedder `kind`."""
+    from lookout.vision.factory import load_embedder as load
+
+    return load(settings, kind)
