@@ -11,7 +11,7 @@ import json
 import threading
 from collections.abc import AsyncIterator, Iterator
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import pytest
 
@@ -73,8 +73,8 @@ def emulator() -> Iterator[PtyServer]:
     server.stop()
 
 
-def _gimbal(server: PtyServer) -> SimpleBGCGimbal:
-    return SimpleBGCGimbal(server.path, DriverConfig(loop="thread", rt_priority=None), MonotonicClock())
+def _gimbal(server: PtyServer, loop: Literal["thread", "process"] = "thread") -> SimpleBGCGimbal:
+    return SimpleBGCGimbal(server.path, DriverConfig(loop=loop, rt_priority=None), MonotonicClock())
 
 
 def _yaw(server: PtyServer) -> float:
@@ -134,14 +134,15 @@ async def test_spoken_go_starts_the_motion_toward_the_walker(
     assert await _until(lambda: _released(emulator), 2.0), "stop hands control back to the board"
 
 
+@pytest.mark.parametrize("loop", ["thread", "process"])
 async def test_manual_mode_keeps_the_gimbal_released_and_still(
-    settings: Settings, emulator: PtyServer, tracking_root: Path
+    settings: Settings, emulator: PtyServer, tracking_root: Path, loop: Literal["thread", "process"]
 ) -> None:
     lo = LookOut(
         settings,
         parse_script(RIGHT_OF_THE_WALKER),
         _camera(tracking_root),
-        _gimbal(emulator),
+        _gimbal(emulator, loop),
         tracker=_tracker(),
         options=_options(),
     )
@@ -253,7 +254,13 @@ async def test_stalled_inference_stops_the_gimbal_and_is_said(
     speaker = FakeSpeaker()
     script, camera = parse_script(RIGHT_OF_THE_WALKER), _camera(tracking_root)
     lo = LookOut(
-        settings, script, camera, _gimbal(emulator), speaker=speaker, detector=detector, tracker=_tracker(),
+        settings,
+        script,
+        camera,
+        _gimbal(emulator),
+        speaker=speaker,
+        detector=detector,
+        tracker=_tracker(),
         options=_options(inference_deadline_s=1.0),
     )
     try:
