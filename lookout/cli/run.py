@@ -29,12 +29,30 @@ from lookout.settings import Settings
 TYPED_COMMANDS = {"go": "automatic", "stop": "manual", "next": "next", "again": "restart"}
 
 
+async def read_line() -> str:
+    """The next line of standard input, read on the event loop (no thread left blocked at exit)."""
+    loop = asyncio.get_running_loop()
+    ready: asyncio.Future[str] = loop.create_future()
+    fd = sys.stdin.fileno()
+
+    def on_readable() -> None:
+        if not ready.done():
+            ready.set_result(sys.stdin.readline())
+
+    loop.add_reader(fd, on_readable)
+    try:
+        return await ready
+    finally:
+        loop.remove_reader(fd)
+
+
 class TerminalOperator:
     """Startup prompts on the terminal."""
 
     async def ask(self, prompt: str) -> str:
         """Print `prompt`, read a line."""
-        return await asyncio.to_thread(input, f"{prompt}: ")
+        print(f"{prompt}: ", end="", flush=True)
+        return (await read_line()).strip()
 
 
 def _camera(args: argparse.Namespace, settings: Settings, clock: MonotonicClock) -> GuideCamera:
@@ -118,8 +136,9 @@ async def _print_events(lo: LookOut) -> None:
 async def _typed_commands(lo: LookOut) -> None:
     print("type go, stop, next, again or quit", flush=True)
     while True:
-        line = (await asyncio.to_thread(sys.stdin.readline)).strip().lower()
-        if line in ("quit", "q") or (not line and sys.stdin.closed):
+        raw = await read_line()
+        line = raw.strip().lower()
+        if line in ("quit", "q") or not raw:  # "" is the end of input
             lo.supervisor.request_shutdown("operator quit")
             return
         if line in TYPED_COMMANDS:
