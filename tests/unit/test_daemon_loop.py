@@ -202,3 +202,18 @@ def test_phrases_cover_commands_calls_and_cues() -> None:
     phrases = script_phrases(parse_script(SCRIPT))
     assert phrases[:4] == ("lookout go", "lookout stop", "lookout next", "lookout again")
     assert "cut to blue" in phrases
+
+
+async def test_stop_while_inference_hangs_still_returns_with_the_gimbal_safe() -> None:
+    clock = FakeClock()
+    lo, gimbal, _, detector = _lookout(clock)
+    try:
+        async with lo:
+            await run_for(clock, 0.2)
+            detector.gate.clear()
+            await run_for(clock, 0.5)
+        assert gimbal.closed
+        assert gimbal.released
+        assert gimbal.last_command.yaw_dps == 0
+    finally:
+        detector.gate.set()
