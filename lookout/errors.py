@@ -67,3 +67,11 @@ class ModelBuildError(ModelError):
 
 class InferenceStalledError(VisionError):
     """Inference took longer than its deadline."""
+
+
+class BenchError(LookOutError):
+    """A benchmark could not run as asked."""
+
+
+class PeerUnavailableError(BenchError):
+    """A peer tracker's package is not installed or lacks what the adapter needs."""
