@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-from lookout.bench.peers import deepsort, norfair, opencv, roboflow
+from lookout.bench.peers import deepsort, lookout, norfair, opencv, roboflow
 from lookout.bench.peers.base import Answer, PeerTracker
 from lookout.errors import PeerUnavailableError
 
@@ -14,6 +14,8 @@ Factory = Callable[[int], PeerTracker]
 
 def _peer_factories() -> dict[str, Factory]:
     factories: dict[str, Factory] = {}
+    for name, ablation in lookout.NAMES.items():
+        factories[name] = lambda seed, ablation=ablation: lookout.LookOutTracker(ablation, seed)
     for kind in roboflow.NAMES:
         factories[kind] = lambda seed, kind=kind: roboflow.RoboflowTracker(kind)
     factories["deepsort"] = lambda seed: deepsort.DeepSortTracker()
@@ -23,14 +25,16 @@ def _peer_factories() -> dict[str, Factory]:
     return factories
 
 
-PEERS: dict[str, Factory] = _peer_factories()
+TRACKERS: dict[str, Factory] = _peer_factories()
+"""Every benchmarkable tracker; the LookOut ones are seeded, the peers ignore the seed."""
+SEEDED = frozenset(lookout.NAMES)
 
 
 def make(name: str, seed: int = 0) -> PeerTracker:
     """A fresh tracker called `name`; PeerUnavailableError when its package is missing."""
-    factory = PEERS.get(name)
+    factory = TRACKERS.get(name)
     if factory is None:
-        raise PeerUnavailableError(f"unknown tracker {name!r}; known: {', '.join(PEERS)}")
+        raise PeerUnavailableError(f"unknown tracker {name!r}; known: {', '.join(TRACKERS)}")
     return factory(seed)
 
 
@@ -43,4 +47,4 @@ def unavailable(name: str) -> str | None:
     return None
 
 
-__all__ = ["PEERS", "Answer", "Factory", "PeerTracker", "make", "unavailable"]
+__all__ = ["SEEDED", "TRACKERS", "Answer", "Factory", "PeerTracker", "make", "unavailable"]

@@ -27,12 +27,14 @@ class PeerTracker(Protocol):
     """One tracker following one enrolled actor over a sequence.
 
     `uses_detections` trackers are started from the detection that best fits the first ground-truth
-    box, the others from the box itself; `uses_embeddings` says whether T includes embedding time.
+    box, the others from the box itself; `uses_embeddings` says whether T includes embedding time;
+    only `uses_frames` trackers look at the pixels (the others get a blank frame of the right size).
     """
 
     name: str
     uses_detections: bool
     uses_embeddings: bool
+    uses_frames: bool
 
     def start(
         self, frame: Frame, first_box: Box, detections: Sequence[Detection], embeddings: Embeddings

@@ -24,6 +24,7 @@ class DeepSortTracker:
     name = "deepsort"
     uses_detections = True
     uses_embeddings = True
+    uses_frames = False
 
     def __init__(self) -> None:
         try:

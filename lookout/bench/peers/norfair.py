@@ -37,6 +37,7 @@ class NorfairTracker:
     name = "norfair"
     uses_detections = True
     uses_embeddings = True
+    uses_frames = False
 
     def __init__(self) -> None:
         try:
@@ -63,7 +64,9 @@ class NorfairTracker:
         self._object = None
         if index is not None:
             target = converted[index]
-            self._object = next((o for o in self._tracker.tracked_objects if o.last_detection is target), None)
+            self._object = next(
+                (o for o in self._tracker.tracked_objects if o.last_detection is target), None
+            )
 
     def step(self, frame: Frame, detections: Sequence[Detection], embeddings: Embeddings) -> Answer | None:
         """norfair's estimate of the held object while norfair reports it active."""

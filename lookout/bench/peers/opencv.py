@@ -42,6 +42,7 @@ class OpenCvTracker:
 
     uses_detections = False
     uses_embeddings = False
+    uses_frames = True
 
     def __init__(self, kind: str) -> None:
         if kind not in _FACTORIES:

@@ -32,7 +32,9 @@ def _modules() -> tuple[Any, Any]:
     try:
         return importlib.import_module("trackers"), importlib.import_module("supervision")
     except ImportError as exc:
-        raise PeerUnavailableError(f"the `trackers` package is not importable ({exc}); see scripts/bootstrap") from exc
+        raise PeerUnavailableError(
+            f"the `trackers` package is not importable ({exc}); see scripts/bootstrap"
+        ) from exc
 
 
 class RoboflowTracker:
@@ -40,12 +42,14 @@ class RoboflowTracker:
 
     uses_detections = True
     uses_embeddings = False
+    uses_frames: bool
 
     def __init__(self, kind: str) -> None:
         if kind not in _CLASSES:
             raise PeerUnavailableError(f"unknown tracker {kind!r}; known: {', '.join(NAMES)}")
         self._trackers, self._sv = _modules()
         self.name = kind
+        self.uses_frames = kind == "botsort"
         self._kind = kind
         self._tracker: Any = None
         self._track: Any = None

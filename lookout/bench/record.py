@@ -1,0 +1,142 @@
+"""Record a sequence's perception inputs once, with LookOut's region-of-interest passes in the loop.
+
+The detection set of frame i is a full-frame pass plus one closer pass per region of interest that
+LookOut's full tracker (seed 0) asked for after frame i - 1; the ground truth never places a region.
+Every tracker then replays the same per-frame detections and encodings, so all see identical inputs.
+If no detection overlaps an actor's first box, that box is added to frame 0 as a detection (an
+operator's enrollment box), so that every detection-based tracker can start.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Literal, Protocol
+
+import numpy as np
+
+import lookout.tracking
+from lookout.bench import cache
+from lookout.bench.cache import FrameInputs, Recording
+from lookout.bench.harness import image_source
+from lookout.bench.metrics import IOU_THRESHOLD, iou
+from lookout.bench.peers.lookout import LookOutTracker
+from lookout.bench.sequences import Sequence as BenchSequence
+from lookout.observations import Box, Detection
+from lookout.vision.base import Embedder, Frame
+
+RoiMode = Literal["lookout", "none"]
+ENROLLMENT_SCORE = 1.0
+
+
+class RoiDetector(Protocol):
+    """A detector that can add closer passes over regions of interest to its full-frame pass."""
+
+    def detect(self, frame: Frame, rois: Sequence[Box] = (), full_frame: bool = True) -> list[Detection]:
+        """Detections in frame pixels, merged over the full frame and every region."""
+        ...
+
+
+@dataclass(frozen=True)
+class Perception:
+    """The detector and embedder of a benchmark run."""
+
+    detector: RoiDetector
+    embedder: Embedder
+
+
+def tracking_digest() -> str:
+    """sha256 over LookOut's tracker sources: a recording with ROI passes depends on them."""
+    digest = hashlib.sha256()
+    for path in sorted(Path(lookout.tracking.__file__).parent.glob("*.py")):
+        digest.update(path.read_bytes())
+    return digest.hexdigest()[:16]
+
+
+def recording_key(sequence: BenchSequence, identity: dict[str, object], roi: RoiMode) -> str:
+    """The cache key of a sequence's recording under perception `identity` (model digests, config)."""
+    first_boxes = {a: t[0] for a, t in sequence.actors.items()}
+    parts: dict[str, object] = {
+        "format": cache.FORMAT_VERSION,
+        "sequence": sequence.name,
+        "frames": len(sequence),
+        "first_boxes": first_boxes,
+        "perception": identity,
+        "roi": roi,
+    }
+    if roi == "lookout" and sequence.kind == "single":
+        parts["tracker"] = tracking_digest()
+    return cache.cache_key(parts)
+
+
+def load_or_record(
+    sequence: BenchSequence,
+    perception: Callable[[], Perception],
+    identity: dict[str, object],
+    cache_dir: Path,
+    roi: RoiMode,
+    on_frame: Callable[[], None] | None = None,
+) -> tuple[Recording, bool]:
+    """The cached recording of `sequence` when there is one, else a new one (saved); True if new."""
+    key = recording_key(sequence, identity, roi)
+    path = cache.cache_path(cache_dir, sequence.name, key)
+    if path.is_file():
+        return cache.load(path), False
+    recording = record(sequence, perception(), roi, on_frame)
+    cache.save(recording, path)
+    return recording, True
+
+
+def record(
+    sequence: BenchSequence,
+    perception: Perception,
+    roi: RoiMode,
+    on_frame: Callable[[], None] | None = None,
+) -> Recording:
+    """Run perception over every frame; ROI passes follow LookOut's full tracker on single-target
+    sequences when `roi` is "lookout" (multi-person sequences get full-frame passes only)."""
+    read = image_source(sequence)
+    guide = LookOutTracker("full", seed=0) if roi == "lookout" and sequence.kind == "single" else None
+    truth = next(iter(sequence.actors.values()))
+    frames: list[FrameInputs] = []
+    for i in range(len(sequence)):
+        frame = read(i)
+        rois = tuple(guide.regions_of_interest()) if guide is not None and i > 0 else ()
+        t0 = time.perf_counter()
+        detections = perception.detector.detect(frame, rois)
+        t1 = time.perf_counter()
+        if i == 0:
+            detections = detections + _enrollment_boxes(detections, sequence)
+        boxes = [d.box for d in detections]
+        t2 = time.perf_counter()
+        embeddings = (
+            np.asarray(perception.embedder.embed(frame, boxes), dtype=np.float32)
+            if boxes
+            else np.zeros((0, perception.embedder.dim), np.float32)
+        )
+        t3 = time.perf_counter()
+        if guide is not None:
+            first = truth[0]
+            assert first is not None
+            if i == 0:
+                guide.start(frame, first, detections, embeddings)
+            else:
+                guide.step(frame, detections, embeddings)
+        frames.append(FrameInputs(tuple(detections), embeddings, (t1 - t0) * 1e3, (t3 - t2) * 1e3, rois))
+        if on_frame is not None:
+            on_frame()
+    return Recording(sequence.name, tuple(frames))
+
+
+def _enrollment_boxes(detections: Sequence[Detection], sequence: BenchSequence) -> list[Detection]:
+    added: list[Detection] = []
+    for truth in sequence.actors.values():
+        first = truth[0]
+        if first is None:
+            continue
+        if not any(iou(d.box, first) >= IOU_THRESHOLD for d in detections):
+            added.append(Detection(first, ENROLLMENT_SCORE, "person"))
+    return added
