@@ -1,0 +1,146 @@
+"""The synchronous per-frame tracking pipeline: ROIs -> detect -> embed only where needed -> associate."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+import numpy.typing as npt
+
+from lookout.errors import ConfigError, VisionError
+from lookout.observations import ActorObservation, Box, Detection
+from lookout.tracking.tracker import Point, Tracker, select_enrollment, square_around
+from lookout.vision.base import Embedder, Frame
+
+
+class RoiDetector(Protocol):
+    """A detector that adds closer passes over regions of interest to its full-frame pass."""
+
+    def detect(self, frame: Frame, rois: Sequence[Box] = (), full_frame: bool = True) -> list[Detection]:
+        """Detections in frame pixels from a full-frame pass (unless disabled) plus one pass per region."""
+        ...
+
+
+@dataclass(frozen=True, slots=True)
+class StageTimes:
+    """Wall time of each stage of one frame, in milliseconds, and how many detections were embedded."""
+
+    detect_ms: float
+    embed_ms: float
+    associate_ms: float
+    detections: int
+    embedded: int
+
+
+@dataclass(frozen=True, slots=True)
+class DetectionPlan:
+    """Which detector passes a frame gets: one per region of interest, and the full frame or not."""
+
+    rois: tuple[Box, ...]
+    full_frame: bool
+
+
+def frame_size(frame: Frame) -> tuple[int, int]:
+    """(width, height) of a BGR frame; VisionError when it is not H x W x 3."""
+    if frame.ndim != 3 or frame.shape[2] != 3:
+        raise VisionError(f"expected an H x W x 3 BGR frame, got shape {frame.shape}")
+    return (int(frame.shape[1]), int(frame.shape[0]))
+
+
+class TrackingPipeline:
+    """Runs detector, embedder and tracker on one frame at a time, in the calling thread."""
+
+    def __init__(
+        self,
+        detector: RoiDetector,
+        embedder: Embedder,
+        tracker: Tracker | None = None,
+        use_rois: bool = True,
+        full_frame_every: int = 1,
+    ) -> None:
+        if full_frame_every < 1:
+            raise ConfigError(f"full_frame_every must be at least 1, got {full_frame_every}")
+        self.detector = detector
+        self.embedder = embedder
+        self.tracker = tracker or Tracker()
+        self.use_rois = use_rois
+        self.full_frame_every = full_frame_every
+        """With k > 1 and every actor tracked, the full-frame pass runs on every k-th frame only."""
+        self.last_times = StageTimes(0.0, 0.0, 0.0, 0, 0)
+        self._frames = 0
+
+    def enroll(
+        self,
+        frame: Frame,
+        actor: str,
+        *,
+        box: Box | None = None,
+        point: Point | None = None,
+        kind: str = "person",
+    ) -> Box:
+        """Enroll `actor` from one frame: the detection best fitting `box` (else `box` itself) or the
+        smallest one holding `point`; returns the enrolled box."""
+        size = frame_size(frame)
+        cfg = self.tracker.config
+        near = box if box is not None else (point[0], point[1], 0.0, 0.0) if point is not None else None
+        rois = [square_around(near, size, cfg.roi_scale, cfg.roi_min_px)] if near and self.use_rois else []
+        detections = [d for d in self.detector.detect(frame, rois) if d.label == kind]
+        chosen = select_enrollment(detections, box=box, point=point)
+        enrolled = detections[chosen].box if chosen is not None else box
+        assert enrolled is not None
+        self.tracker.enroll(actor, enrolled, self.embedder.embed(frame, [enrolled]), kind)
+        return enrolled
+
+    def plan(self, size: tuple[int, int]) -> DetectionPlan:
+        """The next frame's detector passes, from the tracker's state now (counts one frame)."""
+        self._frames += 1
+        if not self.use_rois:
+            return DetectionPlan((), True)
+        rois = tuple(self.tracker.regions_of_interest(size))
+        all_tracked = all(self.tracker.status(a).state == "tracked" for a in self.tracker.actors)
+        full = not rois or not all_tracked or (self._frames - 1) % self.full_frame_every == 0
+        return DetectionPlan(rois, full)
+
+    def detect(self, frame: Frame, plan: DetectionPlan) -> list[Detection]:
+        """The detection stage alone (the async adapter runs it apart from association)."""
+        if not plan.rois:
+            return self.detector.detect(frame)
+        return self.detector.detect(frame, plan.rois, full_frame=plan.full_frame)
+
+    def associate(self, frame: Frame, detections: Sequence[Detection]) -> dict[str, ActorObservation]:
+        """Embed the detections the tracker asks for and associate; updates `last_times` but detect_ms."""
+        embed_s = 0.0
+        size = frame_size(frame)
+
+        def embed(indices: Sequence[int]) -> npt.NDArray[np.float32]:
+            nonlocal embed_s
+            start = time.perf_counter()
+            rows = self.embedder.embed(frame, [detections[j].box for j in indices])
+            embed_s += time.perf_counter() - start
+            return rows
+
+        start = time.perf_counter()
+        out = self.tracker.update(detections, embed, size)
+        total_s = time.perf_counter() - start
+        self.last_times = StageTimes(
+            self.last_times.detect_ms,
+            embed_s * 1e3,
+            (total_s - embed_s) * 1e3,
+            len(detections),
+            self.tracker.embedded_last_update,
+        )
+        return out
+
+    def step(self, frame: Frame) -> dict[str, ActorObservation]:
+        """Track one frame: detect (full frame plus each actor's region), embed where needed, associate."""
+        size = frame_size(frame)
+        start = time.perf_counter()
+        detections = self.detect(frame, self.plan(size))
+        detect_ms = (time.perf_counter() - start) * 1e3
+        out = self.associate(frame, detections)
+        t = self.last_times
+        self.last_times = StageTimes(detect_ms, t.embed_ms, t.associate_ms, t.detections, t.embedded)
+        return out
