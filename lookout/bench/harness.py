@@ -41,7 +41,7 @@ def image_source(sequence: Sequence) -> FrameSource:
         image = cv2.imread(str(sequence.frames[i]), cv2.IMREAD_COLOR)
         if image is None:
             raise DataError(f"{sequence.frames[i]}: cannot read image")
-        return image  # type: ignore[return-value]
+        return np.asarray(image, dtype=np.uint8)
 
     return read
 
@@ -49,7 +49,7 @@ def image_source(sequence: Sequence) -> FrameSource:
 def blank_source(sequence: Sequence) -> FrameSource:
     """A black frame of the sequence's size for trackers that never look at pixels."""
     w, h = sequence.frame_size
-    blank: Frame = np.broadcast_to(np.zeros((1, 1, 3), np.uint8), (h, w, 3))  # type: ignore[assignment]
+    blank: Frame = np.broadcast_to(np.zeros((1, 1, 3), np.uint8), (h, w, 3))
     return lambda i: blank
 
 

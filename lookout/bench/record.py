@@ -3,8 +3,10 @@
 The detection set of frame i is a full-frame pass plus one closer pass per region of interest that
 LookOut's full tracker (seed 0) asked for after frame i - 1; the ground truth never places a region.
 Every tracker then replays the same per-frame detections and encodings, so all see identical inputs.
-If no detection overlaps an actor's first box, that box is added to frame 0 as a detection (an
-operator's enrollment box), so that every detection-based tracker can start.
+Frame 0 (enrollment) gets a closer pass around the actor's first box, as LookOut's enrollment does;
+if still no detection fits that box (IoU >= 0.3, LookOut's enrollment rule), the box itself is added
+to frame 0 as a detection (the operator's enrollment box), so that every detection-based tracker
+can start from it.
 """
 
 from __future__ import annotations
@@ -14,7 +16,7 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Literal, Protocol
+from typing import Literal
 
 import numpy as np
 
@@ -22,22 +24,15 @@ import lookout.tracking
 from lookout.bench import cache
 from lookout.bench.cache import FrameInputs, Recording
 from lookout.bench.harness import image_source
-from lookout.bench.metrics import IOU_THRESHOLD, iou
 from lookout.bench.peers.lookout import LookOutTracker
 from lookout.bench.sequences import Sequence as BenchSequence
-from lookout.observations import Box, Detection
-from lookout.vision.base import Embedder, Frame
+from lookout.observations import Detection
+from lookout.tracking.pipeline import DetectionPlan, RoiDetector, TrackingPipeline
+from lookout.tracking.tracker import select_enrollment, square_around
+from lookout.vision.base import Embedder
 
 RoiMode = Literal["lookout", "none"]
 ENROLLMENT_SCORE = 1.0
-
-
-class RoiDetector(Protocol):
-    """A detector that can add closer passes over regions of interest to its full-frame pass."""
-
-    def detect(self, frame: Frame, rois: Sequence[Box] = (), full_frame: bool = True) -> list[Detection]:
-        """Detections in frame pixels, merged over the full frame and every region."""
-        ...
 
 
 @dataclass(frozen=True)
@@ -99,14 +94,26 @@ def record(
     """Run perception over every frame; ROI passes follow LookOut's full tracker on single-target
     sequences when `roi` is "lookout" (multi-person sequences get full-frame passes only)."""
     read = image_source(sequence)
-    guide = LookOutTracker("full", seed=0) if roi == "lookout" and sequence.kind == "single" else None
+    guided = roi == "lookout" and sequence.kind == "single"
+    guide = LookOutTracker("full", seed=0)
+    pipeline = TrackingPipeline(perception.detector, perception.embedder, guide.tracker, use_rois=guided)
+    cfg = guide.config
+    size = sequence.frame_size
     truth = next(iter(sequence.actors.values()))
+    first = truth[0]
+    assert first is not None
     frames: list[FrameInputs] = []
     for i in range(len(sequence)):
         frame = read(i)
-        rois = tuple(guide.regions_of_interest()) if guide is not None and i > 0 else ()
+        if i == 0:
+            # the enrollment frame: a closer pass around the operator's box, as TrackingPipeline.enroll does
+            plan = DetectionPlan(
+                (square_around(first, size, cfg.roi_scale, cfg.roi_min_px),) if guided else (), True
+            )
+        else:
+            plan = pipeline.plan(size)
         t0 = time.perf_counter()
-        detections = perception.detector.detect(frame, rois)
+        detections = pipeline.detect(frame, plan)
         t1 = time.perf_counter()
         if i == 0:
             detections = detections + _enrollment_boxes(detections, sequence)
@@ -118,14 +125,11 @@ def record(
             else np.zeros((0, perception.embedder.dim), np.float32)
         )
         t3 = time.perf_counter()
-        if guide is not None:
-            first = truth[0]
-            assert first is not None
-            if i == 0:
-                guide.start(frame, first, detections, embeddings)
-            else:
-                guide.step(frame, detections, embeddings)
-        frames.append(FrameInputs(tuple(detections), embeddings, (t1 - t0) * 1e3, (t3 - t2) * 1e3, rois))
+        if guided and i == 0:
+            guide.start(frame, first, detections, embeddings)
+        elif guided:
+            guide.step(frame, detections, embeddings)
+        frames.append(FrameInputs(tuple(detections), embeddings, (t1 - t0) * 1e3, (t3 - t2) * 1e3, plan.rois))
         if on_frame is not None:
             on_frame()
     return Recording(sequence.name, tuple(frames))
@@ -137,6 +141,6 @@ def _enrollment_boxes(detections: Sequence[Detection], sequence: BenchSequence) 
         first = truth[0]
         if first is None:
             continue
-        if not any(iou(d.box, first) >= IOU_THRESHOLD for d in detections):
+        if select_enrollment(detections, box=first) is None:
             added.append(Detection(first, ENROLLMENT_SCORE, "person"))
     return added

@@ -73,7 +73,10 @@ def _run(args: argparse.Namespace) -> int:
     console = Console(stderr=True)
     for name, why in unavailable.items():
         console.print(f"[yellow]skipping {name}: {why}")
-    result, runs, recordings = benchmark(sequences, runnable, args.runs, settings, args.roi, console)
+    identity, perception = load_perception(settings)
+    result, runs, recordings = benchmark(
+        sequences, runnable, args.runs, (identity, perception), settings.cache, args.roi, console
+    )
     result["unavailable"] = unavailable
     result["command"] = (
         f"lookout bench track --data {data} --trackers {','.join(names)} --runs {args.runs} --roi {args.roi}"
@@ -92,12 +95,17 @@ def benchmark(
     sequences: Sequence[BenchSequence],
     trackers: Sequence[str],
     n_runs: int,
-    settings: Settings,
+    perception: tuple[dict[str, object], Callable[[], Perception]],
+    cache_dir: Path,
     roi: RoiMode,
     console: Console,
 ) -> tuple[dict[str, Any], list[ActorRun], dict[str, Recording]]:
-    """Record (or load) every sequence, run every tracker on every actor, and aggregate."""
-    identity, perception = _perception(settings)
+    """Record (or load) every sequence, run every tracker on every actor, and aggregate.
+
+    `perception` is the cache identity of the detector and embedder and a loader for them (called
+    only when a recording is missing).
+    """
+    identity, load = perception
     all_runs: list[ActorRun] = []
     recordings: dict[str, Recording] = {}
     work = sum(len(s.actors) * (n_runs if t in peers.SEEDED else 1) for s in sequences for t in trackers)
@@ -115,9 +123,9 @@ def benchmark(
             progress.update(frames_task, description=f"recording {seq.name}", total=len(seq), completed=0)
             recording, _ = load_or_record(
                 seq,
-                perception,
+                load,
                 identity,
-                settings.cache,
+                cache_dir,
                 roi,
                 on_frame=lambda: progress.advance(frames_task),
             )
@@ -133,7 +141,9 @@ def benchmark(
     return _aggregate(sequences, trackers, all_runs, n_runs, roi, identity), all_runs, recordings
 
 
-def _perception(settings: Settings) -> tuple[dict[str, object], Callable[[], Perception]]:
+def load_perception(settings: Settings) -> tuple[dict[str, object], Callable[[], Perception]]:
+    """The cache identity (settings, model digests) of the configured detector and embedder, and a
+    loader for them."""
     from lookout.vision import build, factory
 
     v = settings.vision

@@ -55,7 +55,11 @@ def test_box_while_hidden_is_fp_measured_from_frame_centre() -> None:
 
 
 def test_counts_and_ratios() -> None:
-    scores = [score_frame(None, None, SIZE), score_frame(None, (0, 0, 5, 5), SIZE), score_frame((0, 0, 5, 5), None, SIZE)]
+    scores = [
+        score_frame(None, None, SIZE),
+        score_frame(None, (0, 0, 5, 5), SIZE),
+        score_frame((0, 0, 5, 5), None, SIZE),
+    ]
     total = count(scores) + Counts(1, 1, 0, 0, 0.0)
     assert (total.frames, total.tp, total.mt, total.fp) == (4, 2, 1, 1)
     ratios = total.ratios()

@@ -12,16 +12,24 @@ Factory = Callable[[int], PeerTracker]
 """Builds a fresh tracker for one run, given the run's seed."""
 
 
+def _lookout(ablation: str) -> Factory:
+    return lambda seed: lookout.LookOutTracker(ablation, seed)
+
+
+def _roboflow(kind: str) -> Factory:
+    return lambda seed: roboflow.RoboflowTracker(kind)
+
+
+def _opencv(kind: str) -> Factory:
+    return lambda seed: opencv.OpenCvTracker(kind)
+
+
 def _peer_factories() -> dict[str, Factory]:
-    factories: dict[str, Factory] = {}
-    for name, ablation in lookout.NAMES.items():
-        factories[name] = lambda seed, ablation=ablation: lookout.LookOutTracker(ablation, seed)
-    for kind in roboflow.NAMES:
-        factories[kind] = lambda seed, kind=kind: roboflow.RoboflowTracker(kind)
+    factories: dict[str, Factory] = {name: _lookout(a) for name, a in lookout.NAMES.items()}
+    factories.update({kind: _roboflow(kind) for kind in roboflow.NAMES})
     factories["deepsort"] = lambda seed: deepsort.DeepSortTracker()
     factories["norfair"] = lambda seed: norfair.NorfairTracker()
-    for kind in opencv.NAMES:
-        factories[f"opencv-{kind}"] = lambda seed, kind=kind: opencv.OpenCvTracker(kind)
+    factories.update({f"opencv-{kind}": _opencv(kind) for kind in opencv.NAMES})
     return factories
 
 

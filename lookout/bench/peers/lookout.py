@@ -55,6 +55,7 @@ class LookOutTracker:
         """How many detections the last step embedded (LookOut embeds only those it compares)."""
         return self._tracker.embedded_last_update
 
-    def regions_of_interest(self) -> list[Box]:
-        """Where LookOut asks for closer detector passes in the next frame."""
-        return self._tracker.regions_of_interest()
+    @property
+    def tracker(self) -> Tracker:
+        """The wrapped LookOut tracker."""
+        return self._tracker
