@@ -64,7 +64,7 @@ def test_bad_header_names_the_file(tmp_path: Path) -> None:
 
 def test_missing_frame_file_and_bad_number_are_reported(tmp_path: Path) -> None:
     folder = _single(tmp_path, ["1,img/0001.jpg,1,1,5,10,1,0\n", "2,img/0009.jpg,1,1,5,10,1,0\n"], frames=1)
-    with pytest.raises(DataError, match="0009.jpg is missing"):
+    with pytest.raises(DataError, match=r"0009\.jpg is missing"):
         load(folder)
     (folder / "annotations.csv").write_text(HEADER + "1,img/0001.jpg,one,1,5,10,1,0\n")
     with pytest.raises(DataError, match=r"annotations.csv:2:"):
