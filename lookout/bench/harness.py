@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import cv2
 import numpy as np
@@ -14,7 +14,7 @@ from lookout.bench.metrics import FrameScore, score_frame
 from lookout.bench.peers.base import Answer, PeerTracker, best_fit
 from lookout.bench.sequences import Sequence
 from lookout.errors import DataError
-from lookout.observations import Box
+from lookout.observations import Box, Detection
 from lookout.vision.base import Frame
 
 FrameSource = Callable[[int], Frame]
@@ -64,6 +64,12 @@ def start_box(tracker: PeerTracker, recording: Recording, truth0: Box) -> Box:
     return detections[index].box
 
 
+def _enrolled(detections: tuple[Detection, ...], box: Box) -> tuple[Detection, ...]:
+    """The first frame's detections with the enrollment detection at full confidence, as an operator
+    picking it would: peers whose score thresholds would not start a track from it start one."""
+    return tuple(replace(d, score=1.0) if d.box == box else d for d in detections)
+
+
 def run_actor(
     tracker: PeerTracker,
     sequence: Sequence,
@@ -86,7 +92,7 @@ def run_actor(
         raise DataError(f"{sequence.name}: actor {actor} is hidden in the first frame")
     box = start_box(tracker, recording, first)
     inputs = recording.frames[0]
-    tracker.start(frames(0), box, inputs.detections, inputs.embeddings)
+    tracker.start(frames(0), box, _enrolled(inputs.detections, box), inputs.embeddings)
     answers: list[Answer | None] = []
     scores: list[FrameScore] = []
     t_ms: list[float] = []

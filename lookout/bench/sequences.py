@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import configparser
 import csv
+import os
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -43,13 +44,16 @@ class Sequence:
 
 
 def discover(root: Path) -> list[Path]:
-    """Every sequence folder under `root` (or `root` itself), in name order."""
+    """Every sequence folder under `root` (or `root` itself, following links), in name order."""
     if not root.is_dir():
         raise DataError(f"{root}: no such folder of sequences")
-    found = {p.parent for p in root.rglob(SINGLE_ANNOTATIONS)}
-    found |= {p.parent for p in root.rglob("seqinfo.ini") if (p.parent / "gt" / "gt.txt").is_file()}
-    if (root / SINGLE_ANNOTATIONS).is_file():
-        found.add(root)
+    found: list[Path] = []
+    for folder, _dirs, files in os.walk(root, followlinks=True):
+        here = Path(folder)
+        if SINGLE_ANNOTATIONS in files or ("seqinfo.ini" in files and (here / "gt" / "gt.txt").is_file()):
+            found.append(here)
+    if not found:
+        raise DataError(f"{root}: no sequence found ({SINGLE_ANNOTATIONS} or MOTChallenge seqinfo.ini)")
     return sorted(found)
 
 

@@ -91,3 +91,14 @@ def test_discover_finds_both_layouts_in_name_order(tmp_path: Path) -> None:
     assert [s.name for s in load_all(tmp_path)] == ["mot/MOT17-XX", "otb/Walk"]
     with pytest.raises(DataError, match="no such folder"):
         discover(tmp_path / "absent")
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(DataError, match="no sequence found"):
+        discover(tmp_path / "empty")
+
+
+def test_discover_follows_links_to_sequence_folders(tmp_path: Path) -> None:
+    _single(tmp_path, ["1,img/0001.jpg,1,1,5,10,1,0\n"], frames=1)
+    picked = tmp_path / "picked"
+    picked.mkdir()
+    (picked / "Walk").symlink_to(tmp_path / "otb" / "Walk")
+    assert [s.name for s in load_all(picked)] == ["Walk"]

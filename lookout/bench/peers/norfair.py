@@ -1,7 +1,8 @@
 """norfair (BSD-3) with IoU matching and its re-identification phase on LookOut's encodings.
 
 The actor's object is the one created from the detection that best fits the first ground-truth box;
-the adapter answers with norfair's estimate while norfair reports that object as active.
+the adapter answers with norfair's estimate while norfair reports that object as active, and follows
+it when norfair's re-identification merges it into an older object.
 """
 
 from __future__ import annotations
@@ -71,11 +72,9 @@ class NorfairTracker:
     def step(self, frame: Frame, detections: Sequence[Detection], embeddings: Embeddings) -> Answer | None:
         """norfair's estimate of the held object while norfair reports it active."""
         active = self._tracker.update(self._convert(detections, embeddings))
-        obj = self._object
+        obj = self._follow(self._object)
+        self._object = obj
         if obj is None:
-            return None
-        if not any(o is obj for o in self._tracker.tracked_objects):
-            self._object = None
             return None
         if not any(o is obj for o in active):
             return None
@@ -84,6 +83,12 @@ class NorfairTracker:
             return None
         scores = obj.last_detection.scores
         return Answer(box, 1.0 if scores is None else float(np.mean(scores)))
+
+    def _follow(self, obj: Any) -> Any:
+        """The held object, or the one norfair's re-identification merged it into; None once dropped."""
+        if obj is None or any(o is obj for o in self._tracker.tracked_objects):
+            return obj
+        return next((o for o in self._tracker.tracked_objects if o.last_detection is obj.last_detection), None)
 
     def _convert(self, detections: Sequence[Detection], embeddings: Embeddings) -> list[Any]:
         boxes = xyxy(detections)

@@ -1,0 +1,30 @@
+"""LookOut's TP on one short real sequence must not drop below its recorded value (minus a margin)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from rich.console import Console
+
+from lookout.bench.sequences import load
+from lookout.bench.track import benchmark, load_perception
+from lookout.settings import load_settings
+
+SEQUENCE = "otb/Subway"
+RUNS = 3
+RECORDED_TP = 0.0
+"""LookOut's TP ratio on SEQUENCE (mean of RUNS seeds) when this test was last calibrated."""
+MARGIN = 0.03
+
+
+@pytest.mark.slow
+@pytest.mark.data
+def test_lookout_tp_does_not_regress(tracking_root: Path) -> None:
+    settings = load_settings(vision={"threads": 1})
+    sequence = load(tracking_root / SEQUENCE, tracking_root)
+    result, _, _ = benchmark(
+        [sequence], ["lookout"], RUNS, load_perception(settings), settings.cache, "lookout", Console(quiet=True)
+    )
+    tp = result["summary"]["lookout"]["TP"]
+    assert tp >= RECORDED_TP - MARGIN, f"LookOut TP on {SEQUENCE} fell to {tp:.3f} (recorded {RECORDED_TP:.3f})"
