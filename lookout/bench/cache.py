@@ -64,9 +64,8 @@ def file_digest(path: Path) -> str:
 
 
 def cache_path(cache_dir: Path, sequence: str, key: str) -> Path:
-    """Where the recording of `sequence` under `key` is stored."""
-    safe = sequence.replace("/", "__")
-    return cache_dir / "bench" / f"{safe}-{key}.npz"
+    """Where the recording of `sequence` under `key` is stored (the key alone identifies it)."""
+    return cache_dir / "bench" / f"{sequence.rsplit('/', 1)[-1]}-{key}.npz"
 
 
 def save(recording: Recording, path: Path) -> None:

@@ -56,7 +56,7 @@ def recording_key(sequence: BenchSequence, identity: dict[str, object], roi: Roi
     first_boxes = {a: t[0] for a, t in sequence.actors.items()}
     parts: dict[str, object] = {
         "format": cache.FORMAT_VERSION,
-        "sequence": sequence.name,
+        "footage": str(sequence.frames[0].resolve()),
         "frames": len(sequence),
         "first_boxes": first_boxes,
         "perception": identity,

@@ -11,9 +11,9 @@ from lookout.bench.sequences import load
 from lookout.bench.track import benchmark, load_perception
 from lookout.settings import load_settings
 
-SEQUENCE = "otb/Subway"
+SEQUENCE = "otb/Human3_f0001-0199"
 RUNS = 3
-RECORDED_TP = 0.0
+RECORDED_TP = 0.490
 """LookOut's TP ratio on SEQUENCE (mean of RUNS seeds) when this test was last calibrated."""
 MARGIN = 0.03
 
@@ -24,7 +24,15 @@ def test_lookout_tp_does_not_regress(tracking_root: Path) -> None:
     settings = load_settings(vision={"threads": 1})
     sequence = load(tracking_root / SEQUENCE, tracking_root)
     result, _, _ = benchmark(
-        [sequence], ["lookout"], RUNS, load_perception(settings), settings.cache, "lookout", Console(quiet=True)
+        [sequence],
+        ["lookout"],
+        RUNS,
+        load_perception(settings),
+        settings.cache,
+        "lookout",
+        Console(quiet=True),
     )
     tp = result["summary"]["lookout"]["TP"]
-    assert tp >= RECORDED_TP - MARGIN, f"LookOut TP on {SEQUENCE} fell to {tp:.3f} (recorded {RECORDED_TP:.3f})"
+    assert tp >= RECORDED_TP - MARGIN, (
+        f"LookOut TP on {SEQUENCE} fell to {tp:.3f} (recorded {RECORDED_TP:.3f})"
+    )

@@ -88,7 +88,9 @@ class NorfairTracker:
         """The held object, or the one norfair's re-identification merged it into; None once dropped."""
         if obj is None or any(o is obj for o in self._tracker.tracked_objects):
             return obj
-        return next((o for o in self._tracker.tracked_objects if o.last_detection is obj.last_detection), None)
+        return next(
+            (o for o in self._tracker.tracked_objects if o.last_detection is obj.last_detection), None
+        )
 
     def _convert(self, detections: Sequence[Detection], embeddings: Embeddings) -> list[Any]:
         boxes = xyxy(detections)
