@@ -215,7 +215,7 @@ def _print_tables(console: Console, result: dict[str, Any], sequences: Sequence[
     for kind, summary in result["groups"].items():
         frames = sum(s.scored_frames() for s in sequences if s.kind == kind)
         table = Table(title=f"{kind}-target sequences together ({frames} scored frames)")
-        table.add_column("tracker")
+        table.add_column("tracker", no_wrap=True)
         for c in columns:
             table.add_column(c, justify="right")
         for name, row in summary.items():
@@ -225,7 +225,7 @@ def _print_tables(console: Console, result: dict[str, Any], sequences: Sequence[
         console.print(table)
     table = Table(title="per sequence (mean frame counts over runs)")
     for c in ("sequence", "tracker", "frames", "TP", "MT", "FP", "D", "T_ms", "F"):
-        table.add_column(c, justify="left" if c in ("sequence", "tracker") else "right")
+        table.add_column(c, justify="left" if c in ("sequence", "tracker") else "right", no_wrap=True)
     for seq, per in result["sequences"].items():
         for name, row in per.items():
             table.add_row(
