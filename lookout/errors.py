@@ -75,3 +75,7 @@ class BenchError(LookOutError):
 
 class PeerUnavailableError(BenchError):
     """A peer tracker's package is not installed or lacks what the adapter needs."""
+
+
+class ChannelClosedError(LookOutError):
+    """A value was put into a runtime channel that has been closed."""
