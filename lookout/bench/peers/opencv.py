@@ -33,7 +33,7 @@ def _factory(kind: str) -> Callable[[], Any]:
             return owner  # type: ignore[no-any-return]
     raise PeerUnavailableError(
         f"OpenCV {cv2.__version__} has no {kind.upper()} tracker "
-        "(install opencv-contrib-python-headless in place of opencv-python-headless)"
+        "(it needs opencv-contrib-python-headless; see docs/benchmarks.md)"
     )
 
 
