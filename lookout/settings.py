@@ -48,11 +48,14 @@ class VisionSettings(BaseModel):
     threads: int = Field(2, ge=1, description="onnxruntime intra-op threads")
     spinning: bool = Field(False, description="let onnxruntime threads spin while waiting for work")
     detector_input: int = Field(416, ge=32, multiple_of=32, description="full-frame pass input (long side)")
-    roi_input: int = Field(416, ge=32, multiple_of=32, description="region-of-interest pass input side")
-    roi_scale: float = Field(3.0, gt=1, description="ROI side in box heights around a predicted actor")
-    score_threshold: float = Field(0.25, ge=0, le=1)
+    roi_input: int = Field(224, ge=32, multiple_of=32, description="region-of-interest pass input side")
+    roi_scale: float = Field(1.5, gt=1, description="ROI side in box heights around a predicted actor")
+    score_threshold: float = Field(0.25, ge=0, le=1, description="full-frame pass score threshold")
+    roi_score_threshold: float = Field(0.1, ge=0, le=1, description="ROI pass score threshold")
     nms_iou: float = Field(0.45, gt=0, le=1)
-    embedder: Literal["histogram", "cnn", "fused"] = Field("histogram", description="appearance embedder")
+    embedder: Literal["histogram", "cnn", "fused"] = Field(
+        "fused", description="appearance embedder (fused: histogram and CNN, chosen by `lookout bench embed`)"
+    )
     embedder_input: tuple[int, int] = Field((128, 64), description="CNN embedder crop size (height, width)")
 
 

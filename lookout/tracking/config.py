@@ -1,4 +1,10 @@
-"""Every constant of the LookOut tracker, with the paper's behaviour as the default."""
+"""Every constant of the LookOut tracker, with the paper's behaviour as the default.
+
+The paper gives no numbers for the thresholds. The appearance gates are set from cosine distances measured
+with the default (histogram) embedder on the shared footage: same person, lowest distance to earlier
+encodings 5/50/95 % = 0.01-0.02 / 0.02-0.05 / 0.06-0.10; other people 0.06-0.28 / 0.11-0.29 / 0.23-0.53.
+recovery_continuity is on by default because it measured better (docs/benchmarks.md, Tracker pipeline).
+"""
 
 from __future__ import annotations
 
@@ -21,10 +27,13 @@ class TrackerConfig:
     """A detection whose IoU cost to a track's box is below this competes for it spatially (IoU > 0.05)."""
     max_iou_cost: float = 0.7
     """Gate: a tracked actor and a detection with IoU cost above this are incompatible (IoU < 0.3)."""
-    max_min_appearance_cost: float = 0.25
+    max_min_appearance_cost: float = 0.10
     """Gate: incompatible when the lowest cosine distance to the gallery exceeds this."""
-    max_avg_appearance_cost: float = 0.3
+    max_avg_appearance_cost: float = 0.15
     """Gate: incompatible when the average of the N lowest cosine distances exceeds this."""
+    isolated_max_avg_appearance_cost: float = 2.0
+    """Gate for an uncrowded tracked actor, whose cost is IoU only: incompatible when the average
+    appearance cost exceeds this (2.0, the largest cosine distance, is off: the paper)."""
     n_lowest: int = 5
     """N: how many of the lowest gallery distances are averaged."""
     gallery_size: int = 200
@@ -41,6 +50,8 @@ class TrackerConfig:
     """R after a short loss: sequential matches needed to leave recovery."""
     recovery_long: int = 4
     """R after a long loss."""
+    recovery_continuity: bool = True
+    """True: the R matches of a recovery must chain (each within the IoU gate of the previous one)."""
     recovery: bool = True
     """False is the "No Recovery" ablation: one match of a lost actor makes it tracked (R = 1)."""
     uncrowded_encodings_only: bool = True
@@ -53,12 +64,12 @@ class TrackerConfig:
     """Kalman process noise (pixels per update^2) on box centre and size."""
     smooth_measurement_std: float = 4.0
     """Kalman measurement noise (pixels) of a detector box."""
-    roi_scale: float = 3.0
-    """Side of a region of interest as a multiple of the actor's box height."""
-    roi_min_px: float = 96.0
-    """Smallest side of a region of interest."""
+    roi_scale: float = 1.5
+    """Side of a region of interest in box heights (as VisionSettings.roi_scale, measured by vision)."""
     roi_growth: float = 0.25
-    """A lost actor's region widens by this fraction of its side per update lost."""
+    """A lost actor's region widens by this fraction of its side per update lost..."""
+    roi_max_growth: float = 2.0
+    """...up to this factor: a wider crop is shrunk so much that small people vanish (measured)."""
     seed: int = 0
     """Seed of the random gallery thinning."""
 
@@ -67,7 +78,8 @@ class TrackerConfig:
         for name in ("tau_overlap", "max_iou_cost"):
             if not 0.0 < getattr(self, name) <= 1.0:
                 problems.append(f"{name} must be in (0, 1]")
-        for name in ("max_min_appearance_cost", "max_avg_appearance_cost", "distinct_cost"):
+        appearance_fields = ("max_min_appearance_cost", "max_avg_appearance_cost", "distinct_cost")
+        for name in (*appearance_fields, "isolated_max_avg_appearance_cost"):
             if not 0.0 <= getattr(self, name) <= 2.0:
                 problems.append(f"{name} must be in [0, 2]")
         for name in ("n_lowest", "gallery_size", "gallery_period", "recovery_short", "recovery_long"):
@@ -78,8 +90,10 @@ class TrackerConfig:
         for name in ("thin_margin", "smooth_process_std", "smooth_measurement_std", "roi_growth"):
             if getattr(self, name) < 0:
                 problems.append(f"{name} must not be negative")
-        if self.roi_scale <= 0 or self.roi_min_px <= 0:
-            problems.append("roi_scale and roi_min_px must be positive")
+        if self.roi_scale <= 0:
+            problems.append("roi_scale must be positive")
+        if self.roi_max_growth < 1:
+            problems.append("roi_max_growth must be at least 1")
         if self.history not in ("managed", "last_l"):
             problems.append(f"history must be 'managed' or 'last_l', not {self.history!r}")
         if problems:

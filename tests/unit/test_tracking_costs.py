@@ -55,6 +55,7 @@ def _inputs(
         np.array(min_cost, float),
         np.array(avg_cost, float),
         np.array(tracked),
+        np.zeros(len(tracked), dtype=bool),
         np.ones_like(iou, dtype=bool),
     )
 
@@ -94,7 +95,12 @@ def test_lost_track_uses_appearance_alone_without_motion_gating() -> None:
 def test_disallowed_pairs_are_gated() -> None:
     inputs = _inputs([[0.1]], [[0.0]], [[0.0]], [True])
     inputs = costs.CostInputs(
-        inputs.iou_cost, inputs.min_cost, inputs.avg_cost, inputs.tracked, np.array([[False]])
+        inputs.iou_cost,
+        inputs.min_cost,
+        inputs.avg_cost,
+        inputs.tracked,
+        inputs.recovering,
+        np.array([[False]]),
     )
     assert costs.dynamic_cost(inputs, CFG)[0, 0] == costs.INCOMPATIBLE
 
@@ -120,3 +126,26 @@ def test_assign_is_globally_optimal_and_drops_gated_pairs() -> None:
     gated = np.array([[costs.INCOMPATIBLE, 0.4], [costs.INCOMPATIBLE, costs.INCOMPATIBLE]])
     assert costs.assign(gated) == [(0, 1)]
     assert costs.assign(np.empty((2, 0))) == []
+
+
+def test_optional_isolated_gate_rejects_an_unlike_uncrowded_detection() -> None:
+    cfg = TrackerConfig(isolated_max_avg_appearance_cost=0.2)
+    inputs = _inputs([[0.2, 1.0]], [[0.15, 0.0]], [[0.25, 0.0]], [True])
+    assert costs.dynamic_cost(inputs, cfg)[0, 0] == costs.INCOMPATIBLE
+    assert costs.dynamic_cost(inputs, CFG)[0, 0] == pytest.approx(0.2)  # the paper: IoU alone
+    need = costs.needs_embedding(inputs.iou_cost, inputs.tracked, inputs.allowed, cfg)
+    assert need.tolist() == [True, False]
+
+
+def test_recovery_continuity_keeps_a_recovery_on_one_candidate() -> None:
+    cfg = TrackerConfig(max_min_appearance_cost=0.25, max_avg_appearance_cost=0.3)
+    paper = TrackerConfig(
+        max_min_appearance_cost=0.25, max_avg_appearance_cost=0.3, recovery_continuity=False
+    )
+    base = _inputs([[0.2, 1.0]], [[0.05, 0.05]], [[0.1, 0.1]], [False])
+    rec = costs.CostInputs(
+        base.iou_cost, base.min_cost, base.avg_cost, base.tracked, np.array([True]), base.allowed
+    )
+    assert costs.dynamic_cost(rec, cfg)[0, 0] == pytest.approx(0.15)
+    assert costs.dynamic_cost(rec, cfg)[0, 1] == costs.INCOMPATIBLE
+    assert costs.dynamic_cost(rec, paper)[0, 1] == pytest.approx(0.15)  # the paper: appearance alone
