@@ -28,8 +28,9 @@ from lookout.bench.peers.lookout import LookOutTracker
 from lookout.bench.sequences import Sequence as BenchSequence
 from lookout.observations import Detection
 from lookout.tracking.pipeline import DetectionPlan, RoiDetector, TrackingPipeline
-from lookout.tracking.tracker import select_enrollment, square_around
+from lookout.tracking.tracker import select_enrollment
 from lookout.vision.base import Embedder
+from lookout.vision.roi import square_around
 
 RoiMode = Literal["lookout", "none"]
 ENROLLMENT_SCORE = 1.0
@@ -108,7 +109,7 @@ def record(
         if i == 0:
             # the enrollment frame: a closer pass around the operator's box, as TrackingPipeline.enroll does
             plan = DetectionPlan(
-                (square_around(first, size, cfg.roi_scale, cfg.roi_min_px),) if guided else (), True
+                (square_around(first, size, cfg.roi_scale),) if guided else (), True
             )
         else:
             plan = pipeline.plan(size)

@@ -50,16 +50,19 @@ def register(sub: Any) -> None:
         "--roi", choices=("lookout", "none"), default="lookout", help="ROI passes of the shared detections"
     )
     parser.add_argument("--threads", type=int, default=1, help="onnxruntime threads (1 for the comparison)")
-    parser.add_argument("--embedder", choices=("histogram", "cnn", "fused"), default=None)
+    parser.add_argument(
+        "--embedder",
+        choices=("histogram", "cnn", "fused"),
+        default="histogram",
+        help="appearance embedder (the tracker's appearance gates are measured for histogram)",
+    )
     parser.set_defaults(func=_run)
 
 
 def _run(args: argparse.Namespace) -> int:
     if args.runs < 1:
         raise ConfigError("--runs must be at least 1")
-    overrides: dict[str, Any] = {"threads": args.threads}
-    if args.embedder:
-        overrides["embedder"] = args.embedder
+    overrides: dict[str, Any] = {"threads": args.threads, "embedder": args.embedder}
     base = settings_from_args(args)
     settings = settings_from_args(args, vision=base.vision.model_copy(update=overrides))
     data = args.data or settings.data / "tracking"

@@ -21,7 +21,7 @@ MARGIN = 0.03
 @pytest.mark.slow
 @pytest.mark.data
 def test_lookout_tp_does_not_regress(tracking_root: Path) -> None:
-    settings = load_settings(vision={"threads": 1})
+    settings = load_settings(vision={"threads": 1, "embedder": "histogram"})
     sequence = load(tracking_root / SEQUENCE, tracking_root)
     result, _, _ = benchmark(
         [sequence],
