@@ -69,5 +69,13 @@ class InferenceStalledError(VisionError):
     """Inference took longer than its deadline."""
 
 
+class BenchError(LookOutError):
+    """A benchmark could not run as asked."""
+
+
+class PeerUnavailableError(BenchError):
+    """A peer tracker's package is not installed or lacks what the adapter needs."""
+
+
 class ChannelClosedError(LookOutError):
     """A value was put into a runtime channel that has been closed."""
