@@ -99,11 +99,18 @@ class _WeightReader:
         return out
 
 
-def darknet_to_onnx(cfg_text: str, weights: bytes, class_names: Sequence[str] = ()) -> onnx.ModelProto:
+def darknet_to_onnx(
+    cfg_text: str,
+    weights: bytes,
+    class_names: Sequence[str] = (),
+    anchor_masks: Sequence[Sequence[int]] | None = None,
+) -> onnx.ModelProto:
     """An ONNX model with input `image` (N x 3 x H x W, RGB in [0, 1]) and one raw output per yolo layer.
 
     H and W are dynamic (multiples of the network stride). The yolo heads' anchors and class counts are
     stored as JSON in the model metadata under `yolo_heads`, the class names under `class_names`.
+    `anchor_masks`, one list per yolo layer, replaces the cfg's `mask` lines (for weights trained with
+    other masks than their cfg states).
     """
     sections = parse_cfg(cfg_text)
     g = GraphBuilder("darknet")
@@ -154,6 +161,12 @@ def darknet_to_onnx(cfg_text: str, weights: bytes, class_names: Sequence[str] = 
             anchors = section.integers("anchors")
             pairs = [(float(anchors[2 * i]), float(anchors[2 * i + 1])) for i in range(len(anchors) // 2)]
             mask = section.integers("mask") or list(range(len(pairs)))
+            if anchor_masks is not None:
+                if len(heads) >= len(anchor_masks):
+                    raise ModelBuildError(f"only {len(anchor_masks)} anchor_masks for more yolo layers")
+                mask = list(anchor_masks[len(heads)])
+            if any(not 0 <= i < len(pairs) for i in mask):
+                raise ModelBuildError(f"cfg line {section.line}: mask {mask} names an anchor not listed")
             heads.append(YoloHead([pairs[i] for i in mask], section.integer("classes")))
             x = g.op("Identity", [x], "head")
         else:
