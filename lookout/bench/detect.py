@@ -125,8 +125,12 @@ def load_samples(folder: Path, every: int) -> list[Sample]:
 
 
 def run_config(detector: YoloDetector, config: Config, samples: Sequence[Sample]) -> dict[str, Any]:
-    """Recall at IoU 0.5, other person detections per frame, wall and CPU ms per frame, for one sequence."""
-    hits, others, wall, cpu = 0, 0, [], []
+    """Recall at IoU 0.5, other person detections per frame, wall and CPU ms per frame, for one sequence.
+
+    `heights` holds, per frame with a person detection overlapping the annotation (IoU >= 0.1), the
+    best-overlapping detection's height over the annotated height.
+    """
+    hits, others, wall, cpu, heights = 0, 0, [], [], []
     detector.input_size = config.full_input or detector.input_size
     detector.roi_input_size = config.roi_input or detector.roi_input_size
     detector.roi_score_threshold = config.roi_threshold
@@ -142,11 +146,21 @@ def run_config(detector: YoloDetector, config: Config, samples: Sequence[Sample]
         found = detector.detect(s.frame, rois, full_frame=full) if (full or rois) else []
         wall.append((time.perf_counter() - start) * 1e3)
         cpu.append((time.process_time() - start_cpu) * 1e3)
-        people = [iou(d.box, s.truth) for d in found if d.label == "person"]
+        scored = [(iou(d.box, s.truth), d.box) for d in found if d.label == "person"]
+        people = [v for v, _ in scored]
+        best = max(scored, default=None)
+        if best is not None and best[0] >= 0.1:
+            heights.append(best[1][3] / s.truth[3])
         hits += any(v >= IOU_HIT for v in people)
         others += sum(v < IOU_HIT for v in people)
     n_frames = max(len(samples), 1)
-    return {"recall": hits / n_frames, "others": others / n_frames, "wall": wall, "cpu": cpu}
+    return {
+        "recall": hits / n_frames,
+        "others": others / n_frames,
+        "wall": wall,
+        "cpu": cpu,
+        "heights": heights,
+    }
 
 
 def actor_boxes(box: Box | None, size: tuple[int, int], actors: int) -> list[Box]:
@@ -187,16 +201,19 @@ def bench(args: argparse.Namespace) -> int:
         others: list[float] = []
         wall: list[float] = []
         cpu: list[float] = []
+        heights: list[float] = []
         for seq, seq_samples in samples.items():
             r = run_config(detector, config, seq_samples)
             per_seq[seq.split("/")[-1]] = round(r["recall"], 3)
             others.append(r["others"])
             wall += r["wall"]
             cpu += r["cpu"]
+            heights += r["heights"]
         results[config.name] = {
             "recall": per_seq,
             "mean_recall": round(statistics.fmean(per_seq.values()), 3),
             "others_per_frame": round(statistics.fmean(others), 2),
+            "height_ratio_median": round(statistics.median(heights), 2) if heights else None,
             "ms_mean": round(statistics.fmean(wall), 2),
             "ms_median": round(statistics.median(wall), 2),
             "cpu_ms_mean": round(statistics.fmean(cpu), 2),
@@ -224,7 +241,7 @@ def _print_table(report: dict[str, Any]) -> None:
     table.add_column("configuration")
     for s in seqs:
         table.add_column(s[:10], justify="right")
-    for head in ("mean", "others", "ms mean", "ms median", "cpu ms"):
+    for head in ("mean", "others", "h ratio", "ms mean", "ms median", "cpu ms"):
         table.add_column(head, justify="right")
     for name, r in report["configs"].items():
         table.add_row(
@@ -232,6 +249,7 @@ def _print_table(report: dict[str, Any]) -> None:
             *(f"{r['recall'][s]:.2f}" for s in seqs),
             f"{r['mean_recall']:.2f}",
             f"{r['others_per_frame']:.2f}",
+            "-" if r["height_ratio_median"] is None else f"{r['height_ratio_median']:.2f}",
             f"{r['ms_mean']:.1f}",
             f"{r['ms_median']:.1f}",
             f"{r['cpu_ms_mean']:.1f}",

@@ -91,6 +91,22 @@ def test_roi_pass_finds_the_walker_the_full_frame_misses(
     assert roi_hits > full_hits
 
 
+def test_person_boxes_have_the_annotated_height(built_settings: Settings, tracking_root: Path) -> None:
+    """The second head decodes with the anchors its weights were trained with (sources.toml anchor_masks).
+
+    With the packaged cfg's mask 0,1,2 the people of Subway frame 1 (annotated 19 x 51) came out about
+    half as tall (13-16 x 23-29 px), centred on the torso.
+    """
+    detector = load_detector(built_settings)
+    ((frame, gt),) = _annotated(tracking_root / "otb" / "Subway", [1])
+    people = [d.box for d in detector.detect(frame) if d.label == "person"]
+    best = max(people, key=lambda b: _iou(b, gt))
+    assert _iou(best, gt) >= 0.5
+    assert 0.85 <= best[3] / gt[3] <= 1.25
+    assert len(people) >= 4
+    assert float(np.median([b[3] for b in people])) >= 0.85 * gt[3]
+
+
 def test_detect_cli_prints_one_json_object_per_image(
     built_settings: Settings, tracking_root: Path, tmp_path: Path
 ) -> None:

@@ -178,6 +178,17 @@ def test_yolo_heads_are_recorded_in_metadata() -> None:
     assert meta["class_names"] == '["a", "b"]'
 
 
+def test_anchor_masks_replace_the_cfg_masks() -> None:
+    weights, _ = _random_weights(np.random.default_rng(1))
+    model = darknet_to_onnx(TINY_CFG, weights, ["a", "b"], anchor_masks=[[0], [1]])
+    meta = {p.key: p.value for p in model.metadata_props}
+    assert meta["yolo_heads"].index("[[4.0, 5.0]]") < meta["yolo_heads"].index("[[9.0, 12.0]]")
+    with pytest.raises(ModelBuildError, match="names an anchor"):
+        darknet_to_onnx(TINY_CFG, weights, anchor_masks=[[0], [2]])
+    with pytest.raises(ModelBuildError, match="anchor_masks"):
+        darknet_to_onnx(TINY_CFG, weights, anchor_masks=[[0]])
+
+
 def test_weights_that_do_not_fit_the_cfg_are_refused() -> None:
     weights, _ = _random_weights(np.random.default_rng(1))
     with pytest.raises(ModelBuildError, match="left over"):
