@@ -13,6 +13,7 @@ import numpy as np
 
 from lookout.observations import ActorObservation, Box, Detection
 from lookout.tracking.costs import iou_matrix
+from lookout.tracking.pipeline import embedder_kind
 
 
 def _frame_key(frame: np.ndarray) -> str:
@@ -65,6 +66,7 @@ class CachedEmbedder:
     def __init__(self, inner: Any, cache: DiskCache) -> None:
         self.inner = inner
         self.dim = inner.dim
+        self.kind = embedder_kind(inner)
         self.cache = cache
 
     def embed(self, frame: np.ndarray, boxes: Sequence[Box]) -> np.ndarray:

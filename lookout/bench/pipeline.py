@@ -55,7 +55,8 @@ def _enroll_actors(pipe: TrackingPipeline, frame: Frame, first: Box, actors: int
 
 
 def _pipeline(args: argparse.Namespace, detector: RoiDetector, embedder: Embedder) -> TrackingPipeline:
-    tracker = Tracker(TrackerConfig(seed=args.seed, roi_scale=args.roi_scale))
+    config = TrackerConfig.for_embedder(args.embedder, seed=args.seed, roi_scale=args.roi_scale)
+    tracker = Tracker(config)
     return TrackingPipeline(
         detector, embedder, tracker, use_rois=not args.no_rois, full_frame_every=args.full_frame_every
     )
@@ -129,6 +130,7 @@ def _run(args: argparse.Namespace) -> int:
 
     settings = settings_from_args(args)
     args.roi_scale = settings.vision.roi_scale
+    args.embedder = args.embedder or settings.vision.embedder
     root = Path(args.data) if args.data else settings.data / "tracking"
     detector, embedder = load_detector(settings), load_embedder(settings, args.embedder)
     footage = Footage.open(root / SPEED_SEQUENCE)
@@ -192,8 +194,8 @@ def register(subparsers: Any) -> None:
     parser.add_argument(
         "--embedder",
         choices=("histogram", "cnn", "fused"),
-        default="histogram",
-        help="appearance embedder (the tracker's appearance gates are measured for histogram)",
+        default=None,
+        help="appearance embedder (default: settings); the tracker's appearance gates follow it",
     )
     parser.add_argument("--no-rois", action="store_true", help="full-frame detector pass only")
     parser.add_argument("--full-frame-every", type=int, default=1, metavar="K")

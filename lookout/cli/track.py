@@ -11,9 +11,9 @@ from typing import Any, TextIO
 from lookout.cli.config import settings_from_args
 from lookout.errors import ConfigError, DataError
 from lookout.observations import ActorObservation, Box
-from lookout.tracking.config import ABLATIONS, TrackerConfig
+from lookout.tracking.config import ABLATIONS, TrackerConfig, appearance_gates
 from lookout.tracking.footage import Footage
-from lookout.tracking.pipeline import TrackingPipeline
+from lookout.tracking.pipeline import TrackingPipeline, embedder_kind
 from lookout.tracking.tracker import Point, Tracker
 
 
@@ -70,10 +70,16 @@ def _track(args: argparse.Namespace) -> int:
     settings = settings_from_args(args)
     footage = Footage.open(Path(args.sequence))
     enrollments = _enrollments(args, footage)
-    config = TrackerConfig.ablated(args.ablation, seed=args.seed, roi_scale=settings.vision.roi_scale)
+    embedder = load_embedder(settings, args.embedder)
+    config = TrackerConfig.ablated(
+        args.ablation,
+        seed=args.seed,
+        roi_scale=settings.vision.roi_scale,
+        **appearance_gates(embedder_kind(embedder)),
+    )
     pipeline = TrackingPipeline(
         load_detector(settings),
-        load_embedder(settings, args.embedder),
+        embedder,
         Tracker(config),
         use_rois=not args.no_rois,
         full_frame_every=args.full_frame_every,
@@ -112,8 +118,8 @@ def register(subparsers: Any) -> None:
     parser.add_argument(
         "--embedder",
         choices=("histogram", "cnn", "fused"),
-        default="histogram",
-        help="appearance embedder (the tracker's appearance gates are measured for histogram)",
+        default=None,
+        help="appearance embedder (default: settings); the tracker's appearance gates follow it",
     )
     parser.add_argument("--ablation", choices=ABLATIONS, default="full", help="a Table 2 tracker variant")
     parser.add_argument("--seed", type=int, default=0, help="seed of the gallery thinning")

@@ -1,9 +1,9 @@
 """Every constant of the LookOut tracker, with the paper's behaviour as the default.
 
-The paper gives no numbers for the thresholds. The appearance gates are set from cosine distances measured
-with the default (histogram) embedder on the shared footage: same person, lowest distance to earlier
-encodings 5/50/95 % = 0.01-0.02 / 0.02-0.05 / 0.06-0.10; other people 0.06-0.28 / 0.11-0.29 / 0.23-0.53.
-recovery_continuity is on by default because it measured better (docs/benchmarks.md, Tracker pipeline).
+The paper gives no numbers for the thresholds. The appearance gates depend on the embedder, whose cosine
+distances have different scales: APPEARANCE_GATES holds them per embedder kind, set from distances measured
+on the shared footage and chosen by recall and wrong boxes (docs/benchmarks.md, Tracker pipeline).
+recovery_continuity is on by default because it measured better (same section).
 """
 
 from __future__ import annotations
@@ -17,6 +17,20 @@ History = Literal["managed", "last_l"]
 
 ABLATIONS = ("full", "no_recovery", "faulty_encodings", "greedy_encodings", "simple_history")
 """The tracker variants of the paper's Table 2 ("full" is the paper's tracker)."""
+
+
+APPEARANCE_GATES: dict[str, tuple[float, float]] = {
+    "histogram": (0.10, 0.15),
+    "cnn": (0.28, 0.33),
+    "fused": (0.25, 0.30),
+}
+"""(max_min_appearance_cost, max_avg_appearance_cost) per embedder kind (vision embedders' `kind`).
+
+Lowest cosine distance to earlier encodings of the same person, 5/50/95 % over the five single-target
+sequences: histogram 0.01-0.02 / 0.02-0.05 / 0.06-0.11, cnn 0.08-0.18 / 0.21-0.29 / 0.29-0.43,
+fused 0.06-0.11 / 0.14-0.17 / 0.19-0.25; other people 5 %: histogram 0.06-0.27, cnn 0.27-0.47,
+fused 0.19-0.39.
+"""
 
 
 @dataclass(frozen=True, slots=True)
@@ -100,6 +114,11 @@ class TrackerConfig:
             raise ConfigError("invalid tracker config: " + "; ".join(problems))
 
     @classmethod
+    def for_embedder(cls, kind: str, **overrides: object) -> TrackerConfig:
+        """The default config with the appearance gates measured for embedder `kind`."""
+        return cls.ablated("full", **{**appearance_gates(kind), **overrides})
+
+    @classmethod
     def ablated(cls, name: str, **overrides: object) -> TrackerConfig:
         """The paper's tracker with one Table 2 ablation switched on (`name` in ABLATIONS)."""
         switches: dict[str, dict[str, object]] = {
@@ -122,3 +141,11 @@ class TrackerConfig:
         if not self.recovery:
             return 1
         return self.recovery_short if lost_updates <= self.short_loss_updates else self.recovery_long
+
+
+def appearance_gates(kind: str) -> dict[str, float]:
+    """The appearance gate fields of TrackerConfig for embedder `kind`; ConfigError if none is measured."""
+    if kind not in APPEARANCE_GATES:
+        raise ConfigError(f"no appearance gates for embedder {kind!r}; known: {', '.join(APPEARANCE_GATES)}")
+    lowest, average = APPEARANCE_GATES[kind]
+    return {"max_min_appearance_cost": lowest, "max_avg_appearance_cost": average}

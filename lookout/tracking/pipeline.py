@@ -12,6 +12,7 @@ import numpy.typing as npt
 
 from lookout.errors import ConfigError, VisionError
 from lookout.observations import ActorObservation, Box, Detection
+from lookout.tracking.config import TrackerConfig
 from lookout.tracking.tracker import Point, Tracker, select_enrollment
 from lookout.vision.base import Embedder, Frame
 from lookout.vision.roi import square_around
@@ -51,8 +52,16 @@ def frame_size(frame: Frame) -> tuple[int, int]:
     return (int(frame.shape[1]), int(frame.shape[0]))
 
 
+def embedder_kind(embedder: Embedder) -> str:
+    """The embedder's `kind` (which appearance gates fit its distances); "histogram" when it has none."""
+    return str(getattr(embedder, "kind", "histogram"))
+
+
 class TrackingPipeline:
-    """Runs detector, embedder and tracker on one frame at a time, in the calling thread."""
+    """Runs detector, embedder and tracker on one frame at a time, in the calling thread.
+
+    Without a `tracker`, one is made with the appearance gates measured for the embedder's kind.
+    """
 
     def __init__(
         self,
@@ -66,7 +75,7 @@ class TrackingPipeline:
             raise ConfigError(f"full_frame_every must be at least 1, got {full_frame_every}")
         self.detector = detector
         self.embedder = embedder
-        self.tracker = tracker or Tracker()
+        self.tracker = tracker or Tracker(TrackerConfig.for_embedder(embedder_kind(embedder)))
         self.use_rois = use_rois
         self.full_frame_every = full_frame_every
         """With k > 1 and every actor tracked, the full-frame pass runs on every k-th frame only."""

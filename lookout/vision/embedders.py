@@ -45,6 +45,9 @@ def crop(frame: Frame, box: Box, width_fraction: float = 1.0) -> Frame:
 class CnnEmbedder:
     """MobileNetV2 (ImageNet) global features of each box, resized to `input_size` (h, w), batched."""
 
+    kind = "cnn"
+    """Names the scale of this embedder's distances (the tracker's appearance gates are keyed by it)."""
+
     def __init__(
         self,
         model_path: Path,
@@ -79,6 +82,8 @@ class HistogramEmbedder:
     The square root makes the cosine of two encodings their Bhattacharyya coefficient.
     """
 
+    kind = "histogram"
+
     def __init__(self, hue_bins: int = 8, sat_bins: int = 4, val_bins: int = 4) -> None:
         self.hue_bins, self.sat_bins, self.val_bins = hue_bins, sat_bins, val_bins
         self.dim = len(BODY_PARTS) * (hue_bins * sat_bins + val_bins)
@@ -105,6 +110,8 @@ class HistogramEmbedder:
 
 class FusedEmbedder:
     """Weighted concatenation of unit rows: the fused cosine is the weighted mean of the parts' cosines."""
+
+    kind = "fused"
 
     def __init__(self, parts: Sequence[Embedder], weights: Sequence[float]) -> None:
         if len(parts) != len(weights) or not parts or any(w < 0 for w in weights) or sum(weights) <= 0:

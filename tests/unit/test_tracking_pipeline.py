@@ -169,3 +169,21 @@ def test_bad_frame_is_a_clear_error() -> None:
     pipe = TrackingPipeline(ScriptedDetector(), ColourEmbedder())
     with pytest.raises(VisionError, match="H x W x 3"):
         pipe.step(np.zeros((10, 10), np.uint8))
+
+
+def test_default_tracker_takes_the_appearance_gates_of_the_embedder_kind() -> None:
+    from lookout.errors import ConfigError
+    from lookout.tracking.config import APPEARANCE_GATES, TrackerConfig
+
+    class FusedLike(ColourEmbedder):
+        kind = "fused"
+
+    fused = TrackingPipeline(ScriptedDetector(), FusedLike()).tracker.config
+    plain = TrackingPipeline(ScriptedDetector(), ColourEmbedder()).tracker.config
+    assert (fused.max_min_appearance_cost, fused.max_avg_appearance_cost) == APPEARANCE_GATES["fused"]
+    assert (plain.max_min_appearance_cost, plain.max_avg_appearance_cost) == APPEARANCE_GATES["histogram"]
+    assert APPEARANCE_GATES["fused"][0] > APPEARANCE_GATES["histogram"][0]
+    assert TrackerConfig.for_embedder("cnn", seed=3).seed == 3
+    with pytest.raises(ConfigError, match="no appearance gates"):
+        TrackerConfig.for_embedder("sift")
+
