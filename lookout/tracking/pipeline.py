@@ -78,7 +78,7 @@ class TrackingPipeline:
         self.tracker = tracker or Tracker(TrackerConfig.for_embedder(embedder_kind(embedder)))
         self.use_rois = use_rois
         self.full_frame_every = full_frame_every
-        """With k > 1 and every actor tracked, the full-frame pass runs on every k-th frame only."""
+        """With k > 1 the full-frame pass runs on every k-th frame only (ROI passes on every frame)."""
         self.last_times = StageTimes(0.0, 0.0, 0.0, 0, 0)
         self._frames = 0
 
@@ -113,9 +113,10 @@ class TrackingPipeline:
         self._frames += 1
         if not self.use_rois:
             return DetectionPlan((), True)
+        # Every actor, lost ones included, has a region (its last box, widened while lost), so the
+        # full-frame pass between the k-th frames only finds people far from where anyone was.
         rois = tuple(self.tracker.regions_of_interest(size))
-        all_tracked = all(self.tracker.status(a).state == "tracked" for a in self.tracker.actors)
-        full = not rois or not all_tracked or (self._frames - 1) % self.full_frame_every == 0
+        full = not rois or (self._frames - 1) % self.full_frame_every == 0
         return DetectionPlan(rois, full)
 
     def detect(self, frame: Frame, plan: DetectionPlan) -> list[Detection]:

@@ -187,3 +187,22 @@ def test_default_tracker_takes_the_appearance_gates_of_the_embedder_kind() -> No
     with pytest.raises(ConfigError, match="no appearance gates"):
         TrackerConfig.for_embedder("sift")
 
+
+def test_reduced_full_frame_rate_keeps_a_lost_actor_in_its_region() -> None:
+    class Empty:
+        def __init__(self) -> None:
+            self.passes: list[tuple[int, bool]] = []
+
+        def detect(
+            self, frame: np.ndarray, rois: Sequence[Box] = (), full_frame: bool = True
+        ) -> list[Detection]:
+            self.passes.append((len(rois), full_frame))
+            return []
+
+    detector = Empty()
+    pipe = TrackingPipeline(detector, ColourEmbedder(), full_frame_every=3)
+    frame = np.zeros((120, 160, 3), np.uint8)
+    pipe.enroll(frame, "a", box=(60.0, 30.0, 20.0, 50.0))
+    states = [pipe.step(frame)["a"].state for _ in range(6)]
+    assert states == ["lost"] * 6
+    assert detector.passes[1:] == [(1, True), (1, False), (1, False), (1, True), (1, False), (1, False)]
