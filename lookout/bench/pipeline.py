@@ -144,11 +144,12 @@ def _run(args: argparse.Namespace) -> int:
     pipe = _pipeline(args, detector, embedder)
     _enroll_actors(pipe, frames[0], first, args.actors)
     stages: list[StageTimes] = []
-    start = time.perf_counter()
+    start, start_cpu = time.perf_counter(), time.process_time()
     for frame in frames[1:]:
         pipe.step(frame)
         stages.append(pipe.last_times)
     fps_sync = len(stages) / (time.perf_counter() - start)
+    cpu_ms = (time.process_time() - start_cpu) * 1e3 / max(len(stages), 1)
 
     pipe = _pipeline(args, detector, embedder)
     _enroll_actors(pipe, frames[0], first, args.actors)
@@ -157,6 +158,7 @@ def _run(args: argparse.Namespace) -> int:
     result: dict[str, Any] = {
         "fps": round(fps, 2),
         "fps_sync": round(fps_sync, 2),
+        "cpu_ms_per_frame": round(cpu_ms, 2),
         "detect_ms": round(statistics.fmean(s.detect_ms for s in stages), 2),
         "embed_ms": round(statistics.fmean(s.embed_ms for s in stages), 2),
         "associate_ms": round(statistics.fmean(s.associate_ms for s in stages), 3),

@@ -81,7 +81,8 @@ def test_roi_pass_finds_the_walker_the_full_frame_misses(
 ) -> None:
     detector = load_detector(built_settings)
     full_hits = roi_hits = 0
-    samples = _annotated(tracking_root / "otb" / "Human3_f0001-0199", [11, 31, 51, 71])
+    # The aerial group3_2 walker is small in its 1280 x 720 frames: the full 416 pass misses it.
+    samples = _annotated(tracking_root / "uav123_10fps" / "group3_2", [11, 31, 151, 201])
     for frame, gt in samples:
         size = (frame.shape[1], frame.shape[0])
         full_hits += any(_iou(d.box, gt) >= 0.5 for d in detector.detect(frame) if d.label == "person")
