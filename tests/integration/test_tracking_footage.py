@@ -61,9 +61,9 @@ def _run(footage: Footage, pipe: TrackingPipeline, first: int, last: int) -> lis
 @pytest.mark.xfail(
     strict=False,
     reason=(
-        "known failure, measured: at 218-219 the right walker's box, cut by the trees, has IoU < 0.5"
-        " with the annotation (scored FP); after 257 the re-detected walker is 0.39-0.45 (histogram"
-        " cosine) from its gallery, beyond the 0.10/0.15 gates, so it is never re-acquired"
+        "known failure, measured with the anchor fix and the fused embedder's 0.25/0.30 gates: from"
+        " frame 216 the walker (about 30 px tall in 1280 x 720) is not detected in its region and is"
+        " never re-acquired after the occlusion; 85-135 (hidden 91-125) fails the same way after 126"
     ),
 )
 def test_enrolled_person_keeps_its_id_through_a_full_occlusion(
