@@ -200,9 +200,7 @@ def register(subparsers: Any) -> None:
         help="appearance embedder (default: settings); the tracker's appearance gates follow it",
     )
     parser.add_argument("--no-rois", action="store_true", help="full-frame detector pass only")
-    parser.add_argument(
-        "--full-frame-every", type=int, default=3, metavar="K", help="full-frame pass every K-th frame"
-    )
+    parser.add_argument("--full-frame-every", type=int, default=1, metavar="K")
     parser.add_argument("--no-recall", action="store_true", help="skip the recall run over the sequences")
     parser.add_argument("--seed", type=int, default=0)
     parser.set_defaults(func=_run)

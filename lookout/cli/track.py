@@ -124,8 +124,6 @@ def register(subparsers: Any) -> None:
     parser.add_argument("--ablation", choices=ABLATIONS, default="full", help="a Table 2 tracker variant")
     parser.add_argument("--seed", type=int, default=0, help="seed of the gallery thinning")
     parser.add_argument("--no-rois", action="store_true", help="full-frame detector pass only")
-    parser.add_argument(
-        "--full-frame-every", type=int, default=3, metavar="K", help="full-frame pass every K-th frame"
-    )
+    parser.add_argument("--full-frame-every", type=int, default=1, metavar="K")
     parser.add_argument("--frames", type=int, default=0, help="stop after this many frames")
     parser.set_defaults(func=_track)

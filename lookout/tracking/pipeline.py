@@ -69,7 +69,7 @@ class TrackingPipeline:
         embedder: Embedder,
         tracker: Tracker | None = None,
         use_rois: bool = True,
-        full_frame_every: int = 3,
+        full_frame_every: int = 1,
     ) -> None:
         if full_frame_every < 1:
             raise ConfigError(f"full_frame_every must be at least 1, got {full_frame_every}")
