@@ -21,6 +21,7 @@ import numpy as np
 from rich.console import Console
 from rich.table import Table
 
+from lookout.bench import table_console
 from lookout.cli.config import settings_from_args
 from lookout.errors import DataError
 from lookout.observations import Box
@@ -254,7 +255,7 @@ def _print_table(report: dict[str, Any]) -> None:
             f"{r['ms_median']:.1f}",
             f"{r['cpu_ms_mean']:.1f}",
         )
-    Console().print(table)
+    table_console().print(table)
 
 
 def register(subparsers: Any) -> None:

@@ -22,6 +22,7 @@ import numpy as np
 from rich.console import Console
 from rich.table import Table
 
+from lookout.bench import table_console
 from lookout.bench.detect import SEQUENCES, Sample, iou, load_samples
 from lookout.cli.config import settings_from_args
 from lookout.errors import DataError
@@ -188,7 +189,7 @@ def _print_table(results: dict[str, Any]) -> None:
             f"{r['single_top1']:.3f}",
             f"{r['ms_per_box']:.2f}",
         )
-    Console().print(table)
+    table_console().print(table)
 
 
 def register(subparsers: Any) -> None:

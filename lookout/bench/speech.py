@@ -7,12 +7,12 @@ import json
 import time
 from typing import Any
 
-from rich.console import Console
 from rich.table import Table
 
 from lookout.audio.microphone import BLOCK_SAMPLES, SAMPLE_RATE, AudioBlock
 from lookout.audio.recogniser import DEFAULT_FILLERS, PocketSphinxRecogniser
 from lookout.audio.synth import synthesise_stream
+from lookout.bench import table_console
 
 COMMANDS = ("lookout go", "lookout next", "cut to blue", "lookout stop", "lookout main", "lookout again")
 NEAR_MISSES = (
@@ -79,7 +79,7 @@ def _bench(args: argparse.Namespace) -> int:
             latency,
             "; ".join(r["false_alarm_texts"]),
         )
-    Console().print(table)
+    table_console().print(table)
     return 0
 
 

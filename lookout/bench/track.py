@@ -14,7 +14,7 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
-from lookout.bench import peers, report, sheets
+from lookout.bench import peers, report, sheets, table_console
 from lookout.bench.cache import Recording
 from lookout.bench.harness import ActorRun, blank_source, image_source, run_actor
 from lookout.bench.record import Perception, RoiMode, load_or_record
@@ -85,7 +85,7 @@ def _run(args: argparse.Namespace) -> int:
         f"lookout bench track --data {data} --trackers {','.join(names)} --runs {args.runs} --roi {args.roi}"
         f" --threads {args.threads}"
     )
-    _print_tables(Console(), result, sequences)
+    _print_tables(table_console(), result, sequences)
     if args.out:
         args.out.parent.mkdir(parents=True, exist_ok=True)
         args.out.write_text(json.dumps(result, indent=2))
