@@ -5,6 +5,7 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import math
+import threading
 
 from lookout.gimbal import commands as c
 from lookout.gimbal import realtime as rt
@@ -19,6 +20,8 @@ from lookout.gimbal.simplebgc import SimpleBGCGimbal
 from lookout.runtime.clock import MonotonicClock
 
 TICK_HZ = 80.0
+MAX_COMMAND_AGE_S = 0.5
+"""The real-time gimbal repeats a frame's speeds for at most this long, as the daemon's control task does."""
 Limits = tuple[float, float]
 
 
@@ -109,11 +112,15 @@ class PtyGimbal:
         self._frames = 0
         self._samples: list[Telemetry] = []
         self._reader: asyncio.Task[None] | None = None
+        self._command = (SpeedCommand(), -math.inf)
+        self._stop = threading.Event()
+        self._keepalive = threading.Thread(target=self._repeat_command, name="sim-keepalive", daemon=True)
 
     async def open(self) -> None:
         """Start the pty server, connect the driver and start collecting telemetry."""
         self.driver.port = self.server.start()
         await self.driver.open()
+        self._keepalive.start()
         self._reader = asyncio.get_running_loop().create_task(self._collect(), name="sim-telemetry")
         for _ in range(200):
             if self.driver.latest() is not None:
@@ -127,7 +134,8 @@ class PtyGimbal:
         return self.clock.now() - self._start
 
     def set_speed(self, command: SpeedCommand) -> None:
-        """Hand the speeds to the driver's control loop."""
+        """Hand the speeds to the driver's control loop; they are repeated until MAX_COMMAND_AGE_S."""
+        self._command = (command, self.clock.now())
         self.driver.set_speed(command)
 
     def latest(self) -> Telemetry:
@@ -151,6 +159,9 @@ class PtyGimbal:
 
     async def close(self) -> None:
         """Stop the driver (zero speed, release), the collector and the pty server."""
+        self._stop.set()
+        if self._keepalive.is_alive():
+            self._keepalive.join()
         try:
             await self.driver.close()
         finally:
@@ -159,6 +170,14 @@ class PtyGimbal:
                 with contextlib.suppress(asyncio.CancelledError):
                     await self._reader
             self.server.stop()
+
+    def _repeat_command(self) -> None:
+        # Perception runs on the event loop between frames; without this the driver's 100 ms
+        # watchdog would stop the camera whenever a frame takes longer than that.
+        while not self._stop.wait(1.0 / TICK_HZ):
+            command, t = self._command
+            if self.clock.now() - t <= MAX_COMMAND_AGE_S:
+                self.driver.set_speed(command)
 
     def _rebased(self, sample: Telemetry) -> Telemetry:
         t = sample.t - (self._start if self._start is not None else sample.t)
