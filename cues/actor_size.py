@@ -33,10 +33,10 @@ class ActorSizeCue(ConditionCue):
 
     def holds(self, observation: FrameObservation) -> bool:
         """The actor's height fraction is within the bounds."""
-        seen = observation.actor(self.actor)
-        if not seen.visible or seen.box is None:
+        box = observation.actor(self.actor).visible_box
+        if box is None:
             return False
-        height = height_fraction(seen.box, observation.frame_size)
+        height = height_fraction(box, observation.frame_size)
         above = self.min_height is None or height >= self.min_height
         below = self.max_height is None or height <= self.max_height
         return above and below

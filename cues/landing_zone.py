@@ -24,10 +24,10 @@ class LandingZoneCue(ConditionCue):
 
     def holds(self, observation: FrameObservation) -> bool:
         """The actor's tracked point is inside the zone."""
-        seen = observation.actor(self.actor)
-        if not seen.visible or seen.box is None:
+        box = observation.actor(self.actor).visible_box
+        if box is None:
             return False
-        x, y = tracked_point(seen.box, observation.frame_size)
+        x, y = tracked_point(box, observation.frame_size)
         x0, y0, x1, y1 = self.zone
         return x0 <= x <= x1 and y0 <= y <= y1
 

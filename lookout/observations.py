@@ -37,6 +37,11 @@ class ActorObservation:
         """True when the tracker gives a box for the actor (tracked, not lost or recovering)."""
         return self.box is not None and self.state == "tracked"
 
+    @property
+    def visible_box(self) -> Box | None:
+        """The box while the actor is visible, else None."""
+        return self.box if self.visible else None
+
 
 @dataclass(frozen=True, slots=True)
 class FrameObservation:
