@@ -31,11 +31,20 @@ class ActorObservation:
     actor: str
     box: Box | None
     state: TrackState = "tracked"
+    measured: bool = True
+    """False when no detection was matched this update and `box` is the tracker's estimate: its Kalman
+    prediction (coasting) or where the template locator found the actor's look."""
 
     @property
     def visible(self) -> bool:
-        """True when the tracker gives a box for the actor (tracked, not lost or recovering)."""
-        return self.box is not None and self.state == "tracked"
+        """True when the tracker gives a detector-measured box for the actor (tracked, not lost or
+        recovering, not held on an estimate: control and cues act on what the detector saw)."""
+        return self.box is not None and self.state == "tracked" and self.measured
+
+    @property
+    def estimated_box(self) -> Box | None:
+        """The tracker's box while the actor is tracked, measured or predicted, else None."""
+        return self.box if self.state == "tracked" else None
 
     @property
     def visible_box(self) -> Box | None:

@@ -21,6 +21,7 @@ from typing import Literal
 import numpy as np
 
 import lookout.tracking
+import lookout.vision
 from lookout.bench import cache
 from lookout.bench.cache import FrameInputs, Recording
 from lookout.bench.harness import image_source
@@ -45,9 +46,15 @@ class Perception:
 
 
 def tracking_digest() -> str:
-    """sha256 over LookOut's tracker sources: a recording with ROI passes depends on them."""
+    """sha256 over LookOut's tracker sources (and the vision parts it uses to place and follow regions):
+    a recording with ROI passes depends on them."""
     digest = hashlib.sha256()
-    for path in sorted(Path(lookout.tracking.__file__).parent.glob("*.py")):
+    vision = Path(lookout.vision.__file__).parent
+    for path in [
+        *sorted(Path(lookout.tracking.__file__).parent.glob("*.py")),
+        vision / "roi.py",
+        vision / "template.py",
+    ]:
         digest.update(path.read_bytes())
     return digest.hexdigest()[:16]
 
@@ -75,13 +82,16 @@ def load_or_record(
     cache_dir: Path,
     roi: RoiMode,
     on_frame: Callable[[], None] | None = None,
+    embedder: str = "fused",
 ) -> tuple[Recording, bool]:
-    """The cached recording of `sequence` when there is one, else a new one (saved); True if new."""
+    """The cached recording of `sequence` when there is one, else a new one (saved); True if new.
+
+    `embedder` is the kind of the perception's embedder (the guiding tracker's gates follow it)."""
     key = recording_key(sequence, identity, roi)
     path = cache.cache_path(cache_dir, sequence.name, key)
     if path.is_file():
         return cache.load(path), False
-    recording = record(sequence, perception(), roi, on_frame)
+    recording = record(sequence, perception(), roi, on_frame, embedder)
     cache.save(recording, path)
     return recording, True
 
@@ -91,12 +101,13 @@ def record(
     perception: Perception,
     roi: RoiMode,
     on_frame: Callable[[], None] | None = None,
+    embedder: str = "fused",
 ) -> Recording:
     """Run perception over every frame; ROI passes follow LookOut's full tracker on single-target
     sequences when `roi` is "lookout" (multi-person sequences get full-frame passes only)."""
     read = image_source(sequence)
     guided = roi == "lookout" and sequence.kind == "single"
-    guide = LookOutTracker("full", seed=0)
+    guide = LookOutTracker("full", seed=0, embedder=embedder)
     pipeline = TrackingPipeline(perception.detector, perception.embedder, guide.tracker, use_rois=guided)
     cfg = guide.config
     size = sequence.frame_size
@@ -108,9 +119,7 @@ def record(
         frame = read(i)
         if i == 0:
             # the enrollment frame: a closer pass around the operator's box, as TrackingPipeline.enroll does
-            plan = DetectionPlan(
-                (square_around(first, size, cfg.roi_scale),) if guided else (), True
-            )
+            plan = DetectionPlan((square_around(first, size, cfg.roi_scale),) if guided else (), True)
         else:
             plan = pipeline.plan(size)
         t0 = time.perf_counter()

@@ -53,8 +53,8 @@ def register(sub: Any) -> None:
     parser.add_argument(
         "--embedder",
         choices=("histogram", "cnn", "fused"),
-        default="histogram",
-        help="appearance embedder (the tracker's appearance gates are measured for histogram)",
+        default=None,
+        help="appearance embedder (default: the settings', fused); LookOut's gates follow its kind",
     )
     parser.set_defaults(func=_run)
 
@@ -62,8 +62,8 @@ def register(sub: Any) -> None:
 def _run(args: argparse.Namespace) -> int:
     if args.runs < 1:
         raise ConfigError("--runs must be at least 1")
-    overrides: dict[str, Any] = {"threads": args.threads, "embedder": args.embedder}
     base = settings_from_args(args)
+    overrides: dict[str, Any] = {"threads": args.threads, "embedder": args.embedder or base.vision.embedder}
     settings = settings_from_args(args, vision=base.vision.model_copy(update=overrides))
     data = args.data or settings.data / "tracking"
     sequences = load_all(data)
@@ -78,7 +78,14 @@ def _run(args: argparse.Namespace) -> int:
         console.print(f"[yellow]skipping {name}: {why}")
     identity, perception = load_perception(settings)
     result, runs, recordings = benchmark(
-        sequences, runnable, args.runs, (identity, perception), settings.cache, args.roi, console
+        sequences,
+        runnable,
+        args.runs,
+        (identity, perception),
+        settings.cache,
+        args.roi,
+        console,
+        embedder=settings.vision.embedder,
     )
     result["unavailable"] = unavailable
     result["command"] = (
@@ -102,11 +109,12 @@ def benchmark(
     cache_dir: Path,
     roi: RoiMode,
     console: Console,
+    embedder: str = peers.DEFAULT_EMBEDDER,
 ) -> tuple[dict[str, Any], list[ActorRun], dict[str, Recording]]:
     """Record (or load) every sequence, run every tracker on every actor, and aggregate.
 
     `perception` is the cache identity of the detector and embedder and a loader for them (called
-    only when a recording is missing).
+    only when a recording is missing); `embedder` is that embedder's kind (LookOut's gates follow it).
     """
     identity, load = perception
     all_runs: list[ActorRun] = []
@@ -131,13 +139,14 @@ def benchmark(
                 cache_dir,
                 roi,
                 on_frame=lambda: progress.advance(frames_task),
+                embedder=embedder,
             )
             recordings[seq.name] = recording
             for name in trackers:
                 progress.update(runs_task, description=f"{name} on {seq.name}")
                 for seed in range(n_runs if name in peers.SEEDED else 1):
                     for actor in seq.actors:
-                        tracker = peers.make(name, seed)
+                        tracker = peers.make(name, seed, embedder)
                         source = image_source(seq) if tracker.uses_frames else blank_source(seq)
                         all_runs.append(run_actor(tracker, seq, actor, recording, source, seed))
                         progress.advance(runs_task)

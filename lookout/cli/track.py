@@ -11,7 +11,7 @@ from typing import Any, TextIO
 from lookout.cli.config import settings_from_args
 from lookout.errors import ConfigError, DataError
 from lookout.observations import ActorObservation, Box
-from lookout.tracking.config import ABLATIONS, TrackerConfig, appearance_gates
+from lookout.tracking.config import VARIANTS, TrackerConfig, appearance_gates
 from lookout.tracking.footage import Footage
 from lookout.tracking.pipeline import TrackingPipeline, embedder_kind
 from lookout.tracking.tracker import Point, Tracker
@@ -121,7 +121,12 @@ def register(subparsers: Any) -> None:
         default=None,
         help="appearance embedder (default: settings); the tracker's appearance gates follow it",
     )
-    parser.add_argument("--ablation", choices=ABLATIONS, default="full", help="a Table 2 tracker variant")
+    parser.add_argument(
+        "--ablation",
+        choices=VARIANTS,
+        default="full",
+        help="a Table 2 tracker variant, or 'paper' (the paper's tracker without LookOut's improvements)",
+    )
     parser.add_argument("--seed", type=int, default=0, help="seed of the gallery thinning")
     parser.add_argument("--no-rois", action="store_true", help="full-frame detector pass only")
     parser.add_argument("--full-frame-every", type=int, default=1, metavar="K")

@@ -35,7 +35,7 @@ from lookout.script.model import CommandName, ScriptFile
 from lookout.script.runner import RunnerOutput, ScriptRunner
 from lookout.settings import Settings
 from lookout.tracking.config import TrackerConfig
-from lookout.tracking.pipeline import TrackingPipeline
+from lookout.tracking.pipeline import TrackingPipeline, embedder_kind
 from lookout.tracking.tracker import Point, Tracker
 from lookout.vision.base import Detector, Embedder
 
@@ -109,7 +109,9 @@ class LookOut:
         embedder = self._embedder or await asyncio.to_thread(
             load_embedder, self.settings, self.options.embedder
         )
-        tracker = self._tracker or Tracker(TrackerConfig(roi_scale=self.settings.vision.roi_scale))
+        kind = embedder_kind(embedder)  # type: ignore[arg-type]
+        config = TrackerConfig.for_embedder(kind, roi_scale=self.settings.vision.roi_scale)
+        tracker = self._tracker or Tracker(config)
         pipeline = TrackingPipeline(detector, embedder, tracker)  # type: ignore[arg-type]
         self._perception = Perception(pipeline, self._executor)
         await self.gimbal.open()

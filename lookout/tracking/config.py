@@ -4,6 +4,10 @@ The paper gives no numbers for the thresholds. The appearance gates depend on th
 distances have different scales: APPEARANCE_GATES holds them per embedder kind, set from distances measured
 on the shared footage and chosen by recall and wrong boxes (docs/benchmarks.md, Tracker pipeline).
 recovery_continuity is on by default because it measured better (same section).
+
+The dataclass defaults are the paper's tracker. IMPROVEMENTS are LookOut's measured changes to it (docs/
+benchmarks.md, Tracker pipeline): every variant but "paper" has them, and for_embedder (the product
+default) is "full" with the embedder's gates.
 """
 
 from __future__ import annotations
@@ -14,9 +18,18 @@ from typing import Literal
 from lookout.errors import ConfigError
 
 History = Literal["managed", "last_l"]
+IouReference = Literal["last", "predicted"]
 
 ABLATIONS = ("full", "no_recovery", "faulty_encodings", "greedy_encodings", "simple_history")
-"""The tracker variants of the paper's Table 2 ("full" is the paper's tracker)."""
+"""The tracker variants of the paper's Table 2 ("full" is LookOut's whole tracker)."""
+
+VARIANTS = (*ABLATIONS, "paper")
+"""Every named tracker variant: Table 2's, plus "paper", the paper's tracker without IMPROVEMENTS."""
+
+IMPROVEMENTS: dict[str, object] = {"coast_updates": 3, "iou_reference": "predicted", "template_updates": 30}
+"""LookOut's changes to the paper's tracker, each kept because it measured better on the shared footage:
+coast through up to 3 missed detections, follow a look found by the template locator for up to 30, and
+measure IoU against the Kalman prediction."""
 
 
 APPEARANCE_GATES: dict[str, tuple[float, float]] = {
@@ -66,6 +79,15 @@ class TrackerConfig:
     """R after a long loss."""
     recovery_continuity: bool = True
     """True: the R matches of a recovery must chain (each within the IoU gate of the previous one)."""
+    coast_updates: int = 0
+    """A tracked actor missed by the detector stays tracked on its predicted box for this many updates in
+    a row before it is lost (0: lost at the first miss, the paper)."""
+    template_updates: int = 0
+    """A tracked actor missed by the detector but found by its look (the pipeline's template locator)
+    stays tracked on that box for up to this many updates in a row (0: never)."""
+    iou_reference: IouReference = "last"
+    """What a tracked actor's IoU cost is measured against: its "last" detection (the paper) or its
+    Kalman-"predicted" box for this update."""
     recovery: bool = True
     """False is the "No Recovery" ablation: one match of a lost actor makes it tracked (R = 1)."""
     uncrowded_encodings_only: bool = True
@@ -99,8 +121,11 @@ class TrackerConfig:
         for name in ("n_lowest", "gallery_size", "gallery_period", "recovery_short", "recovery_long"):
             if getattr(self, name) < 1:
                 problems.append(f"{name} must be at least 1")
-        if self.short_loss_updates < 0:
-            problems.append("short_loss_updates must be at least 0")
+        for name in ("short_loss_updates", "coast_updates", "template_updates"):
+            if getattr(self, name) < 0:
+                problems.append(f"{name} must be at least 0")
+        if self.iou_reference not in ("last", "predicted"):
+            problems.append(f"iou_reference must be 'last' or 'predicted', not {self.iou_reference!r}")
         for name in ("thin_margin", "smooth_process_std", "smooth_measurement_std", "roi_growth"):
             if getattr(self, name) < 0:
                 problems.append(f"{name} must not be negative")
@@ -120,21 +145,22 @@ class TrackerConfig:
 
     @classmethod
     def ablated(cls, name: str, **overrides: object) -> TrackerConfig:
-        """The paper's tracker with one Table 2 ablation switched on (`name` in ABLATIONS)."""
+        """LookOut's tracker with one Table 2 ablation switched on, or the paper's (`name` in VARIANTS)."""
         switches: dict[str, dict[str, object]] = {
-            "full": {},
-            "no_recovery": {"recovery": False},
-            "faulty_encodings": {"uncrowded_encodings_only": False},
-            "greedy_encodings": {"distinct_encodings": False},
-            "simple_history": {"history": "last_l"},
+            "full": IMPROVEMENTS,
+            "paper": {},
+            "no_recovery": {**IMPROVEMENTS, "recovery": False},
+            "faulty_encodings": {**IMPROVEMENTS, "uncrowded_encodings_only": False},
+            "greedy_encodings": {**IMPROVEMENTS, "distinct_encodings": False},
+            "simple_history": {**IMPROVEMENTS, "history": "last_l"},
         }
         if name not in switches:
-            raise ConfigError(f"unknown tracker ablation {name!r}; choose one of {', '.join(ABLATIONS)}")
+            raise ConfigError(f"unknown tracker variant {name!r}; choose one of {', '.join(VARIANTS)}")
         known = {f.name for f in fields(cls)}
         unknown = sorted(set(overrides) - known)
         if unknown:
             raise ConfigError(f"unknown tracker config field(s): {', '.join(unknown)}")
-        return replace(cls(), **switches[name], **overrides)  # type: ignore[arg-type]
+        return replace(cls(), **{**switches[name], **overrides})  # type: ignore[arg-type]
 
     def recovery_length(self, lost_updates: int) -> int:
         """R for an actor lost for `lost_updates` updates (1 when recovery is off)."""

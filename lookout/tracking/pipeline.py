@@ -13,9 +13,10 @@ import numpy.typing as npt
 from lookout.errors import ConfigError, VisionError
 from lookout.observations import ActorObservation, Box, Detection
 from lookout.tracking.config import TrackerConfig
-from lookout.tracking.tracker import Point, Tracker, select_enrollment
+from lookout.tracking.tracker import LocateFn, Point, Tracker, select_enrollment
 from lookout.vision.base import Embedder, Frame
 from lookout.vision.roi import square_around
+from lookout.vision.template import TemplateLocator
 
 
 class RoiDetector(Protocol):
@@ -57,10 +58,21 @@ def embedder_kind(embedder: Embedder) -> str:
     return str(getattr(embedder, "kind", "histogram"))
 
 
+def follow_looks(locator: TemplateLocator, tracker: Tracker, frame: Frame) -> None:
+    """After an update: remember the look of each actor matched to a detection, forget lost ones'."""
+    for actor in tracker.actors:
+        status = tracker.status(actor)
+        if status.state == "tracked" and not status.missed:
+            locator.remember(frame, actor, tracker.last_detection(actor))
+        elif status.state != "tracked":
+            locator.forget(actor)
+
+
 class TrackingPipeline:
     """Runs detector, embedder and tracker on one frame at a time, in the calling thread.
 
-    Without a `tracker`, one is made with the appearance gates measured for the embedder's kind.
+    Without a `tracker`, one is made with the appearance gates measured for the embedder's kind; a
+    template locator is made when the tracker follows looks (template_updates) and none is given.
     """
 
     def __init__(
@@ -70,6 +82,7 @@ class TrackingPipeline:
         tracker: Tracker | None = None,
         use_rois: bool = True,
         full_frame_every: int = 1,
+        locator: TemplateLocator | None = None,
     ) -> None:
         if full_frame_every < 1:
             raise ConfigError(f"full_frame_every must be at least 1, got {full_frame_every}")
@@ -77,6 +90,10 @@ class TrackingPipeline:
         self.embedder = embedder
         self.tracker = tracker or Tracker(TrackerConfig.for_embedder(embedder_kind(embedder)))
         self.use_rois = use_rois
+        if locator is None and self.tracker.config.template_updates:
+            locator = TemplateLocator()
+        self.locator = locator
+        """Finds a tracked actor by its look when the detector misses it (the tracker's template_updates)."""
         self.full_frame_every = full_frame_every
         """With k > 1 the full-frame pass runs on every k-th frame only (ROI passes on every frame)."""
         self.last_times = StageTimes(0.0, 0.0, 0.0, 0, 0)
@@ -106,6 +123,8 @@ class TrackingPipeline:
         enrolled = detections[chosen].box if chosen is not None else box
         assert enrolled is not None
         self.tracker.enroll(actor, enrolled, self.embedder.embed(frame, [enrolled]), kind)
+        if self.locator is not None:
+            self.locator.remember(frame, actor, enrolled)
         return enrolled
 
     def plan(self, size: tuple[int, int]) -> DetectionPlan:
@@ -137,8 +156,17 @@ class TrackingPipeline:
             embed_s += time.perf_counter() - start
             return rows
 
+        locator = self.locator
+        locate: LocateFn | None = None
+        if locator is not None:
+
+            def locate(actor: str, predicted: Box) -> Box | None:
+                return locator.locate(frame, actor, predicted)
+
         start = time.perf_counter()
-        out = self.tracker.update(detections, embed, size)
+        out = self.tracker.update(detections, embed, size, locate)
+        if locator is not None:
+            follow_looks(locator, self.tracker, frame)
         total_s = time.perf_counter() - start
         self.last_times = StageTimes(
             self.last_times.detect_ms,

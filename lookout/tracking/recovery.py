@@ -19,17 +19,24 @@ class TrackStatus:
     """Sequential matches in the current recovery."""
     needed: int = 0
     """R of the current recovery (0 outside recovery)."""
+    missed: int = 0
+    """Updates in a row without a match while still tracked (coasting on the motion prior)."""
 
 
-def step(status: TrackStatus, matched: bool, config: TrackerConfig) -> TrackStatus:
+def step(status: TrackStatus, matched: bool, config: TrackerConfig, held: bool = False) -> TrackStatus:
     """The status after one update in which the actor was (or was not) matched to a detection.
 
-    A miss while tracked loses the actor. A match while lost starts a recovery whose R is fixed then:
-    recovery_short when lost for at most short_loss_updates updates, else recovery_long. A miss in
-    recovery loses the actor again; R sequential matches make it tracked.
+    A miss while tracked loses the actor once it has coasted coast_updates misses in a row, or
+    template_updates when every miss was `held` (found by its look). A match while lost starts a
+    recovery whose R is fixed then: recovery_short when lost for at most short_loss_updates updates,
+    else recovery_long. A miss in recovery loses the actor again; R sequential matches make it tracked.
     """
     if status.state == "tracked":
-        return status if matched else TrackStatus("lost", lost_updates=1)
+        if matched:
+            return TrackStatus("tracked")
+        if status.missed < (config.template_updates if held else config.coast_updates):
+            return TrackStatus("tracked", missed=status.missed + 1)
+        return TrackStatus("lost", lost_updates=status.missed + 1)
     lost = status.lost_updates + 1
     if not matched:
         return TrackStatus("lost", lost_updates=lost)

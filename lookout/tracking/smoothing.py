@@ -57,6 +57,7 @@ class BoxSmoother:
         return self.box
 
     def coast(self) -> Box:
-        """Advance one update without a measurement; returns the predicted box."""
+        """Advance one update without a measurement, the size held; returns the predicted box."""
+        self._kf.x[6:8] = 0.0  # a size trend from a few noisy boxes runs away when extrapolated
         self._kf.predict()
         return self.box

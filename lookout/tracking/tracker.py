@@ -21,6 +21,9 @@ EmbedFn = Callable[[Sequence[int]], npt.NDArray[np.float32]]
 """Lazy embeddings: given detection indices, one unit row per index, in that order."""
 
 EmbeddingSource = npt.NDArray[np.float32] | EmbedFn
+
+LocateFn = Callable[[str, Box], Box | None]
+"""Where an actor the detector missed is, found by its look near its predicted box, or None."""
 """Either every detection's encoding (m x dim) or a function that computes the ones asked for."""
 
 Point = tuple[float, float]
@@ -126,14 +129,24 @@ class Tracker:
         """The life-cycle status of `actor`."""
         return self._track(actor).status
 
+    def last_detection(self, actor: str) -> Box:
+        """The box of the last detection matched to `actor` (its enrollment box before any)."""
+        return self._track(actor).last_box
+
     def gallery(self, actor: str) -> Gallery:
         """The appearance gallery of `actor`."""
         return self._track(actor).gallery
 
     def update(
-        self, detections: Sequence[Detection], embeddings: EmbeddingSource, frame_size: tuple[int, int]
+        self,
+        detections: Sequence[Detection],
+        embeddings: EmbeddingSource,
+        frame_size: tuple[int, int],
+        locate: LocateFn | None = None,
     ) -> dict[str, ActorObservation]:
-        """Associate this frame's detections with the enrolled actors; one observation per actor."""
+        """Associate this frame's detections with the enrolled actors; one observation per actor.
+
+        A tracked actor left unmatched coasts on its predicted box, or on the box `locate` finds."""
         tracks = list(self._tracks.values())
         m = len(detections)
         lazy = _LazyEmbeddings(embeddings, m)
@@ -146,9 +159,20 @@ class Tracker:
         for i, track in enumerate(tracks):
             j = matches.get(i)
             before = track.status
-            track.status = step(before, j is not None, cfg)
+            found = None
+            if j is None and before.state == "tracked" and locate is not None and cfg.template_updates:
+                found = locate(track.actor, track.smoother.predicted(1))
+            track.status = step(before, j is not None, cfg, held=found is not None)
             if j is None:
-                out[track.actor] = ActorObservation(track.actor, None, track.status.state)
+                if track.status.state != "tracked":
+                    out[track.actor] = ActorObservation(track.actor, None, track.status.state)
+                    continue
+                # Held by its predicted box or by its look: the identity carries on, but control and
+                # cues see only detector boxes (template and coasting boxes made the camera jerk).
+                box = track.smoother.update(found) if found is not None else track.smoother.coast()
+                out[track.actor] = ActorObservation(
+                    track.actor, _clip(box, frame_size), "tracked", measured=False
+                )
                 continue
             det_box = detections[j].box
             if before.state == "lost":
@@ -189,7 +213,7 @@ class Tracker:
         cfg = self.config
         n, m = len(tracks), len(detections)
         det_boxes = np.array([d.box for d in detections], dtype=np.float64)
-        iou_cost = 1.0 - costs.iou_matrix([t.last_box for t in tracks], det_boxes)
+        iou_cost = 1.0 - costs.iou_matrix([self._reference_box(t) for t in tracks], det_boxes)
         tracked = np.array([t.status.state == "tracked" for t in tracks], dtype=np.bool_)
         labels = np.array([d.label for d in detections])
         allowed = np.stack([labels == t.kind for t in tracks])
@@ -205,6 +229,14 @@ class Tracker:
         inputs = costs.CostInputs(iou_cost, min_cost, avg_cost, tracked, recovering, allowed)
         pairs = costs.assign(costs.dynamic_cost(inputs, cfg))
         return dict(pairs), costs.crowded(iou_cost, cfg.tau_overlap)
+
+    def _reference_box(self, track: _Track) -> Box:
+        """The box a track's IoU cost is measured against this update."""
+        if track.status.state == "tracked" and (
+            track.status.missed or self.config.iou_reference == "predicted"
+        ):
+            return track.smoother.predicted(1)
+        return track.last_box
 
     def _offer(self, track: _Track, lazy: _LazyEmbeddings, j: int) -> None:
         track.offers += 1

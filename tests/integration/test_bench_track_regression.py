@@ -22,7 +22,7 @@ MARGIN = 0.03
 @pytest.mark.slow
 @pytest.mark.data
 def test_lookout_tp_does_not_regress(tracking_root: Path) -> None:
-    settings = load_settings(vision={"threads": 1, "embedder": "histogram"})
+    settings = load_settings(vision={"threads": 1})
     sequence = load(tracking_root / SEQUENCE, tracking_root)
     result, _, _ = benchmark(
         [sequence],
@@ -32,6 +32,7 @@ def test_lookout_tp_does_not_regress(tracking_root: Path) -> None:
         settings.cache,
         "lookout",
         Console(quiet=True),
+        embedder=settings.vision.embedder,
     )
     tp = result["summary"]["lookout"]["TP"]
     assert tp >= RECORDED_TP - MARGIN, (

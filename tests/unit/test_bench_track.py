@@ -81,9 +81,16 @@ def test_benchmark_scores_lookout_and_peers_and_reuses_the_recording(tmp_path: P
     perception = ({"fake": 1}, lambda: Perception(_Detector(), _MeanColour()))
     console = Console(file=None, quiet=True)
     result, runs, recordings = benchmark(
-        sequences, ["lookout", "sort", "opencv-mil"], 2, perception, tmp_path / "cache", "lookout", console
+        sequences,
+        ["lookout", "lookout-paper", "sort", "opencv-mil"],
+        2,
+        perception,
+        tmp_path / "cache",
+        "lookout",
+        console,
+        embedder="histogram",
     )
-    assert set(result["summary"]) == {"lookout", "sort", "opencv-mil"}
+    assert set(result["summary"]) == {"lookout", "lookout-paper", "sort", "opencv-mil"}
     scored = FRAMES - 1
     for name, row in result["sequences"]["synthetic/Walk"].items():
         assert row["frames"] == scored, name
@@ -91,11 +98,14 @@ def test_benchmark_scores_lookout_and_peers_and_reuses_the_recording(tmp_path: P
     lookout = result["summary"]["lookout"]
     assert lookout["runs"] == 2
     assert result["summary"]["sort"]["runs"] == 1
-    # LookOut follows the target through the short gap: hidden frames count as TP when it gives nothing
-    assert lookout["TP"] >= 0.85
-    assert lookout["FP"] == 0.0
+    # Both follow the target through the short gap: hidden frames count as TP when the tracker gives
+    # nothing (LookOut coasts into the gap on its prediction, but answers only with detector boxes).
+    paper = result["summary"]["lookout-paper"]
+    for row in (paper, lookout):
+        assert row["TP"] >= 0.85
+        assert row["FP"] == 0.0
     assert 0.0 < lookout["F"] <= 1.0
-    assert len(runs) == 2 + 1 + 1
+    assert len(runs) == 2 + 2 + 1 + 1
     assert len(recordings["synthetic/Walk"]) == FRAMES
     assert (tmp_path / "cache" / "bench").is_dir()
 
@@ -105,7 +115,14 @@ def test_benchmark_scores_lookout_and_peers_and_reuses_the_recording(tmp_path: P
         raise AssertionError("the cached recording should have been used")
 
     again, _, _ = benchmark(
-        sequences, ["lookout"], 2, ({"fake": 1}, no_detector), tmp_path / "cache", "lookout", console
+        sequences,
+        ["lookout"],
+        2,
+        ({"fake": 1}, no_detector),
+        tmp_path / "cache",
+        "lookout",
+        console,
+        embedder="histogram",
     )
     assert again["summary"]["lookout"]["TP"] == lookout["TP"]
     assert _Detector.calls == calls

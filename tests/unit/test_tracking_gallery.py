@@ -89,5 +89,5 @@ def test_bad_encodings_are_rejected_with_a_clear_error() -> None:
 def test_config_rejects_bad_values_and_unknown_ablations() -> None:
     with pytest.raises(ConfigError, match="n_lowest"):
         TrackerConfig(n_lowest=0)
-    with pytest.raises(ConfigError, match="unknown tracker ablation"):
+    with pytest.raises(ConfigError, match="unknown tracker variant"):
         TrackerConfig.ablated("nope")

@@ -204,5 +204,6 @@ def test_reduced_full_frame_rate_keeps_a_lost_actor_in_its_region() -> None:
     frame = np.zeros((120, 160, 3), np.uint8)
     pipe.enroll(frame, "a", box=(60.0, 30.0, 20.0, 50.0))
     states = [pipe.step(frame)["a"].state for _ in range(6)]
-    assert states == ["lost"] * 6
+    coast = pipe.tracker.config.coast_updates
+    assert states == ["tracked"] * coast + ["lost"] * (6 - coast)  # coasting, then lost
     assert detector.passes[1:] == [(1, True), (1, False), (1, False), (1, True), (1, False), (1, False)]

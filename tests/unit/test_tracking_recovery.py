@@ -55,3 +55,31 @@ def test_recovery_lengths_come_from_the_config() -> None:
     cfg = TrackerConfig(short_loss_updates=1, recovery_short=3, recovery_long=5)
     assert cfg.recovery_length(1) == 3
     assert cfg.recovery_length(2) == 5
+
+
+def test_a_coasting_actor_stays_tracked_through_coast_updates_misses() -> None:
+    cfg = TrackerConfig(coast_updates=2)
+    assert _run("x..x", cfg) == ["tracked"] * 4
+    assert _run("x...", cfg) == ["tracked", "tracked", "tracked", "lost"]
+
+
+def test_a_loss_after_coasting_counts_the_coasted_updates() -> None:
+    status = TrackStatus()
+    cfg = TrackerConfig(coast_updates=2, short_loss_updates=2)
+    for _ in range(3):
+        status = step(status, False, cfg)
+    assert status == TrackStatus("lost", lost_updates=3)
+    assert cfg.recovery_length(status.lost_updates) == cfg.recovery_long
+
+
+def test_held_misses_last_template_updates_and_plain_misses_coast_updates() -> None:
+    cfg = TrackerConfig(coast_updates=1, template_updates=3)
+    status = TrackStatus()
+    states = []
+    for held in (True, True, True, True):
+        status = step(status, False, cfg, held=held)
+        states.append(status.state)
+    assert states == ["tracked", "tracked", "tracked", "lost"]
+    status = step(TrackStatus(), False, cfg, held=True)
+    status = step(status, False, cfg, held=False)  # one plain miss after a held one exceeds coast_updates
+    assert status.state == "lost"

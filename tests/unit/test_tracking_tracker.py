@@ -245,3 +245,66 @@ def _iou(a: Box, b: Box) -> float:
     iy = max(0.0, min(a[1] + a[3], b[1] + b[3]) - max(a[1], b[1]))
     inter = ix * iy
     return inter / (a[2] * a[3] + b[2] * b[3] - inter)
+
+
+def test_coasting_actor_keeps_a_predicted_box_through_missed_detections() -> None:
+    people = People(1)
+    tracker = _enrolled(people, {"red": (0, (100, 100, 40, 100))}, TrackerConfig(coast_updates=2))
+    for t in range(1, 8):
+        tracker.update(*people.frame([(0, (100 + 5 * t, 100, 40, 100))]), FRAME)
+    coasting = [tracker.update(*people.frame([]), FRAME)["red"] for _ in range(2)]
+    assert not any(o.visible for o in coasting)  # control and cues see only detector boxes
+    boxes = [o.estimated_box for o in coasting]
+    assert boxes[0] is not None
+    assert boxes[1] is not None
+    assert boxes[1][0] > boxes[0][0] > 135
+    obs = tracker.update(*people.frame([(0, (150, 100, 40, 100))]), FRAME)["red"]
+    assert obs.state == "tracked"
+    assert tracker.status("red").missed == 0
+    for _ in range(3):
+        obs = tracker.update(*people.frame([]), FRAME)["red"]
+    assert obs.state == "lost"
+    assert obs.box is None
+
+
+def test_coasting_actor_takes_no_distractor_far_from_its_prediction() -> None:
+    people = People(2)
+    tracker = _enrolled(people, {"red": (0, (100, 100, 40, 100))}, TrackerConfig(coast_updates=3))
+    tracker.update(*people.frame([(0, (100, 100, 40, 100))]), FRAME)
+    for _ in range(3):
+        obs = tracker.update(*people.frame([(1, (300, 100, 40, 100))]), FRAME)["red"]
+        assert obs.box is not None
+        assert _iou(obs.box, (100, 100, 40, 100)) > 0.8
+
+
+def test_predicted_reference_follows_a_fast_actor_that_last_box_loses() -> None:
+    people = People(1)
+    runs = {}
+    for reference in ("last", "predicted"):
+        config = TrackerConfig(iou_reference=reference, smooth_process_std=4.0)  # type: ignore[arg-type]
+        tracker = _enrolled(people, {"red": (0, (100, 100, 40, 100))}, config)
+        states, x = [], 100.0
+        for t in range(1, 12):  # speeding up to 28 px per update: IoU with the last box falls below 0.3
+            x += min(4.0 * t, 28.0)
+            states.append(tracker.update(*people.frame([(0, (x, 100, 40, 100))]), FRAME)["red"].state)
+        runs[reference] = states
+    assert "lost" in runs["last"]
+    assert runs["predicted"] == ["tracked"] * 11
+
+
+def test_a_found_look_holds_the_actor_for_template_updates() -> None:
+    people = People(1)
+    config = TrackerConfig(coast_updates=0, template_updates=3)
+    tracker = _enrolled(people, {"red": (0, (100, 100, 40, 100))}, config)
+    asked: list[str] = []
+
+    def locate(actor: str, predicted: Box) -> Box | None:
+        asked.append(actor)
+        return (predicted[0] + 2.0, predicted[1], 40.0, 100.0)
+
+    held = [tracker.update(*people.frame([]), FRAME, locate)["red"] for _ in range(4)]
+    assert [o.state for o in held] == ["tracked", "tracked", "tracked", "lost"]
+    assert [o.measured for o in held[:3]] == [False] * 3
+    assert asked == ["red"] * 4
+    states = [tracker.update(*people.frame([]), FRAME, lambda a, p: None)["red"].state for _ in range(1)]
+    assert states == ["lost"]

@@ -8,27 +8,29 @@ from lookout.bench.peers import deepsort, lookout, norfair, opencv, roboflow
 from lookout.bench.peers.base import Answer, PeerTracker
 from lookout.errors import PeerUnavailableError
 
-Factory = Callable[[int], PeerTracker]
-"""Builds a fresh tracker for one run, given the run's seed."""
+Factory = Callable[[int, str], PeerTracker]
+"""Builds a fresh tracker for one run, given the run's seed and the embedder kind of the recording."""
+
+DEFAULT_EMBEDDER = "fused"
 
 
-def _lookout(ablation: str) -> Factory:
-    return lambda seed: lookout.LookOutTracker(ablation, seed)
+def _lookout(variant: str) -> Factory:
+    return lambda seed, embedder: lookout.LookOutTracker(variant, seed, embedder)
 
 
 def _roboflow(kind: str) -> Factory:
-    return lambda seed: roboflow.RoboflowTracker(kind)
+    return lambda seed, embedder: roboflow.RoboflowTracker(kind)
 
 
 def _opencv(kind: str) -> Factory:
-    return lambda seed: opencv.OpenCvTracker(kind)
+    return lambda seed, embedder: opencv.OpenCvTracker(kind)
 
 
 def _peer_factories() -> dict[str, Factory]:
     factories: dict[str, Factory] = {name: _lookout(a) for name, a in lookout.NAMES.items()}
     factories.update({kind: _roboflow(kind) for kind in roboflow.NAMES})
-    factories["deepsort"] = lambda seed: deepsort.DeepSortTracker()
-    factories["norfair"] = lambda seed: norfair.NorfairTracker()
+    factories["deepsort"] = lambda seed, embedder: deepsort.DeepSortTracker()
+    factories["norfair"] = lambda seed, embedder: norfair.NorfairTracker()
     factories.update({f"opencv-{kind}": _opencv(kind) for kind in opencv.NAMES})
     return factories
 
@@ -38,12 +40,13 @@ TRACKERS: dict[str, Factory] = _peer_factories()
 SEEDED = frozenset(lookout.NAMES)
 
 
-def make(name: str, seed: int = 0) -> PeerTracker:
-    """A fresh tracker called `name`; PeerUnavailableError when its package is missing."""
+def make(name: str, seed: int = 0, embedder: str = DEFAULT_EMBEDDER) -> PeerTracker:
+    """A fresh tracker called `name` for encodings of `embedder`; PeerUnavailableError when its
+    package is missing."""
     factory = TRACKERS.get(name)
     if factory is None:
         raise PeerUnavailableError(f"unknown tracker {name!r}; known: {', '.join(TRACKERS)}")
-    return factory(seed)
+    return factory(seed, embedder)
 
 
 def unavailable(name: str) -> str | None:

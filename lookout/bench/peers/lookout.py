@@ -7,33 +7,44 @@ from collections.abc import Sequence
 from lookout.bench.peers.base import Answer, Embeddings, best_fit
 from lookout.errors import DataError
 from lookout.observations import Box, Detection
-from lookout.tracking.config import ABLATIONS, TrackerConfig
-from lookout.tracking.tracker import Tracker
+from lookout.tracking.config import VARIANTS, TrackerConfig, appearance_gates
+from lookout.tracking.pipeline import follow_looks
+from lookout.tracking.tracker import LocateFn, Tracker
 from lookout.vision.base import Frame
+from lookout.vision.template import TemplateLocator
 
 ACTOR = "actor"
 
 
-def tracker_name(ablation: str) -> str:
-    """The benchmark name of an ablation: "lookout" for the full tracker, else "lookout-<ablation>"."""
-    return "lookout" if ablation == "full" else "lookout-" + ablation.replace("_", "-")
+def tracker_name(variant: str) -> str:
+    """The benchmark name of a variant: "lookout" for the full tracker, else "lookout-<variant>"."""
+    return "lookout" if variant == "full" else "lookout-" + variant.replace("_", "-")
 
 
-NAMES = {tracker_name(a): a for a in ABLATIONS}
-"""Benchmark name -> TrackerConfig ablation."""
+NAMES = {tracker_name(v): v for v in VARIANTS}
+"""Benchmark name -> TrackerConfig variant."""
 
 
 class LookOutTracker:
-    """LookOut's tracker following one enrolled actor; it answers only while the actor is tracked."""
+    """LookOut's tracker following one enrolled actor; it answers only while the actor is tracked.
+
+    Variants that follow looks where the detector misses (template_updates) see the frames."""
 
     uses_detections = True
     uses_embeddings = True
-    uses_frames = False
 
-    def __init__(self, ablation: str = "full", seed: int = 0, config: TrackerConfig | None = None) -> None:
-        self.name = tracker_name(ablation)
-        self.config = config or TrackerConfig.ablated(ablation, seed=seed)
+    def __init__(
+        self,
+        variant: str = "full",
+        seed: int = 0,
+        embedder: str = "fused",
+        config: TrackerConfig | None = None,
+    ) -> None:
+        self.name = tracker_name(variant)
+        self.config = config or TrackerConfig.ablated(variant, seed=seed, **appearance_gates(embedder))
         self._tracker = Tracker(self.config)
+        self._locator = TemplateLocator() if self.config.template_updates else None
+        self.uses_frames = self._locator is not None
 
     def start(
         self, frame: Frame, first_box: Box, detections: Sequence[Detection], embeddings: Embeddings
@@ -43,11 +54,22 @@ class LookOutTracker:
         if index is None:
             raise DataError(f"no detection overlaps the enrollment box {first_box}")
         self._tracker.enroll(ACTOR, detections[index].box, embeddings[index : index + 1])
+        if self._locator is not None:
+            self._locator.remember(frame, ACTOR, detections[index].box)
 
     def step(self, frame: Frame, detections: Sequence[Detection], embeddings: Embeddings) -> Answer | None:
         """The tracker's smoothed box while the actor is tracked; None while lost or recovering."""
         size = (int(frame.shape[1]), int(frame.shape[0]))
-        observation = self._tracker.update(detections, embeddings, size)[ACTOR]
+        locator = self._locator
+        locate: LocateFn | None = None
+        if locator is not None:
+
+            def locate(actor: str, predicted: Box) -> Box | None:
+                return locator.locate(frame, actor, predicted)
+
+        observation = self._tracker.update(detections, embeddings, size, locate)[ACTOR]
+        if locator is not None:
+            follow_looks(locator, self._tracker, frame)
         return Answer(observation.box) if observation.visible and observation.box is not None else None
 
     @property
