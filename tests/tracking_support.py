@@ -71,7 +71,7 @@ class CachedEmbedder:
 
     def embed(self, frame: np.ndarray, boxes: Sequence[Box]) -> np.ndarray:
         fk = _frame_key(frame)
-        keys = [("emb", fk, b) for b in _round(boxes)]
+        keys = [("emb", self.kind, self.dim, fk, b) for b in _round(boxes)]
         missing = [i for i, k in enumerate(keys) if k not in self.cache.data]
         if missing:
             rows = self.inner.embed(frame, [boxes[i] for i in missing])

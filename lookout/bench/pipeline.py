@@ -7,6 +7,7 @@ import asyncio
 import json
 import statistics
 import time
+from collections import Counter
 from collections.abc import AsyncIterator, Sequence
 from pathlib import Path
 from typing import Any
@@ -14,14 +15,15 @@ from typing import Any
 import cv2
 import numpy as np
 
+from lookout.bench.metrics import score_frame
 from lookout.cli.config import settings_from_args
 from lookout.errors import DataError
 from lookout.observations import Box, Detection
 from lookout.tracking.async_pipeline import AsyncTrackingPipeline
-from lookout.tracking.config import TrackerConfig
+from lookout.tracking.config import VARIANTS, TrackerConfig, appearance_gates
 from lookout.tracking.costs import iou_matrix
 from lookout.tracking.footage import Footage
-from lookout.tracking.pipeline import RoiDetector, StageTimes, TrackingPipeline
+from lookout.tracking.pipeline import RoiDetector, StageTimes, TrackingPipeline, frame_size
 from lookout.tracking.tracker import Tracker
 from lookout.vision.base import Embedder, Frame
 
@@ -55,7 +57,8 @@ def _enroll_actors(pipe: TrackingPipeline, frame: Frame, first: Box, actors: int
 
 
 def _pipeline(args: argparse.Namespace, detector: RoiDetector, embedder: Embedder) -> TrackingPipeline:
-    config = TrackerConfig.for_embedder(args.embedder, seed=args.seed, roi_scale=args.roi_scale)
+    overrides = {"seed": args.seed, "roi_scale": args.roi_scale, **appearance_gates(args.embedder)}
+    config = TrackerConfig.ablated(args.variant, **{**overrides, **dict(args.set)})
     tracker = Tracker(config)
     return TrackingPipeline(
         detector, embedder, tracker, use_rois=not args.no_rois, full_frame_every=args.full_frame_every
@@ -99,14 +102,16 @@ def _association_ms(detections: int, actors: int, seed: int) -> float:
 
 def _recall(
     args: argparse.Namespace, detector: RoiDetector, embedder: Embedder, root: Path
-) -> dict[str, float]:
-    """Recall of the annotated person (visible frames with a tracked box of IoU >= 0.5), per sequence."""
-    out: dict[str, float] = {}
+) -> dict[str, dict[str, float]]:
+    """Per sequence: recall of the annotated person (visible frames with a tracked box of IoU >= 0.5)
+    and the benchmark's TP and FP ratios over every frame after the enrollment (product.md)."""
+    out: dict[str, dict[str, float]] = {}
     for name in RECALL_SEQUENCES:
         footage = Footage.open(root / name)
         truth = footage.truth or []
         pipe = _pipeline(args, detector, embedder)
         visible = found = 0
+        outcomes: Counter[str] = Counter()
         for k, frame in enumerate(footage.frames()):
             if k == 0:
                 first = truth[0]
@@ -115,24 +120,23 @@ def _recall(
                 pipe.enroll(frame, "actor1", box=first)
                 continue
             obs = pipe.step(frame)["actor1"]
-            target = truth[k]
-            if target is None:
-                continue
-            visible += 1
-            if obs.visible and obs.box is not None and iou_matrix([obs.box], [target])[0, 0] >= 0.5:
-                found += 1
-        out[name] = found / max(visible, 1)
+            score = score_frame(obs.visible_box, truth[k], frame_size(frame))
+            outcomes[score.outcome] += 1
+            if truth[k] is not None:
+                visible += 1
+                found += score.outcome == "TP"
+        scored = max(sum(outcomes.values()), 1)
+        out[name] = {
+            "recall": found / max(visible, 1),
+            "TP": outcomes["TP"] / scored,
+            "FP": outcomes["FP"] / scored,
+            "frames": float(scored),
+        }
     return out
 
 
-def _run(args: argparse.Namespace) -> int:
-    from lookout.vision.factory import load_detector, load_embedder
-
-    settings = settings_from_args(args)
-    args.roi_scale = settings.vision.roi_scale
-    args.embedder = args.embedder or settings.vision.embedder
-    root = Path(args.data) if args.data else settings.data / "tracking"
-    detector, embedder = load_detector(settings), load_embedder(settings, args.embedder)
+def _speed(args: argparse.Namespace, detector: RoiDetector, embedder: Embedder, root: Path) -> dict[str, Any]:
+    """Per-stage latency and throughput on the first frames of the speed sequence at BENCH_SIZE."""
     footage = Footage.open(root / SPEED_SEQUENCE)
     raw = [f for _, f in zip(range(args.frames + 1), footage.frames(), strict=False)]
     frames, sx, sy = _resized(raw, BENCH_SIZE)
@@ -154,8 +158,7 @@ def _run(args: argparse.Namespace) -> int:
     pipe = _pipeline(args, detector, embedder)
     _enroll_actors(pipe, frames[0], first, args.actors)
     fps = asyncio.run(_pipelined_fps(pipe, frames[1:]))
-
-    result: dict[str, Any] = {
+    return {
         "fps": round(fps, 2),
         "fps_sync": round(fps_sync, 2),
         "cpu_ms_per_frame": round(cpu_ms, 2),
@@ -168,14 +171,36 @@ def _run(args: argparse.Namespace) -> int:
         "actors": len(pipe.tracker.actors),
         "frames": len(stages),
         "frame_size": list(BENCH_SIZE),
-        "embedder": args.embedder,
-        "rois": not args.no_rois,
-        "full_frame_every": args.full_frame_every,
     }
+
+
+def _run(args: argparse.Namespace) -> int:
+    from lookout.vision.factory import load_detector, load_embedder
+
+    settings = settings_from_args(args)
+    args.roi_scale = settings.vision.roi_scale
+    args.embedder = args.embedder or settings.vision.embedder
+    root = Path(args.data) if args.data else settings.data / "tracking"
+    detector, embedder = load_detector(settings), load_embedder(settings, args.embedder)
+    result: dict[str, Any] = {} if args.no_speed else _speed(args, detector, embedder, root)
+    result.update(
+        {
+            "embedder": args.embedder,
+            "rois": not args.no_rois,
+            "full_frame_every": args.full_frame_every,
+            "variant": args.variant,
+            "overrides": dict(args.set),
+        }
+    )
     if not args.no_recall:
-        recall = _recall(args, detector, embedder, root)
-        result["recall"] = {k: round(v, 3) for k, v in recall.items()}
-        result["recall_mean"] = round(statistics.fmean(recall.values()), 3)
+        per = _recall(args, detector, embedder, root)
+        frames_total = sum(r["frames"] for r in per.values())
+        result["recall"] = {k: round(r["recall"], 3) for k, r in per.items()}
+        result["recall_mean"] = round(statistics.fmean(r["recall"] for r in per.values()), 3)
+        for metric in ("TP", "FP"):
+            result[metric] = {k: round(r[metric], 3) for k, r in per.items()}
+            overall = sum(r[metric] * r["frames"] for r in per.values()) / frames_total
+            result[metric + "_overall"] = round(overall, 3)
     if args.json:
         print(json.dumps(result))
     else:
@@ -203,4 +228,32 @@ def register(subparsers: Any) -> None:
     parser.add_argument("--full-frame-every", type=int, default=1, metavar="K")
     parser.add_argument("--no-recall", action="store_true", help="skip the recall run over the sequences")
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument(
+        "--variant",
+        choices=VARIANTS,
+        default="full",
+        help="tracker variant: full (default), a Table 2 ablation, or paper (without LookOut's improvements)",
+    )
+    parser.add_argument(
+        "--set",
+        type=_override,
+        action="append",
+        default=[],
+        metavar="FIELD=VALUE",
+        help="override one TrackerConfig field (repeatable), e.g. --set coast_updates=0",
+    )
+    parser.add_argument("--no-speed", action="store_true", help="skip the speed run (recall, TP and FP only)")
     parser.set_defaults(func=_run)
+
+
+def _override(text: str) -> tuple[str, object]:
+    """FIELD=VALUE with VALUE read as an int, a float or else a string."""
+    field, sep, raw = text.partition("=")
+    if not sep or not field:
+        raise argparse.ArgumentTypeError(f"expected FIELD=VALUE, got {text!r}")
+    for convert in (int, float):
+        try:
+            return field, convert(raw)
+        except ValueError:
+            continue
+    return field, raw

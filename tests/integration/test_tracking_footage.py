@@ -61,9 +61,10 @@ def _run(footage: Footage, pipe: TrackingPipeline, first: int, last: int) -> lis
 @pytest.mark.xfail(
     strict=False,
     reason=(
-        "known failure, measured with the anchor fix and the fused embedder's 0.25/0.30 gates: from"
-        " frame 216 the walker (about 30 px tall in 1280 x 720) is not detected in its region and is"
-        " never re-acquired after the occlusion; 85-135 (hidden 91-125) fails the same way after 126"
+        "known failure, measured with LookOut's tracker (coasting, template locator, fused gates"
+        " 0.25/0.30): after the trees (from frame 256) the walker is detected again at IoU 0.56-0.79,"
+        " but its look has changed (lowest cosine distance to its gallery 0.24-0.44), so no recovery"
+        " completes; 85-135 (hidden 91-125): tiny-YOLO finds the person neither before nor after"
     ),
 )
 def test_enrolled_person_keeps_its_id_through_a_full_occlusion(
@@ -83,7 +84,7 @@ def test_enrolled_person_keeps_its_id_through_a_full_occlusion(
     for obs, t in zip(observations, truth, strict=True):
         score.add(obs, t)
     assert score.fp == 0, "the tracker gave a wrong box: it must say lost instead"
-    assert all(observations[k].box is None for k in hidden)
+    assert all(observations[k].visible_box is None for k in hidden)
     assert any(o.visible for o in observations[: hidden[0]]), "the person was never tracked before"
     after = range(hidden[-1] + 1, len(truth))
     recovered = [k for k in after if observations[k].visible]
