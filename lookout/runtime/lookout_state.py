@@ -24,8 +24,9 @@ class DaemonOptions(BaseModel):
     watchdog_period_s: float = Field(0.05, gt=0)
     camera_restarts: int = Field(3, ge=0, description="reopen a failed camera this many times")
     camera_backoff_s: float = Field(0.5, ge=0)
-    embedder: Literal["histogram", "cnn", "fused"] = Field(
-        "histogram", description="appearance embedder (the tracker's appearance gates are measured for it)"
+    embedder: Literal["histogram", "cnn", "fused"] | None = Field(
+        None,
+        description="appearance embedder (default: settings vision.embedder); the tracker's gates follow it",
     )
     end_of_footage: Literal["lost", "stop"] = Field(
         "lost", description="a camera stream that ends: camera lost (live), or stop (replayed footage)"

@@ -121,8 +121,8 @@ def load_detector(settings: Settings) -> Detector:
     return load(settings)
 
 
-def load_embedder(settings: Settings, kind: str) -> Embedder:
-    """The appearance embedder `kind`."""
+def load_embedder(settings: Settings, kind: str | None) -> Embedder:
+    """The appearance embedder `kind` (None: the settings' vision.embedder)."""
     from lookout.vision.factory import load_embedder as load
 
     return load(settings, kind)

@@ -13,9 +13,10 @@ from lookout.settings import load_settings
 
 SEQUENCE = "otb/Human3_f0001-0199"
 RUNS = 3
-RECORDED_TP = 0.278
-"""LookOut's TP ratio on SEQUENCE (mean of RUNS seeds) when this test was last calibrated: tracker as of
-1c27a85 (gates 0.10/0.15, ROIs of 1.5 box heights). With tracker 3514d4a it was 0.490 (docs/benchmarks.md)."""
+RECORDED_TP = 0.717
+"""LookOut's TP ratio on SEQUENCE (mean of RUNS seeds) when this test was last calibrated: the tracker with
+coasting, the template locator and the fused embedder's gates (docs/benchmarks.md, Tracker benchmark).
+Earlier: 0.278 (tracker 1c27a85, histogram gates 0.10/0.15), 0.490 (tracker 3514d4a)."""
 MARGIN = 0.03
 
 

@@ -51,9 +51,12 @@ WALKER = (368.6, 192.1, 26.0, 62.5)  # a skater the detector finds in Skating1's
 
 
 def _tracker() -> Tracker:
-    """The tracker with its appearance gates open: with the default fused embedder the default gates
-    (set for the histogram embedder) drop this skater at once; IoU association tracks them."""
-    return Tracker(TrackerConfig(max_min_appearance_cost=1.0, max_avg_appearance_cost=1.0))
+    """LookOut's tracker with its appearance gates open: the daemon skips frames while it is behind on
+    this 2-core machine, and across such gaps the skater's look moves past the fused gates; IoU
+    association tracks them (gates on real footage are the tracker benchmark's business)."""
+    return Tracker(
+        TrackerConfig.for_embedder("fused", max_min_appearance_cost=1.0, max_avg_appearance_cost=1.0)
+    )
 
 
 @pytest.fixture(scope="module")

@@ -207,3 +207,32 @@ def test_reduced_full_frame_rate_keeps_a_lost_actor_in_its_region() -> None:
     coast = pipe.tracker.config.coast_updates
     assert states == ["tracked"] * coast + ["lost"] * (6 - coast)  # coasting, then lost
     assert detector.passes[1:] == [(1, True), (1, False), (1, False), (1, True), (1, False), (1, False)]
+
+
+def test_the_pipeline_follows_a_textured_look_the_detector_misses() -> None:
+    look = np.random.default_rng(7).integers(0, 255, (60, 20, 3), dtype=np.uint8)
+
+    def textured(t: int) -> np.ndarray:
+        frame = np.full((H, W, 3), 40, np.uint8)
+        frame[0, 0, 0] = t
+        x = 40 + 3 * t
+        frame[40:100, x : x + 20] = look
+        return frame
+
+    class FirstFramesOnly:
+        def detect(
+            self, frame: np.ndarray, rois: Sequence[Box] = (), full_frame: bool = True
+        ) -> list[Detection]:
+            t = int(frame[0, 0, 0])
+            return [Detection((40.0 + 3 * t, 40.0, 20.0, 60.0), 0.9)] if t < 3 else []
+
+    pipe = TrackingPipeline(FirstFramesOnly(), ColourEmbedder())
+    assert pipe.locator is not None  # LookOut's tracker follows looks, so the pipeline makes a locator
+    pipe.enroll(textured(0), "a", box=(40.0, 40.0, 20.0, 60.0))
+    for t in (1, 2):
+        assert pipe.step(textured(t))["a"].visible
+    held = [pipe.step(textured(t))["a"] for t in range(3, 12)]
+    assert all(o.state == "tracked" and not o.measured for o in held)
+    last = held[-1].estimated_box
+    assert last is not None
+    assert abs(last[0] - (40 + 3 * 11)) <= 3  # the look, not a stale prediction, placed the box
