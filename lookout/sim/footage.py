@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import csv
 import re
 from abc import ABC, abstractmethod
 from collections.abc import Iterator
@@ -12,6 +11,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from lookout.annotations import SINGLE_ANNOTATIONS, read_single
 from lookout.errors import DataError
 from lookout.observations import Box
 from lookout.vision.base import Frame
@@ -48,33 +48,26 @@ class SequenceFootage(Footage):
     """A single-target sequence folder: img/ plus annotations.csv (OTB convention, 1-based pixels)."""
 
     def __init__(self, folder: Path, fps: float | None = None) -> None:
-        table = folder / "annotations.csv"
-        if not table.is_file():
-            raise DataError(f"{folder}: not a sequence folder (no annotations.csv)")
-        self._rows = _read_annotations(table)
-        if not self._rows:
-            raise DataError(f"{table}: no frames listed")
-        first = cv2.imread(str(folder / self._rows[0][0]))
-        if first is None:
-            raise DataError(f"{folder / self._rows[0][0]}: cannot read image")
+        if not (folder / SINGLE_ANNOTATIONS).is_file():
+            raise DataError(f"{folder}: not a sequence folder (no {SINGLE_ANNOTATIONS})")
+        self._annotations = read_single(folder)
         self._folder = folder
+        first = _read_image(self._annotations.files[0])
         size = (first.shape[1], first.shape[0])
-        super().__init__(folder.name, size, fps or _fps_from_path(folder), len(self._rows), True)
+        super().__init__(folder.name, size, fps or _fps_from_path(folder), len(self._annotations.files), True)
 
     def first_truth(self) -> tuple[int, Box]:
         """The index and world box of the first frame where the target is annotated as present."""
-        for i, (_, box) in enumerate(self._rows):
+        for i, box in enumerate(self._annotations.boxes):
             if box is not None:
                 return i, box
         raise DataError(f"{self._folder}: the target is never present")
 
     def frames(self, limit: int | None = None) -> Iterator[WorldFrame]:
         """The frames in order with their annotated boxes (0-based pixels)."""
-        for i, (name, box) in enumerate(self._rows[:limit]):
-            image = cv2.imread(str(self._folder / name))
-            if image is None:
-                raise DataError(f"{self._folder / name}: cannot read image")
-            yield WorldFrame(i, np.asarray(image, dtype=np.uint8), box)
+        files, boxes = self._annotations.files[:limit], self._annotations.boxes[:limit]
+        for i, (file, box) in enumerate(zip(files, boxes, strict=True)):
+            yield WorldFrame(i, _read_image(file), box)
 
 
 class VideoFootage(Footage):
@@ -118,24 +111,8 @@ def _fps_from_path(folder: Path) -> float:
     return DEFAULT_SEQUENCE_FPS
 
 
-def _read_annotations(table: Path) -> list[tuple[str, Box | None]]:
-    rows: list[tuple[str, Box | None]] = []
-    with table.open(newline="") as handle:
-        reader = csv.DictReader(handle)
-        required = {"file", "x", "y", "w", "h", "present"}
-        if reader.fieldnames is None or not required <= set(reader.fieldnames):
-            raise DataError(f"{table}: header must name {sorted(required)}")
-        for line, row in enumerate(reader, start=2):
-            try:
-                present = row["present"].strip() == "1"
-                box = (
-                    (float(row["x"]) - 1.0, float(row["y"]) - 1.0, float(row["w"]), float(row["h"]))
-                    if present
-                    else None
-                )
-            except ValueError as exc:
-                raise DataError(f"{table}:{line}: bad box ({exc})") from exc
-            if box is not None and (box[2] <= 0 or box[3] <= 0):
-                box = None
-            rows.append((row["file"], box))
-    return rows
+def _read_image(path: Path) -> Frame:
+    image = cv2.imread(str(path))
+    if image is None:
+        raise DataError(f"{path}: cannot read image")
+    return np.asarray(image, dtype=np.uint8)

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import csv
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -11,6 +10,7 @@ from typing import Literal
 import cv2
 import numpy as np
 
+from lookout.annotations import SINGLE_ANNOTATIONS, read_mot_gt, read_single
 from lookout.errors import DataError
 from lookout.observations import Box
 from lookout.vision.base import Frame
@@ -33,9 +33,9 @@ class Footage:
         """Recognise the layout of `path`; DataError naming the path when it is none of them."""
         if path.is_file():
             return cls(path, "video")
-        if (path / "annotations.csv").is_file():
-            files, truth = _read_single(path)
-            return cls(path, "single", files, truth)
+        if (path / SINGLE_ANNOTATIONS).is_file():
+            annotations = read_single(path)
+            return cls(path, "single", list(annotations.files), list(annotations.boxes))
         if (path / "img1").is_dir():
             return cls(path, "mot", _images(path / "img1"), _read_mot_first_identity(path))
         if not path.exists():
@@ -74,40 +74,19 @@ def _images(folder: Path) -> list[Path]:
     return files
 
 
-def _read_single(path: Path) -> tuple[list[Path], list[Box | None]]:
-    files: list[Path] = []
-    truth: list[Box | None] = []
-    table = path / "annotations.csv"
-    with table.open(newline="") as f:
-        for line, row in enumerate(csv.DictReader(f), start=2):
-            try:
-                files.append(path / row["file"])
-                if not int(row["present"]):
-                    truth.append(None)
-                    continue
-                box = (float(row["x"]) - 1, float(row["y"]) - 1, float(row["w"]), float(row["h"]))
-                truth.append(box if box[2] > 0 and box[3] > 0 else None)
-            except (KeyError, ValueError) as exc:
-                raise DataError(f"{table}:{line}: bad annotation row: {exc}") from exc
-    if not files:
-        raise DataError(f"{table}: no annotated frames")
-    return files, truth
-
-
 def _read_mot_first_identity(path: Path) -> list[Box | None] | None:
     """Boxes of the identity first listed in frame 1 of gt/gt.txt (0-based), when a gt file exists."""
     gt = path / "gt" / "gt.txt"
     if not gt.is_file():
         return None
-    rows = np.loadtxt(gt, delimiter=",", ndmin=2)
-    if rows.size == 0:
+    rows = read_mot_gt(gt)
+    if not rows:
         return None
     frames = len(_images(path / "img1"))
-    first = rows[rows[:, 0] == rows[:, 0].min()]
-    identity = first[0, 1]
+    start = min(r.frame for r in rows)
+    identity = next(r.identity for r in rows if r.frame == start)
     truth: list[Box | None] = [None] * frames
-    for r in rows[rows[:, 1] == identity]:
-        k = int(r[0]) - 1
-        if 0 <= k < frames:
-            truth[k] = (r[2] - 1, r[3] - 1, r[4], r[5])
+    for r in rows:
+        if r.identity == identity and 1 <= r.frame <= frames:
+            truth[r.frame - 1] = r.box
     return truth
