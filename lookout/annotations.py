@@ -28,13 +28,14 @@ class SingleTarget:
 
 @dataclass(frozen=True, slots=True)
 class MotBox:
-    """One gt.txt row: 1-based frame, identity, 0-based box, whether it is considered, its class label."""
+    """One gt.txt row: 1-based frame, identity, 0-based box, considered flag, class label and visibility."""
 
     frame: int
     identity: int
     box: Box
     considered: bool
     label: int
+    visibility: float
 
 
 def read_single(folder: Path) -> SingleTarget:
@@ -89,9 +90,10 @@ def read_mot_gt(path: Path) -> list[MotBox]:
                 x, y, w, h = (float(v) for v in row[2:6])
                 considered = int(row[6]) != 0 if len(row) > 6 else True
                 label = int(row[7]) if len(row) > 7 else MOT_PEDESTRIAN
+                visibility = float(row[8]) if len(row) > 8 else 1.0
             except (ValueError, IndexError) as exc:
                 raise DataError(f"{path}:{line}: {exc}") from exc
-            rows.append(MotBox(frame, identity, (x - 1.0, y - 1.0, w, h), considered, label))
+            rows.append(MotBox(frame, identity, (x - 1.0, y - 1.0, w, h), considered, label, visibility))
     return rows
 
 

@@ -7,7 +7,6 @@ centred on the ground-truth box of the previous frame, as a tracker's prediction
 from __future__ import annotations
 
 import argparse
-import csv
 import json
 import statistics
 import time
@@ -21,6 +20,7 @@ import numpy as np
 from rich.console import Console
 from rich.table import Table
 
+from lookout.annotations import read_single
 from lookout.bench import table_console
 from lookout.cli.config import settings_from_args
 from lookout.errors import DataError
@@ -92,36 +92,17 @@ def iou(a: Box, b: Box) -> float:
     return inter / union if union > 0 else 0.0
 
 
-def read_annotations(folder: Path) -> list[tuple[str, Box | None]]:
-    """Each frame's image path (relative) and 0-based box, None where the target is hidden."""
-    table = folder / "annotations.csv"
-    try:
-        with table.open(newline="") as f:
-            rows = list(csv.DictReader(f))
-        return [
-            (
-                r["file"],
-                (float(r["x"]) - 1, float(r["y"]) - 1, float(r["w"]), float(r["h"]))
-                if r["present"] == "1"
-                else None,
-            )
-            for r in rows
-        ]
-    except (OSError, KeyError, ValueError) as exc:
-        raise DataError(f"{table}: cannot read annotations ({exc})") from exc
-
-
 def load_samples(folder: Path, every: int) -> list[Sample]:
     """Every `every`-th visible frame of a single-target sequence folder, with the previous frame's box."""
-    rows = read_annotations(folder)
-    visible = [i for i, (_, box) in enumerate(rows) if box is not None]
+    single = read_single(folder)
+    visible = [i for i, box in enumerate(single.boxes) if box is not None]
     out = []
     for i in visible[::every]:
-        file, box = rows[i]
-        image = cv2.imread(str(folder / file), cv2.IMREAD_COLOR)
+        file, box = single.files[i], single.boxes[i]
+        image = cv2.imread(str(file), cv2.IMREAD_COLOR)
         if image is None or box is None:
-            raise DataError(f"{folder / file}: unreadable frame")
-        out.append(Sample(np.asarray(image, np.uint8), box, rows[i - 1][1] if i > 0 else box))
+            raise DataError(f"{file}: unreadable frame")
+        out.append(Sample(np.asarray(image, np.uint8), box, single.boxes[i - 1] if i > 0 else box))
     return out
 
 

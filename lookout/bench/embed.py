@@ -22,6 +22,7 @@ import numpy as np
 from rich.console import Console
 from rich.table import Table
 
+from lookout.annotations import MOT_PEDESTRIAN, read_mot_gt
 from lookout.bench import table_console
 from lookout.bench.detect import SEQUENCES, Sample, iou, load_samples
 from lookout.cli.config import settings_from_args
@@ -55,14 +56,10 @@ def d_prime(pos: Sequence[float], neg: Sequence[float]) -> float:
 
 def mot_pairs(embedder: Embedder, folder: Path) -> tuple[list[float], list[float], list[bool], float]:
     """Positive and negative cosines, top-1 matches of later frames to the first, and ms per box."""
-    try:
-        gt = np.loadtxt(folder / "gt" / "gt.txt", delimiter=",", ndmin=2)
-    except (OSError, ValueError) as exc:
-        raise DataError(f"{folder}: cannot read gt/gt.txt ({exc})") from exc
-    keep = (gt[:, 6] == 1) & (gt[:, 7] == 1) & (gt[:, 8] >= MIN_VISIBILITY)
     by_frame: dict[int, list[tuple[int, Box]]] = defaultdict(list)
-    for row in gt[keep]:
-        by_frame[int(row[0])].append((int(row[1]), (row[2] - 1, row[3] - 1, row[4], row[5])))
+    for row in read_mot_gt(folder / "gt" / "gt.txt"):
+        if row.considered and row.label == MOT_PEDESTRIAN and row.visibility >= MIN_VISIBILITY:
+            by_frame[row.frame].append((row.identity, row.box))
     ids, rows, elapsed, count = [], [], 0.0, 0
     for frame_no in sorted(by_frame):
         image = cv2.imread(str(folder / "img1" / f"{frame_no:06d}.jpg"), cv2.IMREAD_COLOR)

@@ -74,9 +74,9 @@ def test_mot_rows_keep_every_row_in_file_order(tmp_path: Path) -> None:
     gt = tmp_path / "gt.txt"
     gt.write_text("2,7,11,21,5,10,0,1,1.0\n\n1,3,1,1,4,4,1,3,0.5\n1,4,2,2,4,4\n")
     assert read_mot_gt(gt) == [
-        MotBox(2, 7, (10.0, 20.0, 5.0, 10.0), False, 1),
-        MotBox(1, 3, (0.0, 0.0, 4.0, 4.0), True, 3),
-        MotBox(1, 4, (1.0, 1.0, 4.0, 4.0), True, 1),
+        MotBox(2, 7, (10.0, 20.0, 5.0, 10.0), False, 1, 1.0),
+        MotBox(1, 3, (0.0, 0.0, 4.0, 4.0), True, 3, 0.5),
+        MotBox(1, 4, (1.0, 1.0, 4.0, 4.0), True, 1, 1.0),
     ]
     gt.write_text("1,3,1,1,4,4,1,1,1.0\n1,x,1,1,4,4,1,1,1.0\n")
     with pytest.raises(DataError, match=r"gt.txt:2:"):
