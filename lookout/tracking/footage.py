@@ -75,7 +75,7 @@ def _images(folder: Path) -> list[Path]:
 
 
 def _read_mot_first_identity(path: Path) -> list[Box | None] | None:
-    """Boxes of the identity first listed in frame 1 of gt/gt.txt (0-based), when a gt file exists."""
+    """Boxes of the identity listed first in the earliest frame of gt/gt.txt (0-based), if gt exists."""
     gt = path / "gt" / "gt.txt"
     if not gt.is_file():
         return None
