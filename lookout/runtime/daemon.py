@@ -26,7 +26,7 @@ from lookout.observations import Box, FrameObservation
 from lookout.runtime.clock import Clock, MonotonicClock
 from lookout.runtime.events import OperatorEvent, Severity
 from lookout.runtime.lookout_state import DaemonOptions, LookOutState, script_phrases
-from lookout.runtime.perception import Perception, check_enrollment, load_detector, load_embedder
+from lookout.runtime.perception import Perception, build_perception, check_enrollment
 from lookout.runtime.queues import FifoChannel, LatestChannel
 from lookout.runtime.state import SharedState
 from lookout.runtime.supervisor import RestartPolicy, Supervisor
@@ -34,8 +34,6 @@ from lookout.script.loader import load_script
 from lookout.script.model import CommandName, ScriptFile
 from lookout.script.runner import RunnerOutput, ScriptRunner
 from lookout.settings import Settings
-from lookout.tracking.config import TrackerConfig
-from lookout.tracking.pipeline import TrackingPipeline, embedder_kind
 from lookout.tracking.tracker import Point, Tracker
 from lookout.vision.base import Detector, Embedder
 
@@ -105,15 +103,14 @@ class LookOut:
         if self._started:
             raise RuntimeError("LookOut already started")
         self._started = True
-        detector = self._detector or await asyncio.to_thread(load_detector, self.settings)
-        embedder = self._embedder or await asyncio.to_thread(
-            load_embedder, self.settings, self.options.embedder
+        self._perception = await build_perception(
+            self.settings,
+            self._executor,
+            self.options.embedder,
+            self._detector,
+            self._embedder,
+            self._tracker,
         )
-        kind = embedder_kind(embedder)  # type: ignore[arg-type]
-        config = TrackerConfig.for_embedder(kind, roi_scale=self.settings.vision.roi_scale)
-        tracker = self._tracker or Tracker(config)
-        pipeline = TrackingPipeline(detector, embedder, tracker)  # type: ignore[arg-type]
-        self._perception = Perception(pipeline, self._executor)
         await self.gimbal.open()
         self._send(ZERO, release=True)
         self._apply(self.runner.start(self.clock.now()))

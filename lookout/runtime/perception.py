@@ -14,8 +14,9 @@ from lookout.errors import DataError
 from lookout.observations import Box, FrameObservation
 from lookout.settings import Settings
 from lookout.tracking.async_pipeline import AsyncTrackingPipeline
-from lookout.tracking.pipeline import TrackingPipeline, frame_size
-from lookout.tracking.tracker import Point
+from lookout.tracking.config import TrackerConfig
+from lookout.tracking.pipeline import TrackingPipeline, embedder_kind, frame_size
+from lookout.tracking.tracker import Point, Tracker
 from lookout.vision.base import Detector, Embedder, Frame
 
 
@@ -126,3 +127,23 @@ def load_embedder(settings: Settings, kind: str | None) -> Embedder:
     from lookout.vision.factory import load_embedder as load
 
     return load(settings, kind)
+
+
+async def build_perception(
+    settings: Settings,
+    executor: Executor,
+    embedder_name: str | None,
+    detector: Detector | None = None,
+    embedder: Embedder | None = None,
+    tracker: Tracker | None = None,
+) -> Perception:
+    """The daemon's perception: the given parts, else the configured models (loaded off the event loop)
+    and LookOut's tracker with the appearance gates of the embedder's kind."""
+    found = detector if detector is not None else await asyncio.to_thread(load_detector, settings)
+    looks: Embedder = (
+        embedder if embedder is not None else await asyncio.to_thread(load_embedder, settings, embedder_name)
+    )
+    if tracker is None:
+        config = TrackerConfig.for_embedder(embedder_kind(looks), roi_scale=settings.vision.roi_scale)
+        tracker = Tracker(config)
+    return Perception(TrackingPipeline(found, looks, tracker), executor)  # type: ignore[arg-type]

@@ -274,7 +274,7 @@ async def test_stalled_inference_stops_the_gimbal_and_is_said(
             detector.gate.clear()
             assert await _until(lambda: "inference" in lo.state.holds, 10.0)
             assert await _until(lambda: abs(emulator.emulator.joint_speeds[2]) < 0.5, 5.0)
-            assert any("inference stalled" in s for s in speaker.said)
+            assert await _until(lambda: any("inference stalled" in s for s in speaker.said), 5.0)
             detector.gate.set()
             assert await _until(lambda: "inference" not in lo.state.holds, 10.0)
             assert lo.state.mode == "automatic"
