@@ -46,15 +46,20 @@ def _enrollments(args: argparse.Namespace, footage: Footage) -> list[tuple[Box |
     return boxes
 
 
+HELD = "held"
+"""CSV state of a tracked actor whose box is the tracker's estimate (coasting, template), not a detection."""
+
+
 def _write_csv(out: TextIO, rows: Sequence[tuple[int, int, ActorObservation]]) -> None:
     writer = csv.writer(out)
     writer.writerow(["frame", "actor", "state", "x", "y", "w", "h"])
     for frame, _, obs in rows:
-        box = obs.box if obs.visible else None
+        box = obs.estimated_box
         coords = ["", "", "", ""] if box is None else [f"{box[0] + 1:.1f}", f"{box[1] + 1:.1f}"]
         if box is not None:
             coords += [f"{box[2]:.1f}", f"{box[3]:.1f}"]
-        writer.writerow([frame, obs.actor, obs.state, *coords])
+        state = obs.state if obs.measured else HELD
+        writer.writerow([frame, obs.actor, state, *coords])
 
 
 def _write_mot(out: TextIO, rows: Sequence[tuple[int, int, ActorObservation]]) -> None:
@@ -113,7 +118,12 @@ def register(subparsers: Any) -> None:
     parser.add_argument("sequence", metavar="SEQ", help="img/+annotations.csv folder, MOT folder or video")
     parser.add_argument("--enroll", action="append", metavar="X,Y,W,H", help="enroll the actor in this box")
     parser.add_argument("--enroll-point", action="append", metavar="X,Y", help="enroll the person here")
-    parser.add_argument("--out", required=True, help="output file")
+    parser.add_argument(
+        "--out",
+        required=True,
+        help="output file: CSV (frame, actor, state, x, y, w, h; 1-based pixels; state 'held' when the box is"
+        " the tracker's estimate through a missed detection) or, with --format mot, detector boxes only",
+    )
     parser.add_argument("--format", choices=("csv", "mot"), default="csv")
     parser.add_argument(
         "--embedder",
