@@ -83,9 +83,14 @@ def summary_table(runs: list[RunOutput]) -> Table:
                 run.label,
                 actor,
                 *(
-                    (f"{m['in_frame_ratio']:.3f}", f"{m['in_leniency_ratio']:.3f}",
-                     f"{m['framing_error_mean']:.3f}", f"{m['framing_error_p95']:.3f}")
-                    if m else ("-", "-", "-", "-")
+                    (
+                        f"{m['in_frame_ratio']:.3f}",
+                        f"{m['in_leniency_ratio']:.3f}",
+                        f"{m['framing_error_mean']:.3f}",
+                        f"{m['framing_error_p95']:.3f}",
+                    )
+                    if m
+                    else ("-", "-", "-", "-")
                 ),
                 f"{cam['jerk_rms_dps3']:.1f}",
                 f"{cam['transition_peak_accel_dps2']:.1f}",

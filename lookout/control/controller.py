@@ -163,11 +163,14 @@ class Controller:
         fade = 1.0
         if self.full:
             fade = smoothstep((t - self._fade_start) / max(request.transition_s, 1e-3))
-            yaw, pitch, roll = (fade * new + (1.0 - fade) * old for new, old in
-                                zip((yaw, pitch, roll), self._fade_from, strict=True))
+            yaw, pitch, roll = (
+                fade * new + (1.0 - fade) * old
+                for new, old in zip((yaw, pitch, roll), self._fade_from, strict=True)
+            )
             alpha = dt / (self.config.speed_smoothing_s + dt)
-            yaw, pitch, roll = (old + alpha * (new - old) for new, old in
-                                zip((yaw, pitch, roll), self._output, strict=True))
+            yaw, pitch, roll = (
+                old + alpha * (new - old) for new, old in zip((yaw, pitch, roll), self._output, strict=True)
+            )
         if not all(math.isfinite(v) for v in (yaw, pitch, roll)):
             # A non-finite request value got through: forget the framing state and slow down to a stop.
             self._actors.clear()
@@ -195,8 +198,9 @@ class Controller:
                 pid.reset()
         self._pan = None
         if request.kind == "pan" and request.pan is not None:
-            self._pan = PanDriver(request.pan, (angles[0], angles[1]),
-                                  self.config.pan_accel_dps2, self.config.pan_settle_gain)
+            self._pan = PanDriver(
+                request.pan, (angles[0], angles[1]), self.config.pan_accel_dps2, self.config.pan_settle_gain
+            )
         for actor in self._actors.values():
             actor.ramp_s = request.transition_s
 
@@ -208,8 +212,9 @@ class Controller:
         scale = zoom_scale(cfg.guide, cfg.star_camera, level) if cfg.scale_required_for_zoom else (1.0, 1.0)
         step = _Step(scale, request.transition_s, dt, turn, jump=changed or level != self._level)
         self._level = level
-        members = {target.actor: target for target in request.targets} if request.kind in (
-            "frame", "bank") else {}
+        members = (
+            {target.actor: target for target in request.targets} if request.kind in ("frame", "bank") else {}
+        )
         at_rest = dt == 0.0  # first update: the speed fade alone keeps the start smooth
         for actor_id in members:
             if actor_id not in self._actors:
@@ -233,8 +238,9 @@ class Controller:
                 actor.tracked = tracked_point(obs.box, observation.frame_size)
                 tracked[actor_id] = actor.tracked
             self._update_points(actor, target, step)
-            weight = actor.weight.step(visible and target is not None and actor.tracked is not None,
-                                       actor.ramp_s, dt)
+            weight = actor.weight.step(
+                visible and target is not None and actor.tracked is not None, actor.ramp_s, dt
+            )
             if target is None and weight <= 0.0:
                 del self._actors[actor_id]
                 continue
@@ -245,8 +251,9 @@ class Controller:
             if actor.leniency is not None:
                 hs[actor_id] = actor.leniency.h
         ids = list(weights)
-        error = weighted_translation([augmented[i] for i in ids], [required[i] for i in ids],
-                                     [weights[i] for i in ids])
+        error = weighted_translation(
+            [augmented[i] for i in ids], [required[i] for i in ids], [weights[i] for i in ids]
+        )
         confidence = min(1.0, sum(weights.values()))
         yaw = pitch = 0.0
         error_deg = (0.0, 0.0)
@@ -256,15 +263,27 @@ class Controller:
         else:
             centre = weighted_mean([required[i] for i in ids], [weights[i] for i in ids])
             tx, ty = cfg.guide.half_tangents()
-            error_deg = (angle_error(centre[0] + error[0], centre[0], tx),
-                         angle_error(centre[1] + error[1], centre[1], ty))
+            error_deg = (
+                angle_error(centre[0] + error[0], centre[0], tx),
+                angle_error(centre[1] + error[1], centre[1], ty),
+            )
             total = sum(weights[i] for i in ids)
-            ff = [cfg.feedforward * sum(weights[i] * self._actors[i].rate[axis] for i in ids) / total
-                  for axis in (0, 1)]
+            ff = [
+                cfg.feedforward * sum(weights[i] * self._actors[i].rate[axis] for i in ids) / total
+                for axis in (0, 1)
+            ]
             yaw = confidence * (self._pid[0].update(error_deg[0], dt, cfg.yaw.max_speed_dps) + ff[0])
             pitch = confidence * (self._pid[1].update(error_deg[1], dt, cfg.pitch.max_speed_dps) + ff[1])
-        debug = ControllerDebug(tracked=tracked, augmented=augmented, required=required, weights=weights,
-                                h=hs, error=error, error_deg=error_deg, confidence=confidence)
+        debug = ControllerDebug(
+            tracked=tracked,
+            augmented=augmented,
+            required=required,
+            weights=weights,
+            h=hs,
+            error=error,
+            error_deg=error_deg,
+            confidence=confidence,
+        )
         return yaw, pitch, debug
 
     def _update_points(self, actor: _Actor, target: FramingTarget | None, step: _Step) -> None:
@@ -290,8 +309,9 @@ class Controller:
         if actor.leniency is None or actor.weight.weight <= 0.0:
             radii = target.leniency if target is not None else (0.05, 0.05)
             cfg = self.config
-            actor.leniency = LeniencyFilter(actor.tracked, radii, cfg.eta, cfg.measurement_variance,
-                                            cfg.leniency_reference_hz)
+            actor.leniency = LeniencyFilter(
+                actor.tracked, radii, cfg.eta, cfg.measurement_variance, cfg.leniency_reference_hz
+            )
             actor.rate = (0.0, 0.0)
             return
         if target is not None:
@@ -322,11 +342,15 @@ class Controller:
 
     def _limit(self, wanted: Speeds, telemetry: Telemetry | None, dt: float) -> Speeds:
         cfg = self.config
-        joints = (None, None, None) if telemetry is None else (
-            telemetry.joint_angles[2], telemetry.joint_angles[1], telemetry.joint_angles[0])
+        joints = (
+            (None, None, None)
+            if telemetry is None
+            else (telemetry.joint_angles[2], telemetry.joint_angles[1], telemetry.joint_angles[0])
+        )
         out = []
-        for speed, previous, limits, joint in zip(wanted, self._output, (cfg.yaw, cfg.pitch, cfg.roll),
-                                                  joints, strict=True):
+        for speed, previous, limits, joint in zip(
+            wanted, self._output, (cfg.yaw, cfg.pitch, cfg.roll), joints, strict=True
+        ):
             value = clamp_speed(speed, limits)
             if self.full:
                 value = slew(value, previous, limits, dt)

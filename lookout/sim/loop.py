@@ -169,8 +169,19 @@ async def run_loop(
         if on_frame is not None:
             on_frame(
                 FrameContext(
-                    world.index, t, image, view, telemetry, observation, request, output.speed, output.debug,
-                    behavior, cue, truth, tuple(enrolled),
+                    world.index,
+                    t,
+                    image,
+                    view,
+                    telemetry,
+                    observation,
+                    request,
+                    output.speed,
+                    output.debug,
+                    behavior,
+                    cue,
+                    truth,
+                    tuple(enrolled),
                 )
             )
         for sample in await gimbal.advance(period):

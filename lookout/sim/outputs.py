@@ -79,9 +79,7 @@ class FrameLog:
             "targets": [
                 {"actor": tg.actor, "at": tg.at, "leniency": tg.leniency} for tg in context.request.targets
             ],
-            "actors": {
-                a: {"box": o.box, "state": o.state} for a, o in context.observation.actors.items()
-            },
+            "actors": {a: {"box": o.box, "state": o.state} for a, o in context.observation.actors.items()},
             "truth": context.truth,
             "command": [context.command.yaw_dps, context.command.pitch_dps, context.command.roll_dps],
         }

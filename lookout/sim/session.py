@@ -124,7 +124,13 @@ async def _run_variant(
         frames = _paced(frames, footage.fps, start_index, elapsed)
     try:
         result = await run_loop(
-            frames, footage.fps, camera, parts.pipeline, parts.runner, parts.controller, parts.gimbal,
+            frames,
+            footage.fps,
+            camera,
+            parts.pipeline,
+            parts.runner,
+            parts.controller,
+            parts.gimbal,
             lambda w, crop, view: enroll(actor, w, crop, view),
             truth_actor=actor if footage.annotated else None,
             on_frame=on_frame,

@@ -13,12 +13,27 @@ OFF_CENTRE = {
     "lookout_script_version": 1,
     "name": "frame-left",
     "actors": [{"id": "person", "kind": "person"}],
-    "commands": {"automatic": "lookout go", "manual": "lookout stop", "next": "lookout next",
-                 "restart": "lookout again"},
-    "scripts": [{"id": "main", "call_phrase": "lookout main", "steps": [
-        {"behavior": {"type": "frame", "transition_s": 1.0,
-                      "targets": [{"actor": "person", "at": [0.3, 0.45], "leniency": [0.05, 0.05]}]}}
-    ]}],
+    "commands": {
+        "automatic": "lookout go",
+        "manual": "lookout stop",
+        "next": "lookout next",
+        "restart": "lookout again",
+    },
+    "scripts": [
+        {
+            "id": "main",
+            "call_phrase": "lookout main",
+            "steps": [
+                {
+                    "behavior": {
+                        "type": "frame",
+                        "transition_s": 1.0,
+                        "targets": [{"actor": "person", "at": [0.3, 0.45], "leniency": [0.05, 0.05]}],
+                    }
+                }
+            ],
+        }
+    ],
 }
 
 
@@ -28,10 +43,19 @@ def test_camera_turns_to_put_the_person_left(tracking_root: Path, tmp_path: Path
     script = tmp_path / "frame-left.json"
     script.write_text(json.dumps(OFF_CENTRE))
     out = tmp_path / "out"
-    code = main([
-        "sim", "--sequence", str(tracking_root / "uav123_10fps" / "group3_2"), "--script", str(script),
-        "--out", str(out), "--limit", "80",
-    ])
+    code = main(
+        [
+            "sim",
+            "--sequence",
+            str(tracking_root / "uav123_10fps" / "group3_2"),
+            "--script",
+            str(script),
+            "--out",
+            str(out),
+            "--limit",
+            "80",
+        ]
+    )
     assert code == 0
     person = json.loads((out / "metrics.json").read_text())["actors"]["person"]
     assert person["visible_frames"] == 80

@@ -17,10 +17,21 @@ SCRIPT = REPO_ROOT / "examples" / "sim-frame-person.json"
 def test_full_controller_frames_smoother_than_standard(tracking_root: Path, tmp_path: Path) -> None:
     """640x360 guide crop, frame behavior on the annotated person; the full run and the standard ablation."""
     out = tmp_path / "out"
-    code = main([
-        "sim", "--sequence", str(tracking_root / "uav123_10fps" / "group3_2"), "--script", str(SCRIPT),
-        "--out", str(out), "--crop", "640x360", "--compare", "--no-video",
-    ])
+    code = main(
+        [
+            "sim",
+            "--sequence",
+            str(tracking_root / "uav123_10fps" / "group3_2"),
+            "--script",
+            str(SCRIPT),
+            "--out",
+            str(out),
+            "--crop",
+            "640x360",
+            "--compare",
+            "--no-video",
+        ]
+    )
     assert code == 0
     full = json.loads((out / "metrics.json").read_text())
     standard = json.loads((out / "standard" / "metrics.json").read_text())

@@ -74,8 +74,10 @@ def test_zoom_scales_required_points_about_the_centre() -> None:
     fixed = Controller(ControllerConfig(scale_required_for_zoom=False))
     out = fixed.update(0.0, frame(("a", (0.7, 0.3)), zoom=2.0), obs(0.0, a=(0.5, 0.5)))
     assert out.debug.required["a"] == pytest.approx((0.7, 0.3))
-    star = ControllerConfig(guide=CameraIntrinsics(hfov_deg=90.0, vfov_deg=60.0),
-                            star=CameraIntrinsics(hfov_deg=45.0, vfov_deg=30.0))
+    star = ControllerConfig(
+        guide=CameraIntrinsics(hfov_deg=90.0, vfov_deg=60.0),
+        star=CameraIntrinsics(hfov_deg=45.0, vfov_deg=30.0),
+    )
     out = Controller(star).update(0.0, frame(("a", (1.0, 0.5)), zoom=1.5), obs(0.0, a=(0.5, 0.5)))
     assert 0.5 < out.debug.required["a"][0] < 0.75  # the star frame at 1.5x is a small centre crop
 
@@ -139,8 +141,9 @@ def test_required_points_glide_across_a_behavior_change() -> None:
 
 def test_velocity_fades_from_a_pan_into_framing() -> None:
     c = Controller()
-    pan = ControlRequest(kind="pan", pan=PanMotion(yaw_deg=150.0, pitch_deg=0.0, speed_dps=20.0),
-                         transition_s=1.0)
+    pan = ControlRequest(
+        kind="pan", pan=PanMotion(yaw_deg=150.0, pitch_deg=0.0, speed_dps=20.0), transition_s=1.0
+    )
     outs, yaw_angle = [], 0.0
     for k in range(80):
         t = k * DT
@@ -181,8 +184,9 @@ def test_hold_decelerates_to_zero() -> None:
     c = Controller()
     pan = ControlRequest(kind="pan", pan=PanMotion(yaw_deg=90.0, pitch_deg=0.0, speed_dps=30.0))
     hold = ControlRequest(kind="hold", transition_s=1.0)
-    outs = [c.update(k * DT, pan if k < 30 else hold, obs(k * DT), behavior_changed=k == 30)
-            for k in range(70)]
+    outs = [
+        c.update(k * DT, pan if k < 30 else hold, obs(k * DT), behavior_changed=k == 30) for k in range(70)
+    ]
     yaw = speeds(outs)[:, 0]
     assert yaw[29] > 25.0
     assert yaw[-1] == 0.0
@@ -242,8 +246,10 @@ def test_standard_ablation_passes_raw_points() -> None:
 
 def test_binary_weights_ablation_jumps() -> None:
     c = Controller(ControllerConfig(ablation="binary-weights"))
-    outs = [c.update(k * DT, frame(("a", (0.5, 0.5))), obs(k * DT, a=(0.6, 0.5) if k < 5 else None))
-            for k in range(10)]
+    outs = [
+        c.update(k * DT, frame(("a", (0.5, 0.5))), obs(k * DT, a=(0.6, 0.5) if k < 5 else None))
+        for k in range(10)
+    ]
     assert {o.debug.weights.get("a", 0.0) for o in outs} == {0.0, 1.0}
     assert outs[1].debug.h["a"][0] > 0.0  # leniency still on
 
@@ -329,8 +335,10 @@ def test_a_non_finite_request_stops_the_camera() -> None:
     for k in range(10):
         c.update(k * DT, frame(("a", (0.5, 0.5))), obs(k * DT, a=(0.8, 0.5)))
     before = c.update(1.0, frame(("a", (0.5, 0.5))), obs(1.0, a=(0.8, 0.5))).speed.yaw_dps
-    outs = [c.update(1.0 + k * DT, frame(("a", (float("nan"), 0.5))), obs(1.0 + k * DT, a=(0.8, 0.5)))
-            for k in range(1, 30)]
+    outs = [
+        c.update(1.0 + k * DT, frame(("a", (float("nan"), 0.5))), obs(1.0 + k * DT, a=(0.8, 0.5)))
+        for k in range(1, 30)
+    ]
     yaw = np.array([before] + [o.speed.yaw_dps for o in outs])
     assert np.all(np.isfinite(yaw))
     assert yaw[0] > 0.0

@@ -152,8 +152,9 @@ def test_pid_derivative_is_filtered_and_skips_the_first_sample() -> None:
     assert 0.0 < first < 10.0  # raw derivative 10 deg/s, low-passed
 
 
-LIMITS = AxisLimits(max_speed_dps=50.0, max_accel_dps2=100.0, joint_range_deg=(-30.0, 30.0),
-                    soft_zone_deg=10.0)
+LIMITS = AxisLimits(
+    max_speed_dps=50.0, max_accel_dps2=100.0, joint_range_deg=(-30.0, 30.0), soft_zone_deg=10.0
+)
 
 
 def test_speed_and_acceleration_limits() -> None:

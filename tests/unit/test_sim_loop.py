@@ -107,8 +107,16 @@ async def test_loop_follows_a_walking_actor() -> None:
 
     seen: list[int] = []
     result = await run_loop(
-        _world(60), 10.0, camera, BlobPipeline(), FixedRunner(), PController(), IdealGimbal(),
-        enroller, truth_actor="a", on_frame=lambda ctx: seen.append(ctx.index),
+        _world(60),
+        10.0,
+        camera,
+        BlobPipeline(),
+        FixedRunner(),
+        PController(),
+        IdealGimbal(),
+        enroller,
+        truth_actor="a",
+        on_frame=lambda ctx: seen.append(ctx.index),
     )
     assert seen == list(range(60))
     assert len(result.ticks) == 60 * 8

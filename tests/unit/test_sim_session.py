@@ -67,8 +67,13 @@ async def _factory(
     limits = camera.angle_limits()
     gimbal = SteppedGimbal(emulator_config(start, *limits), motion_limits(*limits))
     return Parts(
-        BlobPipeline(), RunnerAdapter(SCRIPT), Controller(controller_config(ablate, camera)),
-        gimbal, NoDetector(), ("person",), read_debug,
+        BlobPipeline(),
+        RunnerAdapter(SCRIPT),
+        Controller(controller_config(ablate, camera)),
+        gimbal,
+        NoDetector(),
+        ("person",),
+        read_debug,
     )
 
 
@@ -86,7 +91,11 @@ async def test_session_writes_every_output_and_keeps_the_actor_framed(tmp_path: 
     assert person["in_frame_ratio"] == 1.0
     assert person["framing_error_p95"] < 0.2
     assert set(metrics["camera"]) >= {
-        "speed_rms_dps", "accel_rms_dps2", "jerk_rms_dps3", "jerk_max_dps3", "transition_peak_accel_dps2"
+        "speed_rms_dps",
+        "accel_rms_dps2",
+        "jerk_rms_dps3",
+        "jerk_max_dps3",
+        "transition_peak_accel_dps2",
     }
     assert metrics["camera"]["speed_rms_dps"] > 0.5  # the camera followed the walker
     ticks = (out / "telemetry.jsonl").read_text().splitlines()
