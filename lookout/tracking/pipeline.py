@@ -59,7 +59,7 @@ def embedder_kind(embedder: Embedder) -> str:
 
 
 def follow_looks(locator: TemplateLocator, tracker: Tracker, frame: Frame) -> None:
-    """After an update: remember the look of each actor matched to a detection, forget lost ones'."""
+    """After an update: remember the look of each actor matched to a detection; forget untracked ones."""
     for actor in tracker.actors:
         status = tracker.status(actor)
         if status.state == "tracked" and not status.missed:
