@@ -38,9 +38,8 @@ class TemplateLocator:
 
     def remember(self, frame: Frame, actor: str, box: Box) -> None:
         """Store the look of `actor` inside `box` (its central width, where the background is least)."""
-        grey = _grey(frame)
-        x0, y0, x1, y1 = self._inner(box, grey.shape)
-        patch = grey[y0:y1, x0:x1]
+        x0, y0, x1, y1 = self._inner(box, frame.shape)
+        patch = _grey(frame[y0:y1, x0:x1])
         if x1 - x0 < MIN_SIDE or y1 - y0 < MIN_SIDE or float(patch.std()) < MIN_CONTRAST:
             self._templates.pop(actor, None)
             return
@@ -55,18 +54,18 @@ class TemplateLocator:
         template = self._templates.get(actor)
         if template is None:
             return None
-        grey = _grey(frame)
         th, tw = template.patch.shape
         x, y, w, h = predicted
         cx, cy = x + w / 2.0, y + h / 2.0
         half_w = tw / 2.0 + self.search * w
         half_h = th / 2.0 + self.search * h
-        fh, fw = grey.shape
+        fh, fw = frame.shape[:2]
         sx0, sy0 = max(0, int(cx - half_w)), max(0, int(cy - half_h))
         sx1, sy1 = min(fw, int(np.ceil(cx + half_w))), min(fh, int(np.ceil(cy + half_h)))
         if sx1 - sx0 < tw or sy1 - sy0 < th:
             return None
-        scores = cv2.matchTemplate(grey[sy0:sy1, sx0:sx1], template.patch, cv2.TM_CCOEFF_NORMED)
+        window = _grey(frame[sy0:sy1, sx0:sx1])  # only the pixels searched are converted
+        scores = cv2.matchTemplate(window, template.patch, cv2.TM_CCOEFF_NORMED)
         _, best, _, (bx, by) = cv2.minMaxLoc(scores)
         if not np.isfinite(best) or best < self.min_score:
             return None
@@ -83,5 +82,7 @@ class TemplateLocator:
         return x0, y0, x1, y1
 
 
-def _grey(frame: Frame) -> np.ndarray:
-    return np.asarray(cv2.cvtColor(frame, cv2.COLOR_BGR2GRAY))
+def _grey(pixels: Frame) -> np.ndarray:
+    if pixels.size == 0:
+        return np.zeros(pixels.shape[:2], np.uint8)
+    return np.asarray(cv2.cvtColor(np.ascontiguousarray(pixels), cv2.COLOR_BGR2GRAY))
