@@ -13,7 +13,7 @@ import numpy.typing as npt
 from lookout.errors import ConfigError, VisionError
 from lookout.observations import ActorObservation, Box, Detection
 from lookout.tracking.config import TrackerConfig
-from lookout.tracking.tracker import LocateFn, Point, Tracker, select_enrollment
+from lookout.tracking.tracker import Point, Tracker, select_enrollment
 from lookout.vision.base import Embedder, Frame
 from lookout.vision.roi import square_around
 from lookout.vision.template import TemplateLocator
@@ -157,12 +157,7 @@ class TrackingPipeline:
             return rows
 
         locator = self.locator
-        locate: LocateFn | None = None
-        if locator is not None:
-
-            def locate(actor: str, predicted: Box) -> Box | None:
-                return locator.locate(frame, actor, predicted)
-
+        locate = locator.finder(frame) if locator is not None else None
         start = time.perf_counter()
         out = self.tracker.update(detections, embed, size, locate)
         if locator is not None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import cv2
@@ -72,6 +73,10 @@ class TemplateLocator:
         mx, my = sx0 + bx + tw / 2.0, sy0 + by + th / 2.0
         _, _, bw, bh = template.box
         return (mx - bw / 2.0, my - bh / 2.0, bw, bh)
+
+    def finder(self, frame: Frame) -> Callable[[str, Box], Box | None]:
+        """`locate` bound to `frame`: what the tracker's update takes as its LocateFn."""
+        return lambda actor, predicted: self.locate(frame, actor, predicted)
 
     def _inner(self, box: Box, shape: tuple[int, ...]) -> tuple[int, int, int, int]:
         x, y, w, h = box

@@ -9,7 +9,7 @@ from lookout.errors import DataError
 from lookout.observations import Box, Detection
 from lookout.tracking.config import VARIANTS, TrackerConfig, appearance_gates
 from lookout.tracking.pipeline import follow_looks
-from lookout.tracking.tracker import LocateFn, Tracker
+from lookout.tracking.tracker import Tracker
 from lookout.vision.base import Frame
 from lookout.vision.template import TemplateLocator
 
@@ -61,12 +61,7 @@ class LookOutTracker:
         """The tracker's smoothed box while the actor is tracked; None while lost or recovering."""
         size = (int(frame.shape[1]), int(frame.shape[0]))
         locator = self._locator
-        locate: LocateFn | None = None
-        if locator is not None:
-
-            def locate(actor: str, predicted: Box) -> Box | None:
-                return locator.locate(frame, actor, predicted)
-
+        locate = locator.finder(frame) if locator is not None else None
         observation = self._tracker.update(detections, embeddings, size, locate)[ACTOR]
         if locator is not None:
             follow_looks(locator, self._tracker, frame)
