@@ -53,8 +53,9 @@ WALKER = (368.6, 192.1, 26.0, 62.5)  # a skater the detector finds in Skating1's
 def _tracker() -> Tracker:
     """LookOut's tracker with its appearance gates open. Offline, enrolled on Skating1's first frame, the
     default tracker keeps this skater for 80 frames of 80, but in the spoken-command test the default
-    gates lose them (measured, cause not yet pinned down: the daemon enrolls on whichever frame is
-    current when enroll() is called, and plans regions one frame behind). These tests are about the
+    gates lose them (measured, cause not yet pinned down: perception takes only the newest camera frame,
+    so it skips frames while the recogniser shares the cores; the daemon enrolls on whichever frame is
+    current when enroll() is called; it plans regions one frame behind). These tests are about the
     daemon, not the gates, so they open them."""
     return Tracker(
         TrackerConfig.for_embedder("fused", max_min_appearance_cost=1.0, max_avg_appearance_cost=1.0)
