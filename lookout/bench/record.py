@@ -25,7 +25,7 @@ import lookout.vision
 from lookout.bench import cache
 from lookout.bench.cache import FrameInputs, Recording
 from lookout.bench.harness import image_source
-from lookout.bench.peers.lookout import LookOutTracker
+from lookout.bench.peers.lookout import DEFAULT_EMBEDDER, LookOutTracker
 from lookout.bench.sequences import Sequence as BenchSequence
 from lookout.observations import Detection
 from lookout.tracking.pipeline import DetectionPlan, RoiDetector, TrackingPipeline
@@ -82,7 +82,7 @@ def load_or_record(
     cache_dir: Path,
     roi: RoiMode,
     on_frame: Callable[[], None] | None = None,
-    embedder: str = "fused",
+    embedder: str = DEFAULT_EMBEDDER,
 ) -> tuple[Recording, bool]:
     """The cached recording of `sequence` when there is one, else a new one (saved); True if new.
 
@@ -101,7 +101,7 @@ def record(
     perception: Perception,
     roi: RoiMode,
     on_frame: Callable[[], None] | None = None,
-    embedder: str = "fused",
+    embedder: str = DEFAULT_EMBEDDER,
 ) -> Recording:
     """Run perception over every frame; ROI passes follow LookOut's full tracker on single-target
     sequences when `roi` is "lookout" (multi-person sequences get full-frame passes only)."""

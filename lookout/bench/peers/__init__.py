@@ -11,7 +11,7 @@ from lookout.errors import PeerUnavailableError
 Factory = Callable[[int, str], PeerTracker]
 """Builds a fresh tracker for one run, given the run's seed and the embedder kind of the recording."""
 
-DEFAULT_EMBEDDER = "fused"
+DEFAULT_EMBEDDER = lookout.DEFAULT_EMBEDDER
 
 
 def _lookout(variant: str) -> Factory:

@@ -7,6 +7,7 @@ from collections.abc import Sequence
 from lookout.bench.peers.base import Answer, Embeddings, best_fit
 from lookout.errors import DataError
 from lookout.observations import Box, Detection
+from lookout.settings import VisionSettings
 from lookout.tracking.config import VARIANTS, TrackerConfig, appearance_gates
 from lookout.tracking.pipeline import follow_looks
 from lookout.tracking.tracker import Tracker
@@ -14,6 +15,8 @@ from lookout.vision.base import Frame
 from lookout.vision.template import TemplateLocator
 
 ACTOR = "actor"
+DEFAULT_EMBEDDER: str = VisionSettings.model_fields["embedder"].default
+"""The embedder kind whose gates LookOut's variants use unless told otherwise: the settings' default."""
 
 
 def tracker_name(variant: str) -> str:
@@ -37,7 +40,7 @@ class LookOutTracker:
         self,
         variant: str = "full",
         seed: int = 0,
-        embedder: str = "fused",
+        embedder: str = DEFAULT_EMBEDDER,
         config: TrackerConfig | None = None,
     ) -> None:
         self.name = tracker_name(variant)
