@@ -26,6 +26,7 @@ from lookout.tracking.footage import Footage
 from lookout.tracking.pipeline import RoiDetector, StageTimes, TrackingPipeline, frame_size
 from lookout.tracking.tracker import Tracker
 from lookout.vision.base import Embedder, Frame
+from lookout.vision.roi import PassBudget
 
 BENCH_SIZE = (640, 360)
 SPEED_SEQUENCE = "otb/Skating1"
@@ -61,7 +62,12 @@ def _pipeline(args: argparse.Namespace, detector: RoiDetector, embedder: Embedde
     config = TrackerConfig.ablated(args.variant, **{**overrides, **dict(args.set)})
     tracker = Tracker(config)
     return TrackingPipeline(
-        detector, embedder, tracker, use_rois=not args.no_rois, full_frame_every=args.full_frame_every
+        detector,
+        embedder,
+        tracker,
+        use_rois=not args.no_rois,
+        full_frame_every=args.full_frame_every,
+        budget=PassBudget(args.budget, *args.inputs) if args.budget else None,
     )
 
 
@@ -117,7 +123,7 @@ def _recall(
                 first = truth[0]
                 if first is None:
                     raise DataError(f"{footage.path}: the target is hidden in the first frame")
-                pipe.enroll(frame, "actor1", box=first)
+                _enroll_actors(pipe, frame, first, args.recall_actors)
                 continue
             obs = pipe.step(frame)["actor1"]
             score = score_frame(obs.visible_box, truth[k], frame_size(frame))
@@ -179,6 +185,9 @@ def _run(args: argparse.Namespace) -> int:
 
     settings = settings_from_args(args)
     args.roi_scale = settings.vision.roi_scale
+    args.inputs = (settings.vision.detector_input, settings.vision.roi_input)
+    if args.budget is None:
+        args.budget = settings.vision.detector_budget
     args.embedder = args.embedder or settings.vision.embedder
     root = Path(args.data) if args.data else settings.data / "tracking"
     detector, embedder = load_detector(settings), load_embedder(settings, args.embedder)
@@ -188,6 +197,8 @@ def _run(args: argparse.Namespace) -> int:
             "embedder": args.embedder,
             "rois": not args.no_rois,
             "full_frame_every": args.full_frame_every,
+            "budget": args.budget,
+            "recall_actors": args.recall_actors,
             "variant": args.variant,
             "overrides": dict(args.set),
         }
@@ -226,6 +237,20 @@ def register(subparsers: Any) -> None:
     )
     parser.add_argument("--no-rois", action="store_true", help="full-frame detector pass only")
     parser.add_argument("--full-frame-every", type=int, default=1, metavar="K")
+    parser.add_argument(
+        "--budget",
+        type=int,
+        default=None,
+        metavar="PX",
+        help="detector pixel budget per frame (default: settings vision.detector_budget; 0: no limit)",
+    )
+    parser.add_argument(
+        "--recall-actors",
+        type=int,
+        default=1,
+        metavar="N",
+        help="actors enrolled in the recall run: the annotated person plus the largest other people",
+    )
     parser.add_argument("--no-recall", action="store_true", help="skip the recall run over the sequences")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument(

@@ -71,6 +71,7 @@ def _write_mot(out: TextIO, rows: Sequence[tuple[int, int, ActorObservation]]) -
 
 def _track(args: argparse.Namespace) -> int:
     from lookout.vision.factory import load_detector, load_embedder
+    from lookout.vision.roi import pass_budget
 
     settings = settings_from_args(args)
     footage = Footage.open(Path(args.sequence))
@@ -88,6 +89,7 @@ def _track(args: argparse.Namespace) -> int:
         Tracker(config),
         use_rois=not args.no_rois,
         full_frame_every=args.full_frame_every,
+        budget=pass_budget(settings.vision),
     )
     actors = [f"actor{k + 1}" for k in range(len(enrollments))]
     rows: list[tuple[int, int, ActorObservation]] = []

@@ -18,6 +18,7 @@ from lookout.tracking.config import TrackerConfig
 from lookout.tracking.pipeline import TrackingPipeline, embedder_kind, frame_size
 from lookout.tracking.tracker import Point, Tracker
 from lookout.vision.base import Detector, Embedder, Frame
+from lookout.vision.roi import pass_budget
 
 
 @dataclass(frozen=True, slots=True)
@@ -146,4 +147,5 @@ async def build_perception(
     if tracker is None:
         config = TrackerConfig.for_embedder(embedder_kind(looks), roi_scale=settings.vision.roi_scale)
         tracker = Tracker(config)
-    return Perception(TrackingPipeline(found, looks, tracker), executor)  # type: ignore[arg-type]
+    pipeline = TrackingPipeline(found, looks, tracker, budget=pass_budget(settings.vision))  # type: ignore[arg-type]
+    return Perception(pipeline, executor)

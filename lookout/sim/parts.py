@@ -133,9 +133,12 @@ class RealPartsFactory:
     ) -> Parts:
         """Fresh parts for one run, the gimbal starting at (yaw, pitch) degrees."""
         from lookout.vision.factory import load_detector, load_embedder
+        from lookout.vision.roi import pass_budget
 
         detector = load_detector(self.settings)
-        pipeline = TrackingPipeline(detector, load_embedder(self.settings))
+        pipeline = TrackingPipeline(
+            detector, load_embedder(self.settings), budget=pass_budget(self.settings.vision)
+        )
         (yaw_lo, yaw_hi), (pitch_lo, pitch_hi) = camera.angle_limits()
         emulated = emulator_config(start, (yaw_lo, yaw_hi), (pitch_lo, pitch_hi))
         limits = motion_limits((yaw_lo, yaw_hi), (pitch_lo, pitch_hi))

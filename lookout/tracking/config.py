@@ -26,10 +26,16 @@ ABLATIONS = ("full", "no_recovery", "faulty_encodings", "greedy_encodings", "sim
 VARIANTS = (*ABLATIONS, "paper")
 """Every named tracker variant: Table 2's, plus "paper", the paper's tracker without IMPROVEMENTS."""
 
-IMPROVEMENTS: dict[str, object] = {"coast_updates": 3, "iou_reference": "predicted", "template_updates": 30}
+IMPROVEMENTS: dict[str, object] = {
+    "coast_updates": 3,
+    "iou_reference": "predicted",
+    "template_updates": 30,
+    "loose_recovery_margin": 0.05,
+}
 """LookOut's changes to the paper's tracker, each kept because it measured better on the shared footage:
-coast through up to 3 missed detections, follow a look found by the template locator for up to 30, and
-measure IoU against the Kalman prediction."""
+coast through up to 3 missed detections, follow a look found by the template locator for up to 30,
+measure IoU against the Kalman prediction, and recover a lost actor whose look has drifted a little when
+no look-alike is beside it, over a longer R."""
 
 
 APPEARANCE_GATES: dict[str, tuple[float, float]] = {
@@ -78,6 +84,10 @@ class TrackerConfig:
     recovery_long: int = 4
     """R after a long loss."""
     recovery_continuity: bool = True
+    loose_recovery_margin: float = 0.0
+    """Added to both appearance gates for a lost or recovering actor (0: the strict gates only)..."""
+    loose_recovery_length: int = 8
+    """...and R of a recovery in which any match needed that margin."""
     """True: the R matches of a recovery must chain (each within the IoU gate of the previous one)."""
     coast_updates: int = 0
     """A tracked actor missed by the detector stays tracked on its predicted box for this many updates in
@@ -118,7 +128,14 @@ class TrackerConfig:
         for name in (*appearance_fields, "isolated_max_avg_appearance_cost"):
             if not 0.0 <= getattr(self, name) <= 2.0:
                 problems.append(f"{name} must be in [0, 2]")
-        for name in ("n_lowest", "gallery_size", "gallery_period", "recovery_short", "recovery_long"):
+        for name in (
+            "n_lowest",
+            "gallery_size",
+            "gallery_period",
+            "recovery_short",
+            "recovery_long",
+            "loose_recovery_length",
+        ):
             if getattr(self, name) < 1:
                 problems.append(f"{name} must be at least 1")
         for name in ("short_loss_updates", "coast_updates", "template_updates"):
@@ -126,7 +143,8 @@ class TrackerConfig:
                 problems.append(f"{name} must be at least 0")
         if self.iou_reference not in ("last", "predicted"):
             problems.append(f"iou_reference must be 'last' or 'predicted', not {self.iou_reference!r}")
-        for name in ("thin_margin", "smooth_process_std", "smooth_measurement_std", "roi_growth"):
+        nonnegative = ("thin_margin", "loose_recovery_margin", "smooth_process_std", "smooth_measurement_std")
+        for name in (*nonnegative, "roi_growth"):
             if getattr(self, name) < 0:
                 problems.append(f"{name} must not be negative")
         if self.roi_scale <= 0:

@@ -106,15 +106,35 @@ def dynamic_cost(inputs: CostInputs, config: TrackerConfig) -> FloatArray:
     cost = np.where(track_rows, iou_cost, 0.0) + np.where(appearance, feature, 0.0)
     gated = ~inputs.allowed
     gated |= track_rows & (iou_cost > config.max_iou_cost)
-    gated |= appearance & (
-        (inputs.min_cost > config.max_min_appearance_cost)
-        | (inputs.avg_cost > config.max_avg_appearance_cost)
-    )
+    gated |= appearance & ~looks_alike(inputs, config)
     if config.recovery_continuity:
         gated |= inputs.recovering[:, None] & (iou_cost > config.max_iou_cost)
     if isolated_gate_on(config):
         gated |= track_rows & ~appearance & (inputs.avg_cost > config.isolated_max_avg_appearance_cost)
     return np.where(gated, INCOMPATIBLE, cost)
+
+
+def within_gates(
+    min_cost: FloatArray, avg_cost: FloatArray, config: TrackerConfig, margin: FloatArray | float = 0.0
+) -> BoolArray:
+    """Where both appearance costs are within the gates (widened by `margin`)."""
+    return np.asarray(
+        (min_cost <= config.max_min_appearance_cost + margin)
+        & (avg_cost <= config.max_avg_appearance_cost + margin),
+        dtype=np.bool_,
+    )
+
+
+def looks_alike(inputs: CostInputs, config: TrackerConfig) -> BoolArray:
+    """n x m: within the appearance gates; for a lost or recovering track, within the loose gates when
+    the detection is the only one there (a look-alike beside it keeps the strict gates)."""
+    strict = within_gates(inputs.min_cost, inputs.avg_cost, config)
+    if config.loose_recovery_margin <= 0:
+        return strict
+    loose = within_gates(inputs.min_cost, inputs.avg_cost, config, config.loose_recovery_margin)
+    loose &= inputs.allowed
+    alone = (~inputs.tracked & (loose.sum(axis=1) == 1))[:, None]
+    return np.asarray(strict | (alone & loose), dtype=np.bool_)
 
 
 def needs_embedding(

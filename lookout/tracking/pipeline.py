@@ -15,7 +15,7 @@ from lookout.observations import ActorObservation, Box, Detection
 from lookout.tracking.config import TrackerConfig
 from lookout.tracking.tracker import Point, Tracker, select_enrollment
 from lookout.vision.base import Embedder, Frame
-from lookout.vision.roi import square_around
+from lookout.vision.roi import PassBudget, square_around
 from lookout.vision.template import TemplateLocator
 
 
@@ -83,6 +83,7 @@ class TrackingPipeline:
         use_rois: bool = True,
         full_frame_every: int = 1,
         locator: TemplateLocator | None = None,
+        budget: PassBudget | None = None,
     ) -> None:
         if full_frame_every < 1:
             raise ConfigError(f"full_frame_every must be at least 1, got {full_frame_every}")
@@ -96,6 +97,8 @@ class TrackingPipeline:
         """Finds a tracked actor by its look when the detector misses it (the tracker's template_updates)."""
         self.full_frame_every = full_frame_every
         """With k > 1 the full-frame pass runs on every k-th frame only (ROI passes on every frame)."""
+        self.budget = budget
+        """When set, the full-frame pass also waits until the detector's pixel budget covers it."""
         self.last_times = StageTimes(0.0, 0.0, 0.0, 0, 0)
         self._frames = 0
 
@@ -136,6 +139,8 @@ class TrackingPipeline:
         # full-frame pass between the k-th frames only finds people far from where anyone was.
         rois = tuple(self.tracker.regions_of_interest(size))
         full = not rois or (self._frames - 1) % self.full_frame_every == 0
+        if full and self.budget is not None:
+            full = self.budget.full_frame(size, len(rois))
         return DetectionPlan(rois, full)
 
     def detect(self, frame: Frame, plan: DetectionPlan) -> list[Detection]:

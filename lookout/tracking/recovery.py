@@ -21,9 +21,13 @@ class TrackStatus:
     """R of the current recovery (0 outside recovery)."""
     missed: int = 0
     """Updates in a row without a match while still tracked (coasting on the motion prior)."""
+    loose: bool = False
+    """Whether a match of the current recovery passed only the loose appearance gates."""
 
 
-def step(status: TrackStatus, matched: bool, config: TrackerConfig, held: bool = False) -> TrackStatus:
+def step(
+    status: TrackStatus, matched: bool, config: TrackerConfig, held: bool = False, loose: bool = False
+) -> TrackStatus:
     """The status after one update in which the actor was (or was not) matched to a detection.
 
     A miss while tracked loses the actor once it has coasted coast_updates misses in a row, or
@@ -43,7 +47,9 @@ def step(status: TrackStatus, matched: bool, config: TrackerConfig, held: bool =
     if status.state == "lost":
         needed, hits = config.recovery_length(status.lost_updates), 1
     else:
-        needed, hits = status.needed, status.hits + 1
+        needed, hits, loose = status.needed, status.hits + 1, loose or status.loose
+    if loose and config.recovery:
+        needed = max(needed, config.loose_recovery_length)
     if hits >= needed:
         return TrackStatus("tracked")
-    return TrackStatus("recovering", lost_updates=lost, hits=hits, needed=needed)
+    return TrackStatus("recovering", lost_updates=lost, hits=hits, needed=needed, loose=loose)

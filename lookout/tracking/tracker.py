@@ -152,8 +152,9 @@ class Tracker:
         lazy = _LazyEmbeddings(embeddings, m)
         matches: dict[int, int] = {}
         crowded = np.zeros(len(tracks), dtype=np.bool_)
+        loose: set[int] = set()
         if tracks and m:
-            matches, crowded = self._associate(tracks, detections, lazy)
+            matches, crowded, loose = self._associate(tracks, detections, lazy)
         cfg = self.config
         out: dict[str, ActorObservation] = {}
         for i, track in enumerate(tracks):
@@ -162,7 +163,7 @@ class Tracker:
             found = None
             if j is None and before.state == "tracked" and locate is not None and cfg.template_updates:
                 found = locate(track.actor, track.smoother.predicted(1))
-            track.status = step(before, j is not None, cfg, held=found is not None)
+            track.status = step(before, j is not None, cfg, held=found is not None, loose=i in loose)
             if j is None:
                 if track.status.state != "tracked":
                     out[track.actor] = ActorObservation(track.actor, None, track.status.state)
@@ -209,7 +210,7 @@ class Tracker:
 
     def _associate(
         self, tracks: list[_Track], detections: Sequence[Detection], lazy: _LazyEmbeddings
-    ) -> tuple[dict[int, int], npt.NDArray[np.bool_]]:
+    ) -> tuple[dict[int, int], npt.NDArray[np.bool_], set[int]]:
         cfg = self.config
         n, m = len(tracks), len(detections)
         det_boxes = np.array([d.box for d in detections], dtype=np.float64)
@@ -228,7 +229,9 @@ class Tracker:
         recovering = np.array([t.status.state == "recovering" for t in tracks], dtype=np.bool_)
         inputs = costs.CostInputs(iou_cost, min_cost, avg_cost, tracked, recovering, allowed)
         pairs = costs.assign(costs.dynamic_cost(inputs, cfg))
-        return dict(pairs), costs.crowded(iou_cost, cfg.tau_overlap)
+        strict = costs.within_gates(min_cost, avg_cost, cfg)
+        loose = {i for i, j in pairs if not tracked[i] and not strict[i, j]}
+        return dict(pairs), costs.crowded(iou_cost, cfg.tau_overlap), loose
 
     def _reference_box(self, track: _Track) -> Box:
         """The box a track's IoU cost is measured against this update."""

@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
+from lookout.errors import ConfigError
 from lookout.observations import Box
+from lookout.settings import VisionSettings
 
 ROI_SCALE = 1.5
 """A crop is this many box heights (or widths, when wider) on a side (chosen by `lookout bench detect`)."""
@@ -78,3 +81,52 @@ def _bounding_square(a: Box, b: Box, frame_size: tuple[int, int]) -> Box:
     x0, y0 = min(a[0], b[0]), min(a[1], b[1])
     x1, y1 = max(a[0] + a[2], b[0] + b[2]), max(a[1] + a[3], b[1] + b[3])
     return _square_at((x0 + x1) / 2.0, (y0 + y1) / 2.0, max(x1 - x0, y1 - y0), frame_size)
+
+
+def full_frame_pixels(frame_size: tuple[int, int], input_size: int, stride: int = 32) -> int:
+    """Network-input pixels of a full-frame pass: the frame letterboxed to `input_size` on its long
+    side, each side rounded up to the stride (as the detector does)."""
+    fw, fh = frame_size
+    scale = input_size / max(fw, fh, 1)
+    w, h = (max(1, round(v * scale)) for v in (fw, fh))
+    return math.ceil(w / stride) * stride * math.ceil(h / stride) * stride
+
+
+class PassBudget:
+    """Schedules the full-frame pass within an average detector load, in network-input pixels per frame.
+
+    ROI passes always run (they find the enrolled actors); the full-frame pass runs when the budget
+    saved since the last one covers it, and at least every `longest_gap` frames whatever the load.
+    Unused budget is saved up to one full-frame pass, so the passes never come in bursts.
+    """
+
+    def __init__(self, pixels_per_frame: int, full_input: int, roi_input: int, longest_gap: int = 8) -> None:
+        if pixels_per_frame <= 0:
+            raise ConfigError(f"detector pixel budget must be positive, got {pixels_per_frame}")
+        if longest_gap < 1:
+            raise ConfigError(f"longest_gap must be at least 1, got {longest_gap}")
+        self.pixels_per_frame = pixels_per_frame
+        self.full_input = full_input
+        self.roi_input = roi_input
+        self.longest_gap = longest_gap
+        self._saved = 0.0
+        self._gap = 0
+
+    def full_frame(self, frame_size: tuple[int, int], rois: int) -> bool:
+        """Whether this frame, which has `rois` ROI passes, gets the full-frame pass (counts the frame)."""
+        full = full_frame_pixels(frame_size, self.full_input)
+        saved = self._saved + self.pixels_per_frame - rois * self.roi_input**2
+        self._saved = min(max(saved, -float(full)), float(full))
+        self._gap += 1
+        if rois and self._saved < full and self._gap < self.longest_gap:
+            return False
+        self._saved = max(self._saved - full, -float(full))
+        self._gap = 0
+        return True
+
+
+def pass_budget(vision: VisionSettings) -> PassBudget | None:
+    """The full-frame pass's schedule within the settings' detector budget (None: every frame)."""
+    if not vision.detector_budget:
+        return None
+    return PassBudget(vision.detector_budget, vision.detector_input, vision.roi_input)

@@ -149,3 +149,22 @@ def test_recovery_continuity_keeps_a_recovery_on_one_candidate() -> None:
     assert costs.dynamic_cost(rec, cfg)[0, 0] == pytest.approx(0.15)
     assert costs.dynamic_cost(rec, cfg)[0, 1] == costs.INCOMPATIBLE
     assert costs.dynamic_cost(rec, paper)[0, 1] == pytest.approx(0.15)  # the paper: appearance alone
+
+
+def test_loose_gates_admit_a_lost_actor_s_drifted_look_only_when_it_is_alone() -> None:
+    cfg = TrackerConfig(max_min_appearance_cost=0.25, max_avg_appearance_cost=0.3, loose_recovery_margin=0.05)
+    alone = _inputs([[1.0, 1.0]], [[0.28, 0.6]], [[0.33, 0.6]], [False])
+    assert costs.dynamic_cost(alone, cfg)[0, 0] == pytest.approx(0.28 + 0.33)
+    assert costs.dynamic_cost(alone, CFG)[0, 0] == costs.INCOMPATIBLE  # strict gates only
+    beside_a_look_alike = _inputs([[1.0, 1.0]], [[0.28, 0.29]], [[0.33, 0.34]], [False])
+    assert (costs.dynamic_cost(beside_a_look_alike, cfg) == costs.INCOMPATIBLE).all()
+    strict_and_loose = _inputs([[1.0, 1.0]], [[0.1, 0.29]], [[0.2, 0.34]], [False])
+    c = costs.dynamic_cost(strict_and_loose, cfg)
+    assert c[0, 0] == pytest.approx(0.3)  # a strict match always passes
+    assert c[0, 1] == costs.INCOMPATIBLE
+
+
+def test_loose_gates_never_apply_to_a_tracked_actor() -> None:
+    cfg = TrackerConfig(max_min_appearance_cost=0.25, max_avg_appearance_cost=0.3, loose_recovery_margin=0.05)
+    crowded = _inputs([[0.2, 0.5]], [[0.28, 0.6]], [[0.33, 0.6]], [True])
+    assert (costs.dynamic_cost(crowded, cfg) == costs.INCOMPATIBLE).all()

@@ -83,3 +83,19 @@ def test_held_misses_last_template_updates_and_plain_misses_coast_updates() -> N
     status = step(TrackStatus(), False, cfg, held=True)
     status = step(status, False, cfg, held=False)  # one plain miss after a held one exceeds coast_updates
     assert status.state == "lost"
+
+
+def test_a_loose_match_makes_the_recovery_last_loose_recovery_length() -> None:
+    cfg = TrackerConfig(loose_recovery_length=5)
+    status = TrackStatus("lost", lost_updates=2)  # a short loss: R = 2
+    states = []
+    for loose in (False, True, False, False, False):  # the second match passed the loose gates only
+        status = step(status, True, cfg, loose=loose)
+        states.append(status.state)
+    assert states == ["recovering"] * 4 + ["tracked"]
+    assert step(TrackStatus("lost", lost_updates=2), True, cfg, loose=True).needed == 5
+
+
+def test_a_loose_match_needs_no_more_than_one_when_recovery_is_off() -> None:
+    cfg = TrackerConfig.ablated("no_recovery", loose_recovery_length=5)
+    assert step(TrackStatus("lost", lost_updates=9), True, cfg, loose=True).state == "tracked"

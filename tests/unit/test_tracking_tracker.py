@@ -308,3 +308,40 @@ def test_a_found_look_holds_the_actor_for_template_updates() -> None:
     assert asked == ["red"] * 4
     states = [tracker.update(*people.frame([]), FRAME, lambda a, p: None)["red"].state for _ in range(1)]
     assert states == ["lost"]
+
+
+def _drifted(people: People, who: int, distance: float, seed: int) -> np.ndarray:
+    """A unit encoding at cosine distance `distance` from `who`'s look."""
+    rng = np.random.default_rng(seed)
+    look = people.looks[who]
+    other = rng.normal(size=DIM)
+    other -= (other @ look) * look
+    other /= np.linalg.norm(other)
+    angle = np.arccos(1.0 - distance)
+    return (np.cos(angle) * look + np.sin(angle) * other).astype(np.float32)
+
+
+def test_a_drifted_look_is_recovered_slowly_when_alone_and_not_beside_a_look_alike() -> None:
+    cfg = TrackerConfig(
+        max_min_appearance_cost=0.25,
+        max_avg_appearance_cost=0.3,
+        loose_recovery_margin=0.05,
+        loose_recovery_length=6,
+    )
+    people = People(2)
+    box, other = (100.0, 100.0, 40.0, 100.0), (300.0, 100.0, 40.0, 100.0)
+    for beside in (False, True):
+        tracker = Tracker(cfg)
+        tracker.enroll("red", box, people.looks[0])
+        for _ in range(6):
+            tracker.update([], np.empty((0, DIM), np.float32), FRAME)
+        states = []
+        for k in range(8):  # red is back, its look 0.28 from its gallery (between strict and loose)
+            dets = [Detection(box, 0.9)] + ([Detection(other, 0.9)] if beside else [])
+            looks = [_drifted(people, 0, 0.28, 10 + k)]
+            looks += [_drifted(people, 0, 0.29, 100 + k)] if beside else []
+            states.append(tracker.update(dets, np.stack(looks), FRAME)["red"].state)
+        if beside:
+            assert states == ["lost"] * 8
+        else:
+            assert states == ["recovering"] * 5 + ["tracked"] * 3
