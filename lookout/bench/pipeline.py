@@ -272,10 +272,12 @@ def register(subparsers: Any) -> None:
 
 
 def _override(text: str) -> tuple[str, object]:
-    """FIELD=VALUE with VALUE read as an int, a float or else a string."""
+    """FIELD=VALUE with VALUE read as true/false, an int, a float or else a string."""
     field, sep, raw = text.partition("=")
     if not sep or not field:
         raise argparse.ArgumentTypeError(f"expected FIELD=VALUE, got {text!r}")
+    if raw.lower() in ("true", "false"):
+        return field, raw.lower() == "true"
     for convert in (int, float):
         try:
             return field, convert(raw)

@@ -31,11 +31,12 @@ IMPROVEMENTS: dict[str, object] = {
     "iou_reference": "predicted",
     "template_updates": 30,
     "loose_recovery_margin": 0.05,
+    "tracked_first": True,
 }
 """LookOut's changes to the paper's tracker, each kept because it measured better on the shared footage:
 coast through up to 3 missed detections, follow a look found by the template locator for up to 30,
-measure IoU against the Kalman prediction, and recover a lost actor whose look has drifted a little when
-no look-alike is beside it, over a longer R."""
+measure IoU against the Kalman prediction, recover a lost actor whose look has drifted a little when no
+look-alike is beside it (over a longer R), and assign tracked actors before lost ones."""
 
 
 APPEARANCE_GATES: dict[str, tuple[float, float]] = {
@@ -84,6 +85,10 @@ class TrackerConfig:
     recovery_long: int = 4
     """R after a long loss."""
     recovery_continuity: bool = True
+    tracked_first: bool = False
+    """True: tracked actors are assigned first, lost and recovering ones only the detections left (False:
+    one assignment for all, the paper, where a lost actor's appearance-only cost can take a tracked
+    actor's detection)."""
     loose_recovery_margin: float = 0.0
     """Added to both appearance gates for a lost or recovering actor (0: the strict gates only)..."""
     loose_recovery_length: int = 8

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -152,3 +153,16 @@ def assign(cost: FloatArray) -> list[tuple[int, int]]:
         return []
     rows, cols = linear_sum_assignment(cost)
     return [(int(i), int(j)) for i, j in zip(rows, cols, strict=True) if cost[i, j] < INCOMPATIBLE]
+
+
+def assign_in_stages(cost: FloatArray, stages: Sequence[BoolArray]) -> list[tuple[int, int]]:
+    """Hungarian assignment of each stage's rows (n-long masks, in order) to the columns left by earlier
+    stages, gated pairs dropped."""
+    pairs: list[tuple[int, int]] = []
+    free = np.ones(cost.shape[1], dtype=np.bool_)
+    for rows in stages:
+        r, c = np.flatnonzero(rows), np.flatnonzero(free)
+        for i, j in assign(cost[np.ix_(r, c)]):
+            pairs.append((int(r[i]), int(c[j])))
+            free[c[j]] = False
+    return pairs

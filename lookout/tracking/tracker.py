@@ -228,7 +228,9 @@ class Tracker:
                 min_cost[i, need], avg_cost[i, need] = lo, avg
         recovering = np.array([t.status.state == "recovering" for t in tracks], dtype=np.bool_)
         inputs = costs.CostInputs(iou_cost, min_cost, avg_cost, tracked, recovering, allowed)
-        pairs = costs.assign(costs.dynamic_cost(inputs, cfg))
+        cost = costs.dynamic_cost(inputs, cfg)
+        stages = [tracked, ~tracked] if cfg.tracked_first else [np.ones_like(tracked)]
+        pairs = costs.assign_in_stages(cost, stages)
         strict = costs.within_gates(min_cost, avg_cost, cfg)
         loose = {i for i, j in pairs if not tracked[i] and not strict[i, j]}
         return dict(pairs), costs.crowded(iou_cost, cfg.tau_overlap), loose

@@ -168,3 +168,12 @@ def test_loose_gates_never_apply_to_a_tracked_actor() -> None:
     cfg = TrackerConfig(max_min_appearance_cost=0.25, max_avg_appearance_cost=0.3, loose_recovery_margin=0.05)
     crowded = _inputs([[0.2, 0.5]], [[0.28, 0.6]], [[0.33, 0.6]], [True])
     assert (costs.dynamic_cost(crowded, cfg) == costs.INCOMPATIBLE).all()
+
+
+def test_staged_assignment_serves_earlier_stages_first() -> None:
+    # one shared detection: alone, the Hungarian gives it to row 1 (0.4 < 0.9); staged, row 0 takes it
+    cost = np.array([[0.9, costs.INCOMPATIBLE], [0.4, 0.5]])
+    assert sorted(costs.assign_in_stages(cost, [np.array([True, True])])) == [(0, 0), (1, 1)]
+    one = np.array([[0.9], [0.4]])
+    assert costs.assign_in_stages(one, [np.array([True, True])]) == [(1, 0)]
+    assert costs.assign_in_stages(one, [np.array([True, False]), np.array([False, True])]) == [(0, 0)]

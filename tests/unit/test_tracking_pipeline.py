@@ -12,6 +12,7 @@ import pytest
 from lookout.observations import Box, Detection
 from lookout.tracking.async_pipeline import AsyncTrackingPipeline
 from lookout.tracking.pipeline import TrackingPipeline
+from lookout.vision.roi import PassBudget
 
 W, H = 320, 180
 COLOURS = [(0, 0, 255), (255, 0, 0), (0, 255, 0)]
@@ -207,6 +208,34 @@ def test_reduced_full_frame_rate_keeps_a_lost_actor_in_its_region() -> None:
     coast = pipe.tracker.config.coast_updates
     assert states == ["tracked"] * coast + ["lost"] * (6 - coast)  # coasting, then lost
     assert detector.passes[1:] == [(1, True), (1, False), (1, False), (1, True), (1, False), (1, False)]
+
+
+def test_the_pixel_budget_spaces_out_the_full_frame_pass_with_more_actors() -> None:
+    class Passes(ScriptedDetector):
+        def detect(
+            self, frame: np.ndarray, rois: Sequence[Box] = (), full_frame: bool = True
+        ) -> list[Detection]:
+            self.full.append(full_frame)
+            return super().detect(frame, rois, full_frame)
+
+    def full_passes(actors: int) -> tuple[str, int]:
+        detector = Passes()
+        detector.full = []
+        # full pass: 320 x 180 letterboxed to 320 x 192 = 61,440 px; an ROI pass: 128 x 128 = 16,384 px
+        pipe = TrackingPipeline(detector, ColourEmbedder(), budget=PassBudget(80_000, 320, 128))
+        for who in range(actors):
+            pipe.enroll(render(0), f"a{who}", box=scene(0)[who][1])
+        detector.full.clear()
+        detector.rois.clear()
+        for t in range(1, 7):
+            pipe.step(render(t))
+        pixels = sum(61_440 * f + 16_384 * len(r) for f, r in zip(detector.full, detector.rois, strict=True))
+        return "".join("F" if f else "." for f in detector.full), pixels
+
+    assert full_passes(1)[0] == "FFFFFF"
+    schedule, pixels = full_passes(3)
+    assert 0 < schedule.count("F") < 6
+    assert pixels <= 6 * 80_000
 
 
 def test_the_pipeline_follows_a_textured_look_the_detector_misses() -> None:

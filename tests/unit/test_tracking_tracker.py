@@ -345,3 +345,19 @@ def test_a_drifted_look_is_recovered_slowly_when_alone_and_not_beside_a_look_ali
             assert states == ["lost"] * 8
         else:
             assert states == ["recovering"] * 5 + ["tracked"] * 3
+
+
+def test_tracked_first_keeps_a_lost_look_alike_off_a_tracked_actor_s_detection() -> None:
+    people = People(1)
+    red, twin = (100.0, 100.0, 40.0, 100.0), (400.0, 100.0, 40.0, 100.0)
+    looks = people.looks[:1].astype(np.float32)
+    seen = {}
+    for tracked_first in (False, True):
+        tracker = Tracker(TrackerConfig(tracked_first=tracked_first))
+        tracker.enroll("red", red, looks[0])
+        tracker.enroll("twin", twin, looks[0])  # the same look: a look-alike actor, who has left
+        seen[tracked_first] = [
+            tracker.update([Detection(red, 0.9)], looks, FRAME)["red"].state for _ in range(6)
+        ]
+    assert "lost" in seen[False]  # one assignment: the lost twin's appearance-only cost takes red's box
+    assert seen[True] == ["tracked"] * 6
