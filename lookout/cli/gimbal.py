@@ -69,13 +69,15 @@ async def _jog(args: argparse.Namespace, port: str) -> int:
 
 
 def _run_main(coro: Any) -> int:
-    """Run `coro`; SIGTERM cancels it like Ctrl-C does, so its cleanup runs."""
+    """Run `coro`; SIGINT and SIGTERM cancel it, so its cleanup runs (SIGINT too when the shell that
+    started us ignores it, as it does for background jobs)."""
 
     async def wrapper() -> int:
         task = asyncio.current_task()
         assert task is not None
-        with contextlib.suppress(NotImplementedError, RuntimeError):
-            asyncio.get_running_loop().add_signal_handler(signal.SIGTERM, task.cancel)
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            with contextlib.suppress(NotImplementedError, RuntimeError):
+                asyncio.get_running_loop().add_signal_handler(sig, task.cancel)
         try:
             result: int = await coro
             return result

@@ -61,10 +61,13 @@ def _run(footage: Footage, pipe: TrackingPipeline, first: int, last: int) -> lis
 @pytest.mark.xfail(
     strict=False,
     reason=(
-        "known failure, measured with LookOut's tracker (coasting, template locator, fused gates"
-        " 0.25/0.30): after the trees (from frame 256) the walker is detected again at IoU 0.56-0.79,"
-        " but its look has changed (lowest cosine distance to its gallery 0.24-0.44), so no recovery"
-        " completes; 85-135 (hidden 91-125): tiny-YOLO finds the person neither before nor after"
+        "known failure, measured with LookOut's tracker (coasting, template locator, loose recovery,"
+        " fused gates 0.25/0.30, loose 0.30/0.35): before the trees 13 of the walker's 25 tracked boxes"
+        " miss the annotation (IoU < 0.5: tiny-YOLO's boxes of the 20 px walker are loose); after them"
+        " (from frame 256) it is detected again at IoU 0.57-0.80 but its look has changed (cosine"
+        " distance 0.25-0.30 lowest, 0.36-0.41 average), and a second walker beside it looks as alike"
+        " (0.28-0.31 / 0.35-0.38), so no recovery completes; 85-135 (hidden 91-125): tiny-YOLO finds"
+        " the person neither before nor after"
     ),
 )
 def test_enrolled_person_keeps_its_id_through_a_full_occlusion(
