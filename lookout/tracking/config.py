@@ -31,12 +31,14 @@ IMPROVEMENTS: dict[str, object] = {
     "iou_reference": "predicted",
     "template_updates": 30,
     "loose_recovery_margin": 0.05,
+    "loose_after_updates": 4,
     "tracked_first": True,
 }
 """LookOut's changes to the paper's tracker, each kept because it measured better on the shared footage:
 coast through up to 3 missed detections, follow a look found by the template locator for up to 30,
-measure IoU against the Kalman prediction, recover a lost actor whose look has drifted a little when no
-look-alike is beside it (over a longer R), and assign tracked actors before lost ones."""
+measure IoU against the Kalman prediction, recover an actor lost for more than 4 updates whose look
+has drifted a little when no look-alike is beside it (over a longer R), and assign tracked actors
+before lost ones."""
 
 
 APPEARANCE_GATES: dict[str, tuple[float, float]] = {
@@ -92,7 +94,9 @@ class TrackerConfig:
     loose_recovery_margin: float = 0.0
     """Added to both appearance gates for a lost or recovering actor (0: the strict gates only)..."""
     loose_recovery_length: int = 8
-    """...and R of a recovery in which any match needed that margin."""
+    """...and R of a recovery in which any match needed that margin..."""
+    loose_after_updates: int = 0
+    """...for an actor lost for more than this many updates (0: any lost or recovering actor)."""
     """True: the R matches of a recovery must chain (each within the IoU gate of the previous one)."""
     coast_updates: int = 0
     """A tracked actor missed by the detector stays tracked on its predicted box for this many updates in

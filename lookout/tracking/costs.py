@@ -71,6 +71,8 @@ class CostInputs:
     """n, True for a track in recovery."""
     allowed: BoolArray
     """n x m, False where the pair can never match (for example a label other than the actor's kind)."""
+    loose: BoolArray | None = None
+    """n, True for a track that may use the loose recovery gates (None: every lost or recovering one)."""
 
 
 def uses_appearance(iou_cost: FloatArray, tracked: BoolArray, config: TrackerConfig) -> BoolArray:
@@ -134,7 +136,8 @@ def looks_alike(inputs: CostInputs, config: TrackerConfig) -> BoolArray:
         return strict
     loose = within_gates(inputs.min_cost, inputs.avg_cost, config, config.loose_recovery_margin)
     loose &= inputs.allowed
-    alone = (~inputs.tracked & (loose.sum(axis=1) == 1))[:, None]
+    may = ~inputs.tracked if inputs.loose is None else inputs.loose
+    alone = (may & (loose.sum(axis=1) == 1))[:, None]
     return np.asarray(strict | (alone & loose), dtype=np.bool_)
 
 

@@ -227,7 +227,9 @@ class Tracker:
                 lo, avg = costs.appearance_costs(tracks[i].gallery.encodings, queries, cfg.n_lowest)
                 min_cost[i, need], avg_cost[i, need] = lo, avg
         recovering = np.array([t.status.state == "recovering" for t in tracks], dtype=np.bool_)
-        inputs = costs.CostInputs(iou_cost, min_cost, avg_cost, tracked, recovering, allowed)
+        lost_for = np.array([t.status.lost_updates for t in tracks])
+        loose_ok = ~tracked & (lost_for > cfg.loose_after_updates)
+        inputs = costs.CostInputs(iou_cost, min_cost, avg_cost, tracked, recovering, allowed, loose_ok)
         cost = costs.dynamic_cost(inputs, cfg)
         stages = [tracked, ~tracked] if cfg.tracked_first else [np.ones_like(tracked)]
         pairs = costs.assign_in_stages(cost, stages)

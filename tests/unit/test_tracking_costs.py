@@ -177,3 +177,15 @@ def test_staged_assignment_serves_earlier_stages_first() -> None:
     one = np.array([[0.9], [0.4]])
     assert costs.assign_in_stages(one, [np.array([True, True])]) == [(1, 0)]
     assert costs.assign_in_stages(one, [np.array([True, False]), np.array([False, True])]) == [(0, 0)]
+
+
+def test_loose_gates_wait_for_a_long_loss_when_asked() -> None:
+    cfg = TrackerConfig(max_min_appearance_cost=0.25, max_avg_appearance_cost=0.3, loose_recovery_margin=0.05)
+    drifted = _inputs([[1.0]], [[0.28]], [[0.33]], [False])
+    short_loss = costs.CostInputs(*[getattr(drifted, f) for f in _FIELDS], loose=np.array([False]))
+    assert costs.dynamic_cost(short_loss, cfg)[0, 0] == costs.INCOMPATIBLE
+    long_loss = costs.CostInputs(*[getattr(drifted, f) for f in _FIELDS], loose=np.array([True]))
+    assert costs.dynamic_cost(long_loss, cfg)[0, 0] == pytest.approx(0.28 + 0.33)
+
+
+_FIELDS = ("iou_cost", "min_cost", "avg_cost", "tracked", "recovering", "allowed")
