@@ -87,6 +87,7 @@ class TrackerConfig:
     recovery_long: int = 4
     """R after a long loss."""
     recovery_continuity: bool = True
+    """True: the R matches of a recovery must chain (each within the IoU gate of the previous one)."""
     tracked_first: bool = False
     """True: tracked actors are assigned first, lost and recovering ones only the detections left (False:
     one assignment for all, the paper, where a lost actor's appearance-only cost can take a tracked
@@ -97,7 +98,6 @@ class TrackerConfig:
     """...and R of a recovery in which any match needed that margin..."""
     loose_after_updates: int = 0
     """...for an actor lost for more than this many updates (0: any lost or recovering actor)."""
-    """True: the R matches of a recovery must chain (each within the IoU gate of the previous one)."""
     coast_updates: int = 0
     """A tracked actor missed by the detector stays tracked on its predicted box for this many updates in
     a row before it is lost (0: lost at the first miss, the paper)."""
@@ -147,7 +147,7 @@ class TrackerConfig:
         ):
             if getattr(self, name) < 1:
                 problems.append(f"{name} must be at least 1")
-        for name in ("short_loss_updates", "coast_updates", "template_updates"):
+        for name in ("short_loss_updates", "coast_updates", "template_updates", "loose_after_updates"):
             if getattr(self, name) < 0:
                 problems.append(f"{name} must be at least 0")
         if self.iou_reference not in ("last", "predicted"):

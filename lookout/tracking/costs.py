@@ -118,7 +118,7 @@ def dynamic_cost(inputs: CostInputs, config: TrackerConfig) -> FloatArray:
 
 
 def within_gates(
-    min_cost: FloatArray, avg_cost: FloatArray, config: TrackerConfig, margin: FloatArray | float = 0.0
+    min_cost: FloatArray, avg_cost: FloatArray, config: TrackerConfig, margin: float = 0.0
 ) -> BoolArray:
     """Where both appearance costs are within the gates (widened by `margin`)."""
     return np.asarray(
