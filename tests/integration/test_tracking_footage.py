@@ -7,8 +7,9 @@ from pathlib import Path
 
 import pytest
 
-from lookout.observations import ActorObservation
+from lookout.observations import ActorObservation, Box
 from lookout.settings import Settings, load_settings
+from lookout.tracking.costs import iou_matrix
 from lookout.tracking.footage import Footage
 from lookout.tracking.pipeline import TrackingPipeline
 from lookout.vision.build import build_models
@@ -58,6 +59,40 @@ def _run(footage: Footage, pipe: TrackingPipeline, first: int, last: int) -> lis
     return out
 
 
+def _on(box: Box, truth: Box) -> bool:
+    """Whether `box` covers the centre of the annotated box: it is on the annotated person."""
+    cx, cy = truth[0] + truth[2] / 2, truth[1] + truth[3] / 2
+    return box[0] <= cx <= box[0] + box[2] and box[1] <= cy <= box[1] + box[3]
+
+
+def test_person_enrolled_at_the_start_keeps_its_id_through_both_full_occlusions(
+    tracking_root: Path, settings: Settings, cache: DiskCache
+) -> None:
+    # group3_2, enrolled on frame 1: the walker is fully hidden at 91-125 (the issue's 85-135 stretch)
+    # and under the trees at 231-232 and 245-254. Its identity holds when no box is given while it is
+    # hidden, every box given is on it (tiny-YOLO's boxes of the 12-20 px walker are often loose, so
+    # the box must cover the annotated centre rather than reach IoU 0.5), and it is found again after.
+    footage = Footage.open(tracking_root / "uav123_10fps" / "group3_2")
+    assert footage.truth is not None
+    observations = _run(footage, _pipeline(settings, cache), 1, 300)
+    frames = dict(zip(range(2, 301), observations, strict=True))
+    truth = {f: footage.truth[f - 1] for f in frames}
+    hidden = [f for f, t in truth.items() if t is None]
+    assert hidden[0] == 91
+    assert hidden[-1] == 254
+    assert all(frames[f].visible_box is None for f in hidden)
+    shown = [(f, o.box, t) for f, o in frames.items() if (t := truth[f]) is not None and o.box and o.visible]
+    assert [f for f, box, t in shown if not _on(box, t)] == []
+
+    def found(first: int, last: int) -> int:
+        return sum(1 for f, box, t in shown if first <= f <= last and iou_matrix([box], [t])[0, 0] >= 0.5)
+
+    assert found(2, 90) >= 20, "tracked before the first occlusion"
+    assert found(126, 200) >= 10, "found again after the first occlusion"
+    assert found(200, 230) >= 5, "tracked before the trees"
+    assert found(255, 300) >= 10, "found again after the trees"
+
+
 @pytest.mark.xfail(
     strict=False,
     reason=(
@@ -70,7 +105,7 @@ def _run(footage: Footage, pipe: TrackingPipeline, first: int, last: int) -> lis
         " the person neither before nor after"
     ),
 )
-def test_enrolled_person_keeps_its_id_through_a_full_occlusion(
+def test_person_enrolled_just_before_the_trees_keeps_its_id_through_them(
     tracking_root: Path, settings: Settings, cache: DiskCache
 ) -> None:
     # Frames 215-270: the walker is detected, shrinks under the trees (undetectable from 223), is fully
