@@ -71,8 +71,8 @@ class CostInputs:
     """n, True for a track in recovery."""
     allowed: BoolArray
     """n x m, False where the pair can never match (for example a label other than the actor's kind)."""
-    loose: BoolArray | None = None
-    """n, True for a track that may use the loose recovery gates (None: every lost or recovering one)."""
+    loose: BoolArray
+    """n, True for a track that may use the loose recovery gates (lost long enough)."""
 
 
 def uses_appearance(iou_cost: FloatArray, tracked: BoolArray, config: TrackerConfig) -> BoolArray:
@@ -136,8 +136,7 @@ def looks_alike(inputs: CostInputs, config: TrackerConfig) -> BoolArray:
         return strict
     loose = within_gates(inputs.min_cost, inputs.avg_cost, config, config.loose_recovery_margin)
     loose &= inputs.allowed
-    may = ~inputs.tracked if inputs.loose is None else inputs.loose
-    alone = (may & (loose.sum(axis=1) == 1))[:, None]
+    alone = (inputs.loose & (loose.sum(axis=1) == 1))[:, None]
     return np.asarray(strict | (alone & loose), dtype=np.bool_)
 
 

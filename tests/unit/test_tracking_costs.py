@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -57,6 +59,7 @@ def _inputs(
         np.array(tracked),
         np.zeros(len(tracked), dtype=bool),
         np.ones_like(iou, dtype=bool),
+        ~np.array(tracked),
     )
 
 
@@ -93,15 +96,7 @@ def test_lost_track_uses_appearance_alone_without_motion_gating() -> None:
 
 
 def test_disallowed_pairs_are_gated() -> None:
-    inputs = _inputs([[0.1]], [[0.0]], [[0.0]], [True])
-    inputs = costs.CostInputs(
-        inputs.iou_cost,
-        inputs.min_cost,
-        inputs.avg_cost,
-        inputs.tracked,
-        inputs.recovering,
-        np.array([[False]]),
-    )
+    inputs = replace(_inputs([[0.1]], [[0.0]], [[0.0]], [True]), allowed=np.array([[False]]))
     assert costs.dynamic_cost(inputs, CFG)[0, 0] == costs.INCOMPATIBLE
 
 
@@ -143,9 +138,7 @@ def test_recovery_continuity_keeps_a_recovery_on_one_candidate() -> None:
         max_min_appearance_cost=0.25, max_avg_appearance_cost=0.3, recovery_continuity=False
     )
     base = _inputs([[0.2, 1.0]], [[0.05, 0.05]], [[0.1, 0.1]], [False])
-    rec = costs.CostInputs(
-        base.iou_cost, base.min_cost, base.avg_cost, base.tracked, np.array([True]), base.allowed
-    )
+    rec = replace(base, recovering=np.array([True]))
     assert costs.dynamic_cost(rec, cfg)[0, 0] == pytest.approx(0.15)
     assert costs.dynamic_cost(rec, cfg)[0, 1] == costs.INCOMPATIBLE
     assert costs.dynamic_cost(rec, paper)[0, 1] == pytest.approx(0.15)  # the paper: appearance alone
@@ -182,10 +175,7 @@ def test_staged_assignment_serves_earlier_stages_first() -> None:
 def test_loose_gates_wait_for_a_long_loss_when_asked() -> None:
     cfg = TrackerConfig(max_min_appearance_cost=0.25, max_avg_appearance_cost=0.3, loose_recovery_margin=0.05)
     drifted = _inputs([[1.0]], [[0.28]], [[0.33]], [False])
-    short_loss = costs.CostInputs(*[getattr(drifted, f) for f in _FIELDS], loose=np.array([False]))
+    short_loss = replace(drifted, loose=np.array([False]))
     assert costs.dynamic_cost(short_loss, cfg)[0, 0] == costs.INCOMPATIBLE
-    long_loss = costs.CostInputs(*[getattr(drifted, f) for f in _FIELDS], loose=np.array([True]))
+    long_loss = replace(drifted, loose=np.array([True]))
     assert costs.dynamic_cost(long_loss, cfg)[0, 0] == pytest.approx(0.28 + 0.33)
-
-
-_FIELDS = ("iou_cost", "min_cost", "avg_cost", "tracked", "recovering", "allowed")
