@@ -75,10 +75,11 @@ class VisionSettings(BaseModel):
     roi_score_threshold: float = Field(0.1, ge=0, le=1, description="ROI pass score threshold")
     nms_iou: float = Field(0.45, gt=0, le=1)
     detector_budget: int = Field(
-        200_000,
+        170_000,
         ge=0,
-        description="network-input pixels per frame the detector passes may average: the full-frame pass"
-        " waits while the ROI passes use it (sized for 25 fps with 3 actors on 2 x86 cores); 0: no limit",
+        description="network-input pixels per frame the detector passes may average, never less than the"
+        " full-frame pass plus one ROI pass: lost actors' wide regions, then the full-frame pass, wait"
+        " while the ROI passes use it (sized for 25 fps with 3 actors on 2 x86 cores); 0: no limit",
     )
     embedder: Literal["histogram", "cnn", "fused"] = Field(
         "fused", description="appearance embedder (fused: histogram and CNN, chosen by `lookout bench embed`)"

@@ -15,7 +15,7 @@ from lookout.observations import ActorObservation, Box, Detection
 from lookout.tracking.config import TrackerConfig
 from lookout.tracking.tracker import Point, Tracker, select_enrollment
 from lookout.vision.base import Embedder, Frame
-from lookout.vision.roi import PassBudget, square_around
+from lookout.vision.roi import PassBudget, Passes, plan_rois, square_around
 from lookout.vision.template import TemplateLocator
 
 
@@ -137,11 +137,29 @@ class TrackingPipeline:
             return DetectionPlan((), True)
         # Every actor, lost ones included, has a region (its last box, widened while lost), so the
         # full-frame pass between the k-th frames only finds people far from where anyone was.
-        rois = tuple(self.tracker.regions_of_interest(size))
+        boxes = list(self.tracker.predicted_boxes().values())
+        scale = self.tracker.config.roi_scale
+        rois = plan_rois(boxes, size, scale)
         full = not rois or (self._frames - 1) % self.full_frame_every == 0
         if full and self.budget is not None:
-            full = self.budget.full_frame(size, len(rois))
-        return DetectionPlan(rois, full)
+            full, rois = self._within_budget(self.budget, size, boxes, rois)
+        return DetectionPlan(tuple(rois), full)
+
+    def _within_budget(
+        self, budget: PassBudget, size: tuple[int, int], boxes: list[Box], rois: list[Box]
+    ) -> tuple[bool, list[Box]]:
+        """(full-frame pass?, regions) by the budget, most wanted first: every pass; the full-frame pass
+        without the regions it shows about as closely (lost actors' wide ones); the regions alone."""
+        if not rois:
+            budget.choose(size, [Passes(True, 0)])
+            return True, rois
+        scale = self.tracker.config.roi_scale
+        side = budget.closest_side(size)
+        near = [b for b in boxes if square_around(b, size, scale)[2] < side]
+        fine = plan_rois(near, size, scale, max_side=side)
+        options = [Passes(True, len(rois)), Passes(True, len(fine)), Passes(False, len(rois))]
+        chosen = budget.choose(size, options)
+        return options[chosen].full_frame, fine if chosen == 1 else rois
 
     def detect(self, frame: Frame, plan: DetectionPlan) -> list[Detection]:
         """The detection stage alone (the async adapter runs it apart from association)."""

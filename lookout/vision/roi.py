@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import NamedTuple
 
 from lookout.errors import ConfigError
 from lookout.observations import Box
@@ -17,6 +18,8 @@ MERGE_OVERLAP = 0.5
 """Two crops whose intersection covers this fraction of the smaller one may become one crop ..."""
 MERGE_MAX_GROWTH = 1.25
 """... if their bounding square is at most this much wider than the larger (else people shrink in it)."""
+CLOSER_THAN_FULL = 1.25
+"""An ROI pass adds to a full-frame pass only if it sees people more than this many times larger."""
 
 
 def square_around(box: Box, frame_size: tuple[int, int], scale: float = ROI_SCALE) -> Box:
@@ -26,8 +29,11 @@ def square_around(box: Box, frame_size: tuple[int, int], scale: float = ROI_SCAL
     return _square_at(cx, cy, max(w, h, 1.0) * scale, frame_size)
 
 
-def plan_rois(boxes: Sequence[Box], frame_size: tuple[int, int], scale: float = ROI_SCALE) -> list[Box]:
-    """One square crop per predicted box; two that nearly coincide are merged into their bounding square."""
+def plan_rois(
+    boxes: Sequence[Box], frame_size: tuple[int, int], scale: float = ROI_SCALE, max_side: float | None = None
+) -> list[Box]:
+    """One square crop per predicted box; two that nearly coincide are merged into their bounding square
+    (unless it would be wider than `max_side`)."""
     rois = [square_around(b, frame_size, scale) for b in boxes if b[2] > 0 and b[3] > 0]
     merged = True
     while merged:
@@ -39,6 +45,7 @@ def plan_rois(boxes: Sequence[Box], frame_size: tuple[int, int], scale: float = 
                 if (
                     _overlap_of_smaller(rois[i], rois[j]) >= MERGE_OVERLAP
                     and union[2] <= MERGE_MAX_GROWTH * larger
+                    and (max_side is None or union[2] <= max_side)
                 ):
                     rois[i] = union
                     del rois[j]
@@ -92,12 +99,20 @@ def full_frame_pixels(frame_size: tuple[int, int], input_size: int, stride: int 
     return math.ceil(w / stride) * stride * math.ceil(h / stride) * stride
 
 
+class Passes(NamedTuple):
+    """One way to run the detector on a frame: the full-frame pass or not, and how many ROI passes."""
+
+    full_frame: bool
+    rois: int
+
+
 class PassBudget:
     """Schedules the full-frame pass within an average detector load, in network-input pixels per frame.
 
     ROI passes always run (they find the enrolled actors); the full-frame pass runs when the budget
     saved since the last one covers it, and at least every `longest_gap` frames whatever the load.
-    Unused budget is saved up to one full-frame pass, so the passes never come in bursts.
+    Unused budget is saved up to one full-frame pass, so the passes never come in bursts. A frame's
+    budget is never less than its full-frame pass plus one ROI pass: one actor always gets both.
     """
 
     def __init__(self, pixels_per_frame: int, full_input: int, roi_input: int, longest_gap: int = 8) -> None:
@@ -112,17 +127,34 @@ class PassBudget:
         self._saved = 0.0
         self._gap = 0
 
-    def full_frame(self, frame_size: tuple[int, int], rois: int) -> bool:
-        """Whether this frame, which has `rois` ROI passes, gets the full-frame pass (counts the frame)."""
-        full = full_frame_pixels(frame_size, self.full_input)
-        saved = self._saved + self.pixels_per_frame - rois * self.roi_input**2
-        self._saved = min(max(saved, -float(full)), float(full))
+    def choose(self, frame_size: tuple[int, int], options: Sequence[Passes]) -> int:
+        """Which of `options` (most wanted first) this frame runs: the first the saved budget covers,
+        else the last, which is always allowed; the cheapest with the full-frame pass when
+        `longest_gap` frames have gone without one. Counts the frame."""
+        if not options:
+            raise ConfigError("no detector passes to choose from")
+        full = float(full_frame_pixels(frame_size, self.full_input))
+
+        def cost(o: Passes) -> float:
+            return o.full_frame * full + o.rois * self.roi_input**2
+
+        fallback = len(options) - 1
+        per_frame = max(self.pixels_per_frame, full + self.roi_input**2)
+        base = min(max(self._saved + per_frame - cost(options[fallback]), -full), full)
         self._gap += 1
-        if rois and self._saved < full and self._gap < self.longest_gap:
-            return False
-        self._saved = max(self._saved - full, -float(full))
-        self._gap = 0
-        return True
+        extras = [cost(o) - cost(options[fallback]) for o in options]
+        chosen = next((k for k in range(fallback) if base >= extras[k]), fallback)
+        if not options[chosen].full_frame and self._gap >= self.longest_gap:
+            chosen = max((k for k, o in enumerate(options) if o.full_frame), default=chosen)
+        self._saved = max(base - extras[chosen], -full)
+        if options[chosen].full_frame:
+            self._gap = 0
+        return chosen
+
+    def closest_side(self, frame_size: tuple[int, int]) -> float:
+        """The widest ROI whose pass shows people CLOSER_THAN_FULL times larger than the full-frame pass."""
+        full_scale = self.full_input / max(frame_size[0], frame_size[1], 1)
+        return self.roi_input / (CLOSER_THAN_FULL * full_scale)
 
 
 def pass_budget(vision: VisionSettings) -> PassBudget | None:

@@ -265,3 +265,40 @@ def test_the_pipeline_follows_a_textured_look_the_detector_misses() -> None:
     last = held[-1].estimated_box
     assert last is not None
     assert abs(last[0] - (40 + 3 * 11)) <= 3  # the look, not a stale prediction, placed the box
+
+
+def test_a_short_budget_gives_the_full_frame_pass_instead_of_a_lost_actors_wide_region() -> None:
+    class Hiding(ScriptedDetector):
+        """Person 1 walks out of view at frame 3; records (full frame?, widest ROI side) per call."""
+
+        def __init__(self) -> None:
+            super().__init__()
+            self.passes: list[tuple[bool, float]] = []
+
+        def detect(
+            self, frame: np.ndarray, rois: Sequence[Box] = (), full_frame: bool = True
+        ) -> list[Detection]:
+            self.passes.append((full_frame, max((r[2] for r in rois), default=0.0)))
+            t = int(frame[0, 0, 0])
+            return [Detection(box, 0.9) for who, box in scene(t) if who != 1 or t < 3]
+
+    def passes(pixels: int) -> list[tuple[bool, float]]:
+        detector = Hiding()
+        # full pass 320 x 192 = 61,440 px; an ROI pass 128 x 128 = 16,384 px; ROIs wider than
+        # 128 / 1.25 = 102.4 px show people no larger than the full pass does
+        pipe = TrackingPipeline(detector, ColourEmbedder(), budget=PassBudget(pixels, 320, 128))
+        pipe.enroll(render(0), "walker", box=scene(0)[0][1])
+        pipe.enroll(render(0), "stander", box=scene(0)[1][1])
+        detector.passes.clear()
+        for t in range(1, 16):
+            pipe.step(render(t))
+        assert pipe.tracker.status("stander").state == "lost"
+        return detector.passes
+
+    # From frame 7 the stander's region is 180 px wide. The full pass and the walker's ROI take
+    # 77,824 px; with the stander's region too, 94,208 px.
+    short, ample = passes(78_000)[6:], passes(1_000_000)[6:]
+    assert all(full for full, _ in short + ample)
+    assert all(widest == 180 for _, widest in ample)
+    widths = [widest for _, widest in short]
+    assert widths.count(90) > widths.count(180)

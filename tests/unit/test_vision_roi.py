@@ -7,7 +7,9 @@ import pytest
 from lookout.errors import ConfigError
 from lookout.settings import VisionSettings
 from lookout.vision.roi import (
+    CLOSER_THAN_FULL,
     PassBudget,
+    Passes,
     full_frame_pixels,
     pass_budget,
     plan_rois,
@@ -60,7 +62,10 @@ def test_full_frame_pixels_follow_the_detector_letterbox() -> None:
 
 
 def _schedule(budget: PassBudget, rois: list[int], size: tuple[int, int] = (640, 360)) -> str:
-    return "".join("F" if budget.full_frame(size, n) else "." for n in rois)
+    """F where a frame with `n` ROI passes also gets the full-frame pass."""
+    return "".join(
+        "F" if budget.choose(size, [Passes(True, n), Passes(False, n)]) == 0 else "." for n in rois
+    )
 
 
 def test_budget_runs_the_full_frame_pass_every_frame_when_it_fits() -> None:
@@ -85,6 +90,42 @@ def test_budget_saves_no_more_than_one_full_frame_pass() -> None:
 def test_budget_runs_the_full_frame_pass_at_least_every_longest_gap_frames() -> None:
     budget = PassBudget(100_000, 416, 224, longest_gap=4)  # three ROIs alone exceed the budget
     assert _schedule(budget, [3] * 8) == "...F...F"
+
+
+def test_budget_always_covers_one_actor_whatever_the_frame_shape() -> None:
+    # 352 x 288 frames: full pass 416 x 352 = 146,432 px + one ROI, above a 160,000 px budget
+    assert _schedule(PassBudget(160_000, 416, 224), [1] * 5, (352, 288)) == "FFFFF"
+    assert _schedule(PassBudget(160_000, 416, 224), [2] * 6, (352, 288)).count("F") < 6
+
+
+def test_budget_takes_the_first_option_it_can_afford() -> None:
+    budget = PassBudget(170_000, 416, 224)
+    # full pass with both ROIs 206,848 px, with the closer ROI only 156,672 px, the ROIs only 100,352 px
+    options = [Passes(True, 2), Passes(True, 1), Passes(False, 2)]
+    chosen = [budget.choose((640, 360), options) for _ in range(8)]
+    assert chosen == [1, 1, 1, 0, 1, 1, 1, 0]  # the full pass every frame, the wide ROI every 4th
+    pixels = {0: 206_848, 1: 156_672, 2: 100_352}
+    assert sum(pixels[k] for k in chosen) <= 8 * 170_000
+    cheap = PassBudget(1_000_000, 416, 224)
+    assert [cheap.choose((640, 360), options) for _ in range(3)] == [0, 0, 0]
+
+
+def test_budget_refuses_an_empty_choice() -> None:
+    with pytest.raises(ConfigError, match="no detector passes"):
+        PassBudget(200_000, 416, 224).choose((640, 360), [])
+
+
+def test_closest_side_is_where_an_roi_pass_stops_showing_people_larger() -> None:
+    budget = PassBudget(200_000, 416, 224)
+    # full pass scale 416 / 640 = 0.65; an ROI pass must show people CLOSER_THAN_FULL times larger
+    assert budget.closest_side((640, 360)) == pytest.approx(224 / (CLOSER_THAN_FULL * 0.65))
+    assert budget.closest_side((352, 288)) < budget.closest_side((640, 360))
+
+
+def test_merging_stops_at_max_side() -> None:
+    boxes = [(300, 150, 20, 40), (310, 152, 20, 40)]
+    assert len(plan_rois(boxes, FRAME, 3.0)) == 1
+    assert len(plan_rois(boxes, FRAME, 3.0, max_side=125)) == 2
 
 
 def test_budget_from_settings_and_bad_budgets() -> None:
