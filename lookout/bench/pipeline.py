@@ -23,10 +23,10 @@ from lookout.tracking.async_pipeline import AsyncTrackingPipeline
 from lookout.tracking.config import VARIANTS, TrackerConfig, appearance_gates
 from lookout.tracking.costs import iou_matrix
 from lookout.tracking.footage import Footage
-from lookout.tracking.pipeline import RoiDetector, StageTimes, TrackingPipeline, frame_size
+from lookout.tracking.pipeline import DetectionPlan, RoiDetector, StageTimes, TrackingPipeline, frame_size
 from lookout.tracking.tracker import Tracker
 from lookout.vision.base import Embedder, Frame
-from lookout.vision.roi import PassBudget
+from lookout.vision.roi import PassBudget, full_frame_pixels
 
 BENCH_SIZE = (640, 360)
 SPEED_SEQUENCE = "otb/Skating1"
@@ -154,10 +154,12 @@ def _speed(args: argparse.Namespace, detector: RoiDetector, embedder: Embedder, 
     pipe = _pipeline(args, detector, embedder)
     _enroll_actors(pipe, frames[0], first, args.actors)
     stages: list[StageTimes] = []
+    plans: list[DetectionPlan] = []
     start, start_cpu = time.perf_counter(), time.process_time()
     for frame in frames[1:]:
         pipe.step(frame)
         stages.append(pipe.last_times)
+        plans.append(pipe.last_plan)
     fps_sync = len(stages) / (time.perf_counter() - start)
     cpu_ms = (time.process_time() - start_cpu) * 1e3 / max(len(stages), 1)
 
@@ -174,10 +176,18 @@ def _speed(args: argparse.Namespace, detector: RoiDetector, embedder: Embedder, 
         "associate_20_ms": round(_association_ms(20, 3, args.seed), 3),
         "detections_mean": round(statistics.fmean(s.detections for s in stages), 1),
         "embedded_mean": round(statistics.fmean(s.embedded for s in stages), 2),
+        "full_frame_share": round(statistics.fmean(p.full_frame for p in plans), 3),
+        "detector_pixels_mean": round(statistics.fmean(_pixels(p, args.inputs) for p in plans)),
         "actors": len(pipe.tracker.actors),
         "frames": len(stages),
         "frame_size": list(BENCH_SIZE),
     }
+
+
+def _pixels(plan: DetectionPlan, inputs: tuple[int, int]) -> int:
+    """Network-input pixels of one frame's detector passes at BENCH_SIZE."""
+    full_input, roi_input = inputs
+    return plan.full_frame * full_frame_pixels(BENCH_SIZE, full_input) + len(plan.rois) * roi_input**2
 
 
 def _run(args: argparse.Namespace) -> int:

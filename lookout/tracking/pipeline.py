@@ -100,6 +100,8 @@ class TrackingPipeline:
         self.budget = budget
         """When set, the full-frame pass also waits until the detector's pixel budget covers it."""
         self.last_times = StageTimes(0.0, 0.0, 0.0, 0, 0)
+        self.last_plan = DetectionPlan((), True)
+        """The detector passes `plan` chose last."""
         self._frames = 0
 
     def enroll(
@@ -134,7 +136,8 @@ class TrackingPipeline:
         """The next frame's detector passes, from the tracker's state now (counts one frame)."""
         self._frames += 1
         if not self.use_rois:
-            return DetectionPlan((), True)
+            self.last_plan = DetectionPlan((), True)
+            return self.last_plan
         # Every actor, lost ones included, has a region (its last box, widened while lost), so the
         # full-frame pass between the k-th frames only finds people far from where anyone was.
         boxes = list(self.tracker.predicted_boxes().values())
@@ -143,7 +146,8 @@ class TrackingPipeline:
         full = not rois or (self._frames - 1) % self.full_frame_every == 0
         if full and self.budget is not None:
             full, rois = self._within_budget(self.budget, size, boxes, rois)
-        return DetectionPlan(tuple(rois), full)
+        self.last_plan = DetectionPlan(tuple(rois), full)
+        return self.last_plan
 
     def _within_budget(
         self, budget: PassBudget, size: tuple[int, int], boxes: list[Box], rois: list[Box]
