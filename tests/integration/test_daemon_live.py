@@ -29,8 +29,6 @@ from lookout.runtime.daemon import LookOut
 from lookout.runtime.lookout_state import DaemonOptions
 from lookout.script.loader import parse_script
 from lookout.settings import Settings, load_settings
-from lookout.tracking.config import TrackerConfig
-from lookout.tracking.tracker import Tracker
 from lookout.vision.build import build_models
 from tests.integration.test_audio_speech import WARM_UP, speech_tools, write_stream  # noqa: F401
 
@@ -47,19 +45,9 @@ RIGHT_OF_THE_WALKER = {
 }  # fmt: skip
 """Skating1's skater stays left of x = 0.75 in the (fixed) footage for its first 200 frames: framing them
 there turns the camera left, toward them: the yaw joint goes negative."""
-WALKER = (368.6, 192.1, 26.0, 62.5)  # a skater the detector finds in Skating1's first frame
-
-
-def _tracker() -> Tracker:
-    """LookOut's tracker with its appearance gates open. Offline, enrolled on Skating1's first frame, the
-    default tracker keeps this skater for 80 frames of 80, but in the spoken-command test the default
-    gates lose them (measured, cause not yet pinned down: perception takes only the newest camera frame,
-    so it skips frames while the recogniser shares the cores; the daemon enrolls on whichever frame is
-    current when enroll() is called; it plans regions one frame behind). These tests are about the
-    daemon, not the gates, so they open them."""
-    return Tracker(
-        TrackerConfig.for_embedder("fused", max_min_appearance_cost=1.0, max_avg_appearance_cost=1.0)
-    )
+WALKER = (161.0, 187.0, 34.0, 84.0)
+"""Skating1's annotated skater on its first frame. The daemon enrolls the detection that fits it best,
+on whichever frame is current, with LookOut's default tracker."""
 
 
 @pytest.fixture(scope="module")
@@ -126,7 +114,7 @@ async def test_spoken_go_starts_the_motion_toward_the_walker(
     lo = LookOut(
         settings, parse_script(RIGHT_OF_THE_WALKER), _camera(tracking_root), _gimbal(emulator),
         WavMicrophone(wav, MonotonicClock(), realtime=True), speaker,
-        tracker=_tracker(), options=_options(end_of_footage="stop", camera_restarts=0),
+        options=_options(end_of_footage="stop", camera_restarts=0),
     )  # fmt: skip
     yaw_at_go: list[float] = []
     async with lo:
@@ -149,7 +137,6 @@ async def test_manual_mode_keeps_the_gimbal_released_and_still(
         parse_script(RIGHT_OF_THE_WALKER),
         _camera(tracking_root),
         _gimbal(emulator, loop),
-        tracker=_tracker(),
         options=_options(),
     )
     async with lo:
@@ -173,7 +160,6 @@ async def test_killing_the_emulator_is_said_and_leaves_the_daemon_safe(
         _camera(tracking_root),
         _gimbal(emulator),
         speaker=speaker,
-        tracker=_tracker(),
         options=_options(),
     )
     async with lo:
@@ -197,7 +183,7 @@ async def test_camera_that_stops_delivering_makes_the_gimbal_safe(
     speaker = FakeSpeaker()
     camera = FolderCamera(folder, MonotonicClock(), 5.0)
     lo = LookOut(settings, parse_script(RIGHT_OF_THE_WALKER), camera, _gimbal(emulator), speaker=speaker,
-                 tracker=_tracker(), options=_options(camera_restarts=0))  # fmt: skip
+                 options=_options(camera_restarts=0))  # fmt: skip
     async with lo:
         await lo.enroll("walker", box=WALKER, timeout_s=20.0)
         lo.command("automatic")
@@ -266,7 +252,6 @@ async def test_stalled_inference_stops_the_gimbal_and_is_said(
         _gimbal(emulator),
         speaker=speaker,
         detector=detector,
-        tracker=_tracker(),
         options=_options(inference_deadline_s=1.0),
     )
     try:
