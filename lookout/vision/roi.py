@@ -19,7 +19,8 @@ MERGE_OVERLAP = 0.5
 MERGE_MAX_GROWTH = 1.25
 """... if their bounding square is at most this much wider than the larger (else people shrink in it)."""
 CLOSER_THAN_FULL = 1.25
-"""An ROI pass adds to a full-frame pass only if it sees people more than this many times larger."""
+"""On a short budget an ROI pass keeps its place beside the full-frame pass only if it shows people more
+than this many times larger than the full-frame pass does."""
 
 
 def square_around(box: Box, frame_size: tuple[int, int], scale: float = ROI_SCALE) -> Box:
@@ -152,7 +153,8 @@ class PassBudget:
         return chosen
 
     def closest_side(self, frame_size: tuple[int, int]) -> float:
-        """The widest ROI whose pass shows people CLOSER_THAN_FULL times larger than the full-frame pass."""
+        """The side below which an ROI pass shows people CLOSER_THAN_FULL times larger than the full-frame
+        pass does."""
         full_scale = self.full_input / max(frame_size[0], frame_size[1], 1)
         return self.roi_input / (CLOSER_THAN_FULL * full_scale)
 
