@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -157,12 +157,16 @@ def assign(cost: FloatArray) -> list[tuple[int, int]]:
     return [(int(i), int(j)) for i, j in zip(rows, cols, strict=True) if cost[i, j] < INCOMPATIBLE]
 
 
-def assign_in_stages(cost: FloatArray, stages: Sequence[BoolArray]) -> list[tuple[int, int]]:
+def assign_in_stages(
+    cost_for: Callable[[BoolArray], FloatArray], stages: Sequence[BoolArray], columns: int
+) -> list[tuple[int, int]]:
     """Hungarian assignment of each stage's rows (n-long masks, in order) to the columns left by earlier
-    stages, gated pairs dropped."""
+    stages, gated pairs dropped; `cost_for(free)` gives the n x `columns` costs once only the `free`
+    columns are left (a detection an earlier stage took is no longer there to compete)."""
     pairs: list[tuple[int, int]] = []
-    free = np.ones(cost.shape[1], dtype=np.bool_)
+    free = np.ones(columns, dtype=np.bool_)
     for rows in stages:
+        cost = cost_for(free.copy())
         r, c = np.flatnonzero(rows), np.flatnonzero(free)
         for i, j in assign(cost[np.ix_(r, c)]):
             pairs.append((int(r[i]), int(c[j])))

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import numpy.typing as npt
@@ -230,9 +230,13 @@ class Tracker:
         lost_for = np.array([t.status.lost_updates for t in tracks])
         loose_ok = ~tracked & (lost_for > cfg.loose_after_updates)
         inputs = costs.CostInputs(iou_cost, min_cost, avg_cost, tracked, recovering, allowed, loose_ok)
-        cost = costs.dynamic_cost(inputs, cfg)
+
+        def cost_among(free: npt.NDArray[np.bool_]) -> npt.NDArray[np.float64]:
+            # A detection a tracked actor took is not a look-alike beside a lost actor's candidate.
+            return costs.dynamic_cost(replace(inputs, allowed=allowed & free), cfg)
+
         stages = [tracked, ~tracked] if cfg.tracked_first else [np.ones_like(tracked)]
-        pairs = costs.assign_in_stages(cost, stages)
+        pairs = costs.assign_in_stages(cost_among, stages, m)
         strict = costs.within_gates(min_cost, avg_cost, cfg)
         loose = {i for i, j in pairs if not tracked[i] and not strict[i, j]}
         return dict(pairs), costs.crowded(iou_cost, cfg.tau_overlap), loose

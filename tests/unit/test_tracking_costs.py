@@ -166,10 +166,23 @@ def test_loose_gates_never_apply_to_a_tracked_actor() -> None:
 def test_staged_assignment_serves_earlier_stages_first() -> None:
     # one shared detection: alone, the Hungarian gives it to row 1 (0.4 < 0.9); staged, row 0 takes it
     cost = np.array([[0.9, costs.INCOMPATIBLE], [0.4, 0.5]])
-    assert sorted(costs.assign_in_stages(cost, [np.array([True, True])])) == [(0, 0), (1, 1)]
+    assert sorted(costs.assign_in_stages(lambda free: cost, [np.array([True, True])], 2)) == [(0, 0), (1, 1)]
     one = np.array([[0.9], [0.4]])
-    assert costs.assign_in_stages(one, [np.array([True, True])]) == [(1, 0)]
-    assert costs.assign_in_stages(one, [np.array([True, False]), np.array([False, True])]) == [(0, 0)]
+    assert costs.assign_in_stages(lambda free: one, [np.array([True, True])], 1) == [(1, 0)]
+    staged = [np.array([True, False]), np.array([False, True])]
+    assert costs.assign_in_stages(lambda free: one, staged, 1) == [(0, 0)]
+
+
+def test_each_stage_costs_only_the_detections_left() -> None:
+    asked: list[list[bool]] = []
+
+    def cost_for(free: np.ndarray) -> np.ndarray:
+        asked.append(free.tolist())
+        return np.where(free, np.array([[0.1, 0.5, 0.9], [0.2, 0.3, 0.4]]), costs.INCOMPATIBLE)
+
+    pairs = costs.assign_in_stages(cost_for, [np.array([True, False]), np.array([False, True])], 3)
+    assert pairs == [(0, 0), (1, 1)]
+    assert asked == [[True, True, True], [False, True, True]]
 
 
 def test_loose_gates_wait_for_a_long_loss_when_asked() -> None:

@@ -361,3 +361,33 @@ def test_tracked_first_keeps_a_lost_look_alike_off_a_tracked_actor_s_detection()
         ]
     assert "lost" in seen[False]  # one assignment: the lost twin's appearance-only cost takes red's box
     assert seen[True] == ["tracked"] * 6
+
+
+def test_a_look_alike_that_a_tracked_actor_took_does_not_block_a_drifted_recovery() -> None:
+    cfg = TrackerConfig(
+        max_min_appearance_cost=0.25,
+        max_avg_appearance_cost=0.3,
+        loose_recovery_margin=0.05,
+        loose_recovery_length=6,
+        tracked_first=True,
+    )
+    people = People(2)
+    red, twin = (100.0, 100.0, 40.0, 100.0), (300.0, 100.0, 40.0, 100.0)
+    seen = {}
+    for enrolled_twin in (False, True):
+        tracker = Tracker(cfg)
+        tracker.enroll("red", red, people.looks[0])
+        if enrolled_twin:  # the look-alike beside red is an enrolled actor, tracked by IoU
+            tracker.enroll("twin", twin, _drifted(people, 0, 0.29, 99))
+        for _ in range(6):  # red is hidden; the twin stays in view
+            tracker.update([Detection(twin, 0.9)], _drifted(people, 0, 0.29, 99)[None], FRAME)
+        states = []
+        for k in range(8):  # red is back, 0.28 from its gallery; the twin, 0.29 from it, still there
+            looks = np.stack([_drifted(people, 0, 0.28, 10 + k), _drifted(people, 0, 0.29, 99)])
+            out = tracker.update([Detection(red, 0.9), Detection(twin, 0.9)], looks, FRAME)
+            states.append(out["red"].state)
+            if enrolled_twin:
+                assert out["twin"].state == "tracked"
+        seen[enrolled_twin] = states
+    assert seen[False] == ["lost"] * 8  # an unknown look-alike beside red keeps the strict gates
+    assert seen[True] == ["recovering"] * 5 + ["tracked"] * 3  # the tracked twin is known not to be red
