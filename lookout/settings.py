@@ -77,9 +77,10 @@ class VisionSettings(BaseModel):
     detector_budget: int = Field(
         170_000,
         ge=0,
-        description="network-input pixels per frame the detector passes may average, never less than the"
-        " full-frame pass plus one ROI pass: lost actors' wide regions, then the full-frame pass, wait"
-        " while the ROI passes use it (sized for 25 fps with 3 actors on 2 x86 cores); 0: no limit",
+        description="network-input pixels per frame the detector passes may average (never less than a"
+        " full-frame pass plus one ROI pass); when short, lost actors' wide regions give way to the"
+        " full-frame pass, and it to the other ROI passes (sized for 25 fps with 3 actors on 2 x86"
+        " cores); 0: no limit",
     )
     embedder: Literal["histogram", "cnn", "fused"] = Field(
         "fused", description="appearance embedder (fused: histogram and CNN, chosen by `lookout bench embed`)"

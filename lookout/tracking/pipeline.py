@@ -140,17 +140,15 @@ class TrackingPipeline:
             return self.last_plan
         # Every actor, lost ones included, has a region (its last box, widened while lost), so the
         # full-frame pass between the k-th frames only finds people far from where anyone was.
-        boxes = list(self.tracker.predicted_boxes().values())
-        scale = self.tracker.config.roi_scale
-        rois = plan_rois(boxes, size, scale)
+        rois = self.tracker.regions_of_interest(size)
         full = not rois or (self._frames - 1) % self.full_frame_every == 0
         if full and self.budget is not None:
-            full, rois = self._within_budget(self.budget, size, boxes, rois)
+            full, rois = self._within_budget(self.budget, size, rois)
         self.last_plan = DetectionPlan(tuple(rois), full)
         return self.last_plan
 
     def _within_budget(
-        self, budget: PassBudget, size: tuple[int, int], boxes: list[Box], rois: list[Box]
+        self, budget: PassBudget, size: tuple[int, int], rois: list[Box]
     ) -> tuple[bool, list[Box]]:
         """(full-frame pass?, regions) by the budget, most wanted first: every pass; the full-frame pass
         without the regions it shows about as closely (lost actors' wide ones); the regions alone."""
@@ -159,6 +157,7 @@ class TrackingPipeline:
             return True, rois
         scale = self.tracker.config.roi_scale
         side = budget.closest_side(size)
+        boxes = self.tracker.predicted_boxes().values()
         near = [b for b in boxes if square_around(b, size, scale)[2] < side]
         fine = plan_rois(near, size, scale, max_side=side)
         options = [Passes(True, len(rois)), Passes(True, len(fine)), Passes(False, len(rois))]

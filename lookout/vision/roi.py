@@ -108,12 +108,13 @@ class Passes(NamedTuple):
 
 
 class PassBudget:
-    """Schedules the full-frame pass within an average detector load, in network-input pixels per frame.
+    """Chooses each frame's detector passes within an average load, in network-input pixels per frame.
 
-    ROI passes always run (they find the enrolled actors); the full-frame pass runs when the budget
-    saved since the last one covers it, and at least every `longest_gap` frames whatever the load.
-    Unused budget is saved up to one full-frame pass, so the passes never come in bursts. A frame's
-    budget is never less than its full-frame pass plus one ROI pass: one actor always gets both.
+    The caller offers its options most wanted first; the last (the ROI passes alone, which find the
+    enrolled actors) is always allowed, and the others when the budget saved so far covers them. The
+    full-frame pass runs at least every `longest_gap` frames whatever the load. Unused budget is saved
+    up to one full-frame pass, so the passes never come in bursts. A frame's budget is never less than
+    its full-frame pass plus one ROI pass: one actor always gets both.
     """
 
     def __init__(self, pixels_per_frame: int, full_input: int, roi_input: int, longest_gap: int = 8) -> None:
@@ -146,7 +147,8 @@ class PassBudget:
         extras = [cost(o) - cost(options[fallback]) for o in options]
         chosen = next((k for k in range(fallback) if base >= extras[k]), fallback)
         if not options[chosen].full_frame and self._gap >= self.longest_gap:
-            chosen = max((k for k, o in enumerate(options) if o.full_frame), default=chosen)
+            with_full = [k for k, o in enumerate(options) if o.full_frame]
+            chosen = min(with_full, key=lambda k: extras[k], default=chosen)
         self._saved = max(base - extras[chosen], -full)
         if options[chosen].full_frame:
             self._gap = 0

@@ -321,13 +321,19 @@ def _drifted(people: People, who: int, distance: float, seed: int) -> np.ndarray
     return (np.cos(angle) * look + np.sin(angle) * other).astype(np.float32)
 
 
+def _loose(**changes: object) -> TrackerConfig:
+    """Strict gates 0.25 / 0.3, loose ones 0.05 wider, a loose recovery of 6 updates."""
+    fields: dict[str, object] = {
+        "max_min_appearance_cost": 0.25,
+        "max_avg_appearance_cost": 0.3,
+        "loose_recovery_margin": 0.05,
+        "loose_recovery_length": 6,
+    }
+    return TrackerConfig(**{**fields, **changes})
+
+
 def test_a_drifted_look_is_recovered_slowly_when_alone_and_not_beside_a_look_alike() -> None:
-    cfg = TrackerConfig(
-        max_min_appearance_cost=0.25,
-        max_avg_appearance_cost=0.3,
-        loose_recovery_margin=0.05,
-        loose_recovery_length=6,
-    )
+    cfg = _loose()
     people = People(2)
     box, other = (100.0, 100.0, 40.0, 100.0), (300.0, 100.0, 40.0, 100.0)
     for beside in (False, True):
@@ -364,13 +370,7 @@ def test_tracked_first_keeps_a_lost_look_alike_off_a_tracked_actor_s_detection()
 
 
 def test_a_look_alike_that_a_tracked_actor_took_does_not_block_a_drifted_recovery() -> None:
-    cfg = TrackerConfig(
-        max_min_appearance_cost=0.25,
-        max_avg_appearance_cost=0.3,
-        loose_recovery_margin=0.05,
-        loose_recovery_length=6,
-        tracked_first=True,
-    )
+    cfg = _loose(tracked_first=True)
     people = People(2)
     red, twin = (100.0, 100.0, 40.0, 100.0), (300.0, 100.0, 40.0, 100.0)
     seen = {}
