@@ -98,7 +98,8 @@ class TrackingPipeline:
         self.full_frame_every = full_frame_every
         """With k > 1 the full-frame pass runs on every k-th frame only (ROI passes on every frame)."""
         self.budget = budget
-        """When set, the full-frame pass also waits until the detector's pixel budget covers it."""
+        """When set, the full-frame pass and lost actors' wide regions run as the detector's pixel
+        budget allows (`_within_budget`)."""
         self.last_times = StageTimes(0.0, 0.0, 0.0, 0, 0)
         self.last_plan = DetectionPlan((), True)
         """The detector passes `plan` chose last."""
