@@ -106,7 +106,9 @@ async def _run(args: argparse.Namespace, settings: Settings) -> int:
         lo.supervisor.install_signal_handlers()
         operator = TerminalOperator() if sys.stdin.isatty() else None
         plan = StartupPlan(boxes, rehearse=args.rehearse, automatic=args.automatic)
-        await guided_startup(lo, plan, operator, lambda text: print(text, flush=True))
+        startup = guided_startup(lo, plan, operator, lambda text: print(text, flush=True))
+        if not await lo.supervisor.unless_shutdown(startup):
+            return 1 if lo.supervisor.safe_stop_reason else 0  # a signal or a failure during startup
         if operator is not None:
             typed = asyncio.ensure_future(_typed_commands(lo))
         if args.duration is not None:

@@ -44,6 +44,16 @@ FrameHook = Callable[[CameraFrame, FrameObservation, RunnerOutput, ControlOutput
 """Called after each frame is tracked and controlled (the debug video)."""
 
 
+async def _read_events(
+    shared: SharedState, channel: LatestChannel[OperatorEvent]
+) -> AsyncIterator[OperatorEvent]:
+    try:
+        async for event in channel:
+            yield event
+    finally:
+        shared.unsubscribe(channel)
+
+
 class LookOut:
     """A running LookOut: `await start()`, then enroll, command, hear, read `events()` and `state`."""
 
@@ -212,8 +222,9 @@ class LookOut:
         return self.microphone is not None
 
     def events(self) -> AsyncIterator[OperatorEvent]:
-        """Every OperatorEvent from now on; the iteration ends when LookOut stops."""
-        return aiter(self.shared.subscribe())
+        """Every OperatorEvent from now on; the iteration ends when LookOut stops. A slow reader loses the
+        oldest unread events beyond a bound; a reader that stops (aclose, cancel, dropped) unsubscribes."""
+        return _read_events(self.shared, self.shared.subscribe())
 
     def say(self, severity: Severity, text: str, source: str) -> None:
         """Emit an operator event (spoken by the speaker task)."""

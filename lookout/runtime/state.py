@@ -12,7 +12,7 @@ from lookout.errors import ConfigError
 from lookout.gimbal.interface import Telemetry
 from lookout.observations import FrameObservation
 from lookout.runtime.events import OperatorEvent
-from lookout.runtime.queues import FifoChannel
+from lookout.runtime.queues import LatestChannel
 
 Mode = Literal["manual", "automatic", "safe_stop"]
 """manual: the operator steers; automatic: the script drives the gimbal; safe_stop: halted after a failure."""
@@ -32,12 +32,13 @@ class ScriptState(BaseModel):
 class SharedState:
     """The one mutable state object the tasks share; every change bumps `version` and wakes waiters."""
 
-    def __init__(self, event_history: int = 200) -> None:
+    def __init__(self, event_history: int = 200, subscriber_queue: int = 1000) -> None:
         self._script = ScriptState()
         self._observation: FrameObservation | None = None
         self._telemetry: Telemetry | None = None
         self._events: deque[OperatorEvent] = deque(maxlen=event_history)
-        self._subscribers: list[FifoChannel[OperatorEvent]] = []
+        self._subscribers: list[LatestChannel[OperatorEvent]] = []
+        self._subscriber_queue = subscriber_queue
         self._version = 0
         self._changed = asyncio.Event()
 
@@ -88,19 +89,31 @@ class SharedState:
         self._telemetry = telemetry
         self._bump()
 
+    @property
+    def subscribers(self) -> int:
+        """How many subscriptions are open."""
+        return sum(not s.closed for s in self._subscribers)
+
     def emit(self, event: OperatorEvent) -> None:
-        """Record an operator event and hand it to every open subscription."""
+        """Record an operator event and hand it to every open subscription (a full one drops its oldest)."""
         self._events.append(event)
         self._subscribers = [s for s in self._subscribers if not s.closed]
         for channel in self._subscribers:
-            channel.put_nowait(event)
+            channel.put(event)
         self._bump()
 
-    def subscribe(self) -> FifoChannel[OperatorEvent]:
-        """A channel receiving every event emitted from now on; close it to unsubscribe."""
-        channel: FifoChannel[OperatorEvent] = FifoChannel()
+    def subscribe(self) -> LatestChannel[OperatorEvent]:
+        """A channel receiving every event emitted from now on, holding at most `subscriber_queue` of them
+        unread (older ones are dropped and counted); close it or `unsubscribe` to leave."""
+        channel: LatestChannel[OperatorEvent] = LatestChannel(self._subscriber_queue)
         self._subscribers.append(channel)
         return channel
+
+    def unsubscribe(self, channel: LatestChannel[OperatorEvent]) -> None:
+        """Close `channel` and stop handing it events."""
+        channel.close()
+        if channel in self._subscribers:
+            self._subscribers.remove(channel)
 
     def close(self) -> None:
         """Close every subscription so their readers finish."""

@@ -154,6 +154,24 @@ class Supervisor:
         await self._shutdown_requested.wait()
         return self._reason or "requested"
 
+    async def unless_shutdown(self, work: Coroutine[Any, Any, None]) -> bool:
+        """Run `work` to its end (True), or cancel it when shutdown is requested first (False), e.g. a
+        signal while a startup prompt waits for the operator."""
+        task = asyncio.ensure_future(work)
+        stop = asyncio.ensure_future(self._shutdown_requested.wait())
+        try:
+            await asyncio.wait({task, stop}, return_when=asyncio.FIRST_COMPLETED)
+        finally:
+            stop.cancel()
+            if not task.done():
+                task.cancel()
+                with contextlib.suppress(asyncio.CancelledError):
+                    await task
+        if task.cancelled():
+            return False
+        task.result()  # its exception, if it failed
+        return True
+
     async def shutdown(self) -> None:
         """Finish the safe stop if one runs, then stop every task in reverse start order; idempotent."""
         if self._stopping:

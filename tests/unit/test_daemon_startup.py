@@ -82,6 +82,48 @@ async def test_startup_enrolls_on_enter_and_stays_manual() -> None:
     assert all(c.yaw_dps == 0 for _, c in gimbal.commands)
 
 
+class SilentOperator:
+    """Never answers a prompt (an operator away from the terminal)."""
+
+    def __init__(self) -> None:
+        self.prompts: list[str] = []
+
+    async def ask(self, prompt: str) -> str:
+        self.prompts.append(prompt)
+        await asyncio.Event().wait()
+        return ""
+
+
+async def test_a_shutdown_request_during_a_prompt_ends_startup_and_leaves_the_gimbal_safe() -> None:
+    clock = FakeClock()
+    lo, gimbal, _, _ = _lookout(clock)
+    operator = SilentOperator()
+    async with lo:
+        startup = guided_startup(lo, StartupPlan(), operator, print)
+        run = asyncio.ensure_future(lo.supervisor.unless_shutdown(startup))
+        while not operator.prompts:
+            await run_for(clock, 0.05)
+        lo.supervisor.request_shutdown("signal SIGINT")  # what the SIGINT handler does
+        assert await run is False
+        assert lo.state.enrolled == ()
+    assert gimbal.closed
+    assert gimbal.released
+    assert gimbal.last_command.yaw_dps == 0
+
+
+async def test_unless_shutdown_returns_what_the_work_did() -> None:
+    clock = FakeClock()
+    lo, _, _, _ = _lookout(clock)
+
+    async def fails() -> None:
+        raise ConfigError("bad plan")
+
+    async with lo:
+        assert await lo.supervisor.unless_shutdown(asyncio.sleep(0)) is True
+        with pytest.raises(ConfigError, match="bad plan"):
+            await lo.supervisor.unless_shutdown(fails())
+
+
 async def test_startup_with_a_box_for_an_unknown_actor_is_refused() -> None:
     clock = FakeClock()
     lo, _, _, _ = _lookout(clock)
