@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import asyncio
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -11,7 +12,9 @@ from rich.console import Console
 from rich.table import Table
 
 from lookout.cli.config import settings_from_args
-from lookout.errors import ConfigError
+from lookout.cli.script import EXIT_INVALID
+from lookout.errors import ConfigError, ScriptError
+from lookout.script.loader import load_script
 from lookout.sim.footage import Footage, SequenceFootage, VideoFootage
 from lookout.sim.session import Ablation, RunOutput, SimOptions, simulate
 
@@ -106,6 +109,11 @@ def print_outputs(console: Console, runs: list[RunOutput]) -> None:
 
 
 def _sim(args: argparse.Namespace) -> int:
+    try:
+        load_script(args.script)  # an invalid script is refused (exit 2) before any footage is opened
+    except ScriptError as exc:
+        print(str(exc), file=sys.stderr)
+        return EXIT_INVALID
     footage = open_footage(args.sequence, args.video, args.fps)
     runs = run_simulation(args, args.script, footage, args.out)
     console = Console()

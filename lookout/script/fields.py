@@ -15,6 +15,7 @@ from pydantic import (
 )
 from pydantic.config import JsonDict
 
+from lookout.script.limits import MAX_PHRASE_CHARS, MAX_PHRASE_WORDS
 from lookout.script.phrases import normalise_phrase
 
 
@@ -87,6 +88,9 @@ def _check_phrase(text: str) -> str:
     phrase = normalise_phrase(text)
     if not phrase:
         raise ValueError(f"phrase {text!r} has no words")
+    words = len(phrase.split())
+    if words > MAX_PHRASE_WORDS:
+        raise ValueError(f"phrase has {words} words; a phrase may have at most {MAX_PHRASE_WORDS}")
     return phrase
 
 
@@ -142,7 +146,11 @@ Zone = Annotated[
 Phrase = Annotated[
     str,
     AfterValidator(_check_phrase),
-    Field(min_length=1, description="Spoken words; stored lower case without punctuation"),
+    Field(
+        min_length=1,
+        max_length=MAX_PHRASE_CHARS,
+        description=f"Spoken words (at most {MAX_PHRASE_WORDS}); stored lower case without punctuation",
+    ),
 ]
 
 Seconds = Annotated[float, Field(ge=0.0, le=3600.0)]

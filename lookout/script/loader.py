@@ -1,6 +1,7 @@
 """Load and validate a script file, collecting every problem with its JSON path.
 
-Validation is in two passes over the same JSON. The model pass (pydantic, strict: no numbers as
+The text is read and parsed within the limits of lookout.script.limits (size, nesting depth, duplicate
+keys). Validation is then in two passes over the same JSON. The model pass (pydantic, strict: no numbers as
 strings) reports every structural error, and every actor referred to but not declared (the declared
 ids go in as validation context). The cross-field pass works on the raw JSON, so it runs even where
 the model pass failed: duplicate actor and script ids, and the phrase check (unknown words, phrases too
@@ -10,7 +11,7 @@ alike; see lookout.script.phrases).
 from __future__ import annotations
 
 import json
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -21,10 +22,21 @@ from behaviors import behavior_types
 from cues import cue_types
 from lookout.errors import ScriptError
 from lookout.script.fields import DECLARED_ACTORS
+from lookout.script.limits import (
+    MAX_NESTING_DEPTH,
+    MAX_SCRIPT_BYTES,
+    Issue,
+    capped,
+    data_too_deep,
+    json_path,
+    parse_json,
+    read_script_text,
+    too_big,
+)
 from lookout.script.model import COMMAND_NAMES, SCRIPT_VERSION, Commands, ScriptFile
 from lookout.script.phrases import PhraseUse, phrase_issues
 
-Issue = tuple[str, str]
+__all__ = ["json_path", "load_script", "parse_script", "validate_json"]
 
 
 def load_script(source: Path | str, name: str | None = None) -> ScriptFile:
@@ -35,45 +47,33 @@ def load_script(source: Path | str, name: str | None = None) -> ScriptFile:
     """
     if isinstance(source, Path):
         label = name or str(source)
-        try:
-            text = source.read_text(encoding="utf-8")
-        except UnicodeDecodeError as exc:
-            raise ScriptError([("$", f"not UTF-8 text: {exc.reason} at byte {exc.start}")], label) from exc
-        except OSError as exc:
-            raise ScriptError([("$", f"cannot read file: {exc.strerror or exc}")], label) from exc
+        text = read_script_text(source, label)
     else:
         label, text = name or "<text>", source
-    try:
-        data = json.loads(text)
-    except json.JSONDecodeError as exc:
-        message = f"JSON syntax error at line {exc.lineno}, column {exc.colno}: {exc.msg}"
-        raise ScriptError([("$", message)], label) from exc
-    return _validate(text, data, label)
+    data, issues = parse_json(text, label)
+    return validate_json(text, data, label, issues)
 
 
 def parse_script(data: Any, name: str = "<data>") -> ScriptFile:
     """A validated script file from already-parsed JSON data; raises ScriptError like load_script."""
+    if data_too_deep(data):
+        raise ScriptError([("$", f"nested deeper than {MAX_NESTING_DEPTH} levels")], name)
     try:
         text = json.dumps(data)
     except (TypeError, ValueError) as exc:
         raise ScriptError([("$", f"not JSON data: {exc}")], name) from exc
-    return _validate(text, data, name)
+    size = len(text.encode("utf-8", "surrogatepass"))
+    if size > MAX_SCRIPT_BYTES:
+        raise ScriptError([too_big(size)], name)
+    return validate_json(text, data, name, [])
 
 
-def json_path(loc: Sequence[int | str]) -> str:
-    """A pydantic location as a JSON path: ('scripts', 0, 'id') -> 'scripts[0].id'; () -> '$'."""
-    path = ""
-    for part in loc:
-        path += f"[{part}]" if isinstance(part, int) else (f".{part}" if path else str(part))
-    return path or "$"
-
-
-def _validate(text: str, data: Any, label: str) -> ScriptFile:
+def validate_json(text: str, data: Any, label: str, issues: list[Issue]) -> ScriptFile:
+    """The script file of JSON `text` (parsed as `data`, with `issues` so far); ScriptError listing all."""
     actors = data.get("actors", []) if isinstance(data, dict) else None
     declared = _unique_ids(actors, "actors", "actor")
     # Actor references are checked against the declared ids during the model pass (exact paths).
     context = {DECLARED_ACTORS: declared.ids} if isinstance(actors, list) else None
-    issues: list[Issue] = []
     model: ScriptFile | None = None
     try:
         model = ScriptFile.model_validate_json(text, strict=True, context=context)
@@ -83,18 +83,19 @@ def _validate(text: str, data: Any, label: str) -> ScriptFile:
         issues += declared.issues + _unique_ids(data.get("scripts"), "scripts", "script").issues
         issues += phrase_issues(_phrase_uses(data))
     if issues or model is None:
-        raise ScriptError(list(dict.fromkeys(issues)), label)
+        raise ScriptError(capped(list(dict.fromkeys(issues))), label)
     return model
 
 
 def _model_issues(errors: list[ErrorDetails]) -> list[Issue]:
     tags = set(behavior_types()) | set(cue_types())
     issues = []
-    locs = [tuple(error["loc"]) for error in errors]
+    # Every location that has an error inside it (linear in the errors, not quadratic).
+    inside = {tuple(error["loc"])[:n] for error in errors for n in range(len(error["loc"]))}
     for error in errors:
         loc = tuple(error["loc"])
         # A tuple counts only its valid items against min_length: skip that echo of an inner error.
-        if error["type"] == "too_short" and any(other[: len(loc)] == loc and other != loc for other in locs):
+        if error["type"] == "too_short" and loc in inside:
             continue
         # A discriminated union puts the tag in the location: drop it (behavior.frame.targets).
         path = [p for i, p in enumerate(loc) if not (i and loc[i - 1] in ("behavior", "until") and p in tags)]
@@ -115,10 +116,11 @@ def _message(error: ErrorDetails, loc: list[int | str]) -> str:
     if kind == "missing":
         return "required field is missing"
     if kind == "literal_error" and loc == ["lookout_script_version"]:
-        got = _shown(error["input"])
-        return f"unsupported script version {got}; this LookOut reads version {SCRIPT_VERSION}"
+        return _version_message(error["input"])
     if kind == "literal_error" or kind.endswith("_type"):
         return f"{error['msg']}, not {_shown(error['input'])}"
+    if kind == "string_too_long":
+        return f"too long: {len(str(error['input'])):,} characters, at most {ctx.get('max_length')}"
     if kind == "too_short":
         return f"needs at least {ctx.get('min_length')} item(s), got {ctx.get('actual_length')}"
     if kind == "string_pattern_mismatch":
@@ -126,6 +128,21 @@ def _message(error: ErrorDetails, loc: list[int | str]) -> str:
     if kind == "value_error":
         return str(ctx.get("error", error["msg"]))
     return error["msg"]
+
+
+def _version_message(got: Any) -> str:
+    if isinstance(got, int) and not isinstance(got, bool):
+        return f"unsupported script version {got}; this LookOut reads version {SCRIPT_VERSION}"
+    what = "a string" if isinstance(got, str) else f"a JSON {_json_type(got)}"
+    return (
+        f"the version must be the number {SCRIPT_VERSION}, not {what} ({_shown(got)}): "
+        f'write "lookout_script_version": {SCRIPT_VERSION}'
+    )
+
+
+def _json_type(value: Any) -> str:
+    kinds = {bool: "boolean", float: "number", dict: "object", list: "array", type(None): "null"}
+    return kinds.get(type(value), type(value).__name__)
 
 
 def _phrase_uses(data: dict[str, Any]) -> list[PhraseUse]:
