@@ -3,12 +3,20 @@
 API (JSON): GET /api/schema, POST /api/validate -> {"ok", "issues": [{"path", "message"}]},
 GET /api/examples, GET /api/examples/{name}, GET /api/initial (the script given at start, or null),
 POST /api/export (the validated file as a download; 422 with the issues when invalid).
+
+Every request passes lookout.web.guard (Host, Origin, token). A body that is not JSON (bad charset,
+syntax, nested too deep) is a 400 and one over MAX_BODY_BYTES a 413, both with the {"ok", "issues"}
+answer. Validation runs on worker threads, at most MAX_VALIDATIONS at a time and MAX_QUEUED waiting
+(503 past that), so a slow one never stalls the event loop.
 """
 
 from __future__ import annotations
 
+import asyncio
+import codecs
 import json
 import re
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -16,16 +24,22 @@ from typing import Any
 from aiohttp import web
 
 from lookout.errors import ConfigError, ScriptError
-from lookout.script.loader import parse_script
+from lookout.script.limits import MAX_SCRIPT_BYTES, parse_json, read_script_text
+from lookout.script.loader import validate_json
 from lookout.script.model import ScriptFile
 from lookout.script.schema import script_json_schema
 from lookout.settings import REPO_ROOT
+from lookout.web.guard import AccessPolicy, protect
 
 WEB_DIR = Path(__file__).resolve().parent
 STATIC_DIR = WEB_DIR / "static"
 DEFAULT_BLOCKLY_DIR = WEB_DIR / "node_modules" / "blockly"
 DEFAULT_EXAMPLES_DIR = REPO_ROOT / "examples"
-MAX_BODY_BYTES = 2 * 1024 * 1024
+MAX_BODY_BYTES = MAX_SCRIPT_BYTES
+MAX_VALIDATIONS = 2
+"""Validations running at once, each on its own worker thread."""
+MAX_QUEUED = 8
+"""Validations waiting for a worker; a request past that is answered 503 at once."""
 _EXAMPLE_NAME = re.compile(r"^[A-Za-z0-9_-]{1,64}$")
 
 
@@ -41,6 +55,33 @@ class GuiConfig:
 
 CONFIG_KEY = web.AppKey("config", GuiConfig)
 
+Issues = list[dict[str, str]]
+
+
+class Validations:
+    """Runs validations on worker threads, at most MAX_VALIDATIONS at once and MAX_QUEUED waiting."""
+
+    def __init__(self) -> None:
+        self._pool = ThreadPoolExecutor(MAX_VALIDATIONS, thread_name_prefix="lookout-validate")
+        self.pending = 0
+
+    async def check(self, text: str) -> tuple[int, ScriptFile | None, Issues]:
+        """(HTTP status, model, issues) of the request body `text`, validated off the event loop."""
+        if self.pending >= MAX_VALIDATIONS + MAX_QUEUED:
+            return 503, None, [{"path": "$", "message": "the server is busy validating; try again"}]
+        self.pending += 1
+        try:
+            return await asyncio.get_running_loop().run_in_executor(self._pool, check_text, text)
+        finally:
+            self.pending -= 1
+
+    async def close(self, app: web.Application) -> None:
+        """Stop the workers (app cleanup)."""
+        self._pool.shutdown(wait=False, cancel_futures=True)
+
+
+VALIDATIONS_KEY = web.AppKey("validations", Validations)
+
 
 def check_blockly(blockly_dir: Path) -> None:
     """Raise ConfigError unless `blockly_dir` holds the Blockly browser build."""
@@ -52,20 +93,22 @@ def check_blockly(blockly_dir: Path) -> None:
 
 
 def read_initial_script(path: Path) -> Any:
-    """The JSON data of the script file to open in the editor; it may be invalid as a script."""
-    try:
-        return json.loads(path.read_text(encoding="utf-8"))
-    except OSError as exc:
-        raise ScriptError([("$", f"cannot read file: {exc.strerror or exc}")], str(path)) from exc
-    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise ScriptError([("$", f"not JSON text: {exc}")], str(path)) from exc
+    """The JSON data of the script file to open in the editor; it may be invalid as a script.
+
+    ScriptError when the file cannot be read or is not JSON within the limits (size, depth).
+    """
+    data, _ = parse_json(read_script_text(path, str(path)), str(path))
+    return data
 
 
-def create_app(config: GuiConfig) -> web.Application:
-    """The editor app; Blockly must be installed (ConfigError otherwise)."""
+def create_app(config: GuiConfig, policy: AccessPolicy | None = None) -> web.Application:
+    """The editor app, guarded by `policy` (default: served on 127.0.0.1); Blockly must be installed."""
     check_blockly(config.blockly_dir)
     app = web.Application(client_max_size=MAX_BODY_BYTES)
+    protect(app, policy or AccessPolicy.for_address("127.0.0.1"))
     app[CONFIG_KEY] = config
+    app[VALIDATIONS_KEY] = validations = Validations()
+    app.on_cleanup.append(validations.close)
     app.router.add_get("/", _index)
     app.router.add_static("/static/", STATIC_DIR)
     app.router.add_static("/blockly/", config.blockly_dir)
@@ -78,12 +121,20 @@ def create_app(config: GuiConfig) -> web.Application:
     return app
 
 
-def validate_data(data: Any) -> tuple[ScriptFile | None, list[dict[str, str]]]:
-    """The script file model of `data` and no issues, or None and every issue as {path, message}."""
+def check_text(text: str) -> tuple[int, ScriptFile | None, Issues]:
+    """(200, the script file model, no issues), (200, None, issues) or (400, None, issues): not JSON."""
     try:
-        return parse_script(data, name="<editor>"), []
+        data, issues = parse_json(text, "<editor>")
     except ScriptError as exc:
-        return None, [{"path": path, "message": message} for path, message in exc.issues]
+        return 400, None, _issues(exc, "request body is not acceptable JSON: ")
+    try:
+        return 200, validate_json(text, data, "<editor>", issues), []
+    except ScriptError as exc:
+        return 200, None, _issues(exc)
+
+
+def _issues(exc: ScriptError, prefix: str = "") -> Issues:
+    return [{"path": path, "message": prefix + message} for path, message in exc.issues]
 
 
 async def _index(request: web.Request) -> web.FileResponse:
@@ -94,18 +145,34 @@ async def _schema(request: web.Request) -> web.Response:
     return web.json_response(script_json_schema())
 
 
-async def _body(request: web.Request) -> tuple[Any, list[dict[str, str]]]:
+def _refusal(status: int, message: str) -> tuple[int, None, Issues]:
+    return status, None, [{"path": "$", "message": message}]
+
+
+async def _checked_body(request: web.Request) -> tuple[int, ScriptFile | None, Issues]:
+    """The request body validated as a script file: (HTTP status, model or None, issues)."""
+    too_big = f"request body is over {MAX_BODY_BYTES:,} bytes, the size limit of a script file"
+    if (request.content_length or 0) > MAX_BODY_BYTES:
+        return _refusal(413, too_big)
+    charset = request.charset or "utf-8"
     try:
-        return json.loads(await request.text()), []
-    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
-        return None, [{"path": "$", "message": f"request body is not JSON: {exc}"}]
+        codecs.lookup(charset)
+    except LookupError:
+        return _refusal(400, f"unknown charset {charset!r}; send UTF-8 JSON")
+    try:
+        raw = await request.read()
+    except web.HTTPRequestEntityTooLarge:
+        return _refusal(413, too_big)
+    try:
+        text = raw.decode(charset)
+    except (UnicodeDecodeError, LookupError) as exc:
+        return _refusal(400, f"request body is not {charset} text: {exc}")
+    return await request.app[VALIDATIONS_KEY].check(text)
 
 
 async def _validate(request: web.Request) -> web.Response:
-    data, issues = await _body(request)
-    if not issues:
-        _, issues = validate_data(data)
-    return web.json_response({"ok": not issues, "issues": issues})
+    status, _, issues = await _checked_body(request)
+    return web.json_response({"ok": not issues, "issues": issues}, status=status)
 
 
 def _examples_dir(request: web.Request) -> Path:
@@ -136,12 +203,9 @@ async def _initial(request: web.Request) -> web.Response:
 
 
 async def _export(request: web.Request) -> web.Response:
-    data, issues = await _body(request)
-    model = None
-    if not issues:
-        model, issues = validate_data(data)
+    status, model, issues = await _checked_body(request)
     if model is None:
-        return web.json_response({"ok": False, "issues": issues}, status=422)
+        return web.json_response({"ok": False, "issues": issues}, status=422 if status == 200 else status)
     text = json.dumps(model.model_dump(mode="json", exclude_unset=True), indent=2) + "\n"
     filename = re.sub(r"[^A-Za-z0-9_.-]+", "-", model.name).strip("-.") or "script"
     return web.Response(

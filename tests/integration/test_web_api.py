@@ -89,10 +89,10 @@ async def test_validate_reports_structure_errors_with_json_paths(client: TestCli
 async def test_validate_answers_a_body_that_is_not_json(client: TestClient[Any, Any]) -> None:
     response = await client.post("/api/validate", data=b"{not json")
     result = await response.json()
-    assert response.status == 200
+    assert response.status == 400
     assert result["ok"] is False
     assert result["issues"][0]["path"] == "$"
-    assert "not JSON" in result["issues"][0]["message"]
+    assert "JSON syntax error at line 1, column 2" in result["issues"][0]["message"]
 
 
 async def test_examples_are_listed_and_served_unchanged(client: TestClient[Any, Any]) -> None:
@@ -168,7 +168,7 @@ def test_missing_blockly_is_a_config_error_naming_bootstrap(tmp_path: Path) -> N
 def test_initial_script_must_be_json(tmp_path: Path) -> None:
     bad = tmp_path / "bad.json"
     bad.write_text("{oops")
-    with pytest.raises(ScriptError, match="not JSON"):
+    with pytest.raises(ScriptError, match="JSON syntax error"):
         read_initial_script(bad)
     with pytest.raises(ScriptError, match="cannot read"):
         read_initial_script(tmp_path / "absent.json")

@@ -31,7 +31,7 @@
 
   async function api(path, options) {
     const response = await fetch(path, options);
-    if (!response.ok && response.status !== 422) throw new Error(`${path}: HTTP ${response.status} ${await response.text()}`);
+    if (!response.ok && response.status !== 422 && response.status !== 400) throw new Error(`${path}: HTTP ${response.status} ${await response.text()}`);
     return response;
   }
 
