@@ -121,7 +121,8 @@ class SoundDeviceMicrophone:
 
 
 class WavMicrophone:
-    """Replays a 16 kHz mono 16-bit WAV file as microphone blocks, paced on the clock when `realtime`."""
+    """Replays a 16 kHz mono 16-bit WAV file as microphone blocks, paced on the clock when `realtime`,
+    over and over when `loop`."""
 
     def __init__(
         self,
@@ -129,22 +130,30 @@ class WavMicrophone:
         clock: Clock | None = None,
         block_samples: int = BLOCK_SAMPLES,
         realtime: bool = False,
+        loop: bool = False,
     ) -> None:
         self.path = Path(path)
         self._clock = clock or MonotonicClock()
         self._block_samples = block_samples
         self._realtime = realtime
+        self._loop = loop
         self.samples = read_wav(self.path)
+        self.plays = 0
 
     async def blocks(self) -> AsyncIterator[AudioBlock]:
         """The file's blocks; the first sample is at the clock time the iteration starts."""
         t0 = self._clock.now()
-        for block in _chunks(self.samples, self._block_samples, t0):
-            if self._realtime:
-                await self._clock.sleep(block.t_end - self._clock.now())
-            else:
-                await asyncio.sleep(0)
-            yield block
+        while True:
+            for block in _chunks(self.samples, self._block_samples, t0):
+                if self._realtime:
+                    await self._clock.sleep(block.t_end - self._clock.now())
+                else:
+                    await asyncio.sleep(0)
+                yield block
+            self.plays += 1
+            if not self._loop or not len(self.samples):
+                return
+            t0 += len(self.samples) / SAMPLE_RATE
 
 
 class FakeMicrophone:

@@ -30,13 +30,16 @@ async def paced(images: Iterable[Frame], clock: Clock, fps: float) -> AsyncItera
 
 
 class FolderCamera:
-    """Replays the images of a folder in name order at `fps`."""
+    """Replays the images of a folder in name order at `fps`, looping when asked."""
 
-    def __init__(self, folder: Path, clock: Clock | None = None, fps: float = 30.0) -> None:
+    def __init__(
+        self, folder: Path, clock: Clock | None = None, fps: float = 30.0, loop: bool = False
+    ) -> None:
         self.folder = Path(folder)
         self.name = f"image folder {self.folder}"
         self._clock = clock or MonotonicClock()
         self.fps = fps
+        self._loop = loop
         if not self.folder.is_dir():
             raise CameraError(f"cannot open {self.name}: not a folder")
         self.files = sorted(p for p in self.folder.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES)
@@ -45,15 +48,18 @@ class FolderCamera:
             raise CameraError(f"cannot open {self.name}: it holds no {kinds} images")
 
     def frames(self) -> AsyncIterator[CameraFrame]:
-        """Every image once, paced at `fps`; DataError naming an unreadable file."""
+        """Every image once (forever when looping), paced at `fps`; DataError naming an unreadable file."""
         return paced(self._read(), self._clock, self.fps)
 
     def _read(self) -> Iterator[Frame]:
-        for path in self.files:
-            image = cv2.imread(str(path), cv2.IMREAD_COLOR)
-            if image is None:
-                raise DataError(f"{path}: not a readable image")
-            yield np.asarray(image, dtype=np.uint8)
+        while True:
+            for path in self.files:
+                image = cv2.imread(str(path), cv2.IMREAD_COLOR)
+                if image is None:
+                    raise DataError(f"{path}: not a readable image")
+                yield np.asarray(image, dtype=np.uint8)
+            if not self._loop:
+                return
 
 
 class VideoFileCamera:

@@ -124,6 +124,11 @@ class Emulator:
         """Actual axis speeds, roll, pitch, yaw (deg/s)."""
         return (self.axes[0].speed, self.axes[1].speed, self.axes[2].speed)
 
+    @property
+    def target_speeds(self) -> Vec3:
+        """The speeds the board is driving each axis toward, roll, pitch, yaw (deg/s; 0 under NO_CONTROL)."""
+        return (self._desired(self.axes[0]), self._desired(self.axes[1]), self._desired(self.axes[2]))
+
     def controls(self) -> list[c.Control]:
         """Every CONTROL received, oldest first (bounded by log_size)."""
         return [c.parse_control(f.payload) for _, f in self.received if f.cmd == Cmd.CONTROL]

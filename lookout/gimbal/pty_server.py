@@ -47,19 +47,7 @@ class PtyServer:
 
     def start(self) -> str:
         """Open the pty, start serving and return the port path."""
-        try:
-            self._master, self._slave = os.openpty()
-        except OSError as exc:
-            raise GimbalConnectionError(f"cannot open a pseudo-terminal: {exc}") from exc
-        tty.setraw(self._slave)  # no echo, no line discipline: a serial line
-        os.set_blocking(self._master, False)
-        self._tty_path = os.ttyname(self._slave)
-        if self.link is not None:
-            tmp = self.link.with_name(f".{self.link.name}.{os.getpid()}")
-            with contextlib.suppress(FileNotFoundError):
-                tmp.unlink()
-            tmp.symlink_to(self._tty_path)
-            tmp.replace(self.link)
+        self._open_pty()
         self._stop.clear()
         self._thread = threading.Thread(target=self._run, name="gimbal-emulator", daemon=True)
         self._thread.start()
@@ -71,15 +59,59 @@ class PtyServer:
         if self._thread is not None:
             self._thread.join(timeout=2.0)
             self._thread = None
+        self._close_pty()
+
+    def unplug(self) -> None:
+        """Pull the cable: close the pty (the driver's port goes away) while the board runs on."""
+        with self.lock:
+            self._close_pty()
+
+    def replug(self) -> str:
+        """Plug the cable back in: a new pty, behind the same link when there is one; returns the port."""
+        with self.lock:
+            if self._master < 0:
+                self._open_pty()
+        return self.path
+
+    @property
+    def plugged(self) -> bool:
+        """True while the pty is open."""
+        return self._master >= 0
+
+    def inject(self, data: bytes) -> None:
+        """Put `data` on the line toward the host now, as line noise would."""
+        with self.lock:
+            if self._master >= 0:
+                with contextlib.suppress(BlockingIOError, OSError):
+                    os.write(self._master, data)
+
+    def _open_pty(self) -> None:
+        try:
+            master, slave = os.openpty()
+        except OSError as exc:
+            raise GimbalConnectionError(f"cannot open a pseudo-terminal: {exc}") from exc
+        tty.setraw(slave)  # no echo, no line discipline: a serial line
+        os.set_blocking(master, False)
+        self._tty_path = os.ttyname(slave)
+        if self.link is not None:
+            tmp = self.link.with_name(f".{self.link.name}.{os.getpid()}")
+            with contextlib.suppress(FileNotFoundError):
+                tmp.unlink()
+            tmp.symlink_to(self._tty_path)
+            tmp.replace(self.link)
+        self._master, self._slave = master, slave
+
+    def _close_pty(self) -> None:
         if self.link is not None:
             with contextlib.suppress(OSError):
                 if os.readlink(self.link) == self._tty_path:
                     self.link.unlink()
-        for fd in (self._master, self._slave):
+        master, slave = self._master, self._slave
+        self._master = self._slave = -1
+        for fd in (master, slave):
             if fd >= 0:
                 with contextlib.suppress(OSError):
                     os.close(fd)
-        self._master = self._slave = -1
 
     def __enter__(self) -> PtyServer:
         self.start()
@@ -95,13 +127,19 @@ class PtyServer:
         next_tick = last + self.tick_s
         while not self._stop.is_set():
             timeout = max(0.0, next_tick - time.perf_counter())
-            try:
-                readable, _, _ = select.select([self._master], [], [], timeout)
-                data = os.read(self._master, 4096) if readable else b""
-            except BlockingIOError:
-                data = b""
-            except OSError:
-                return
+            master = self._master
+            data = b""
+            if master < 0:  # unplugged: the board runs on, hearing nothing
+                time.sleep(timeout)
+            else:
+                try:
+                    readable, _, _ = select.select([master], [], [], timeout)
+                    data = os.read(master, 4096) if readable else b""
+                except BlockingIOError:
+                    pass
+                except OSError:
+                    if self._master == master:
+                        return  # the pty failed under us, not an unplug
             now = time.perf_counter()
             with self.lock:
                 if data:
@@ -111,6 +149,6 @@ class PtyServer:
                     last = now
                     next_tick = max(next_tick + self.tick_s, now)
                 out = self.emulator.read()
-            if out:
-                with contextlib.suppress(BlockingIOError, OSError):
-                    os.write(self._master, out)  # a full line (nobody reading) drops bytes, like a UART
+                if out and self._master >= 0:
+                    with contextlib.suppress(BlockingIOError, OSError):
+                        os.write(self._master, out)  # a full line (nobody reading) drops bytes, like a UART

@@ -20,7 +20,7 @@ from lookout.audio.recogniser import Recogniser, listen
 from lookout.audio.speaker import Speaker, announce
 from lookout.camera.base import CameraFrame, GuideCamera
 from lookout.control.controller import Controller, ControlOutput
-from lookout.errors import CameraError, ConfigError, InferenceStalledError, LookOutError
+from lookout.errors import CameraError, ConfigError, InferenceStalledError, LookOutError, ScriptError
 from lookout.gimbal.interface import Gimbal, GimbalEvent, SpeedCommand
 from lookout.observations import Box, FrameObservation
 from lookout.runtime.clock import Clock, MonotonicClock
@@ -210,6 +210,20 @@ class LookOut:
         out = self.runner.hear(self.clock.now(), phrase)
         self._apply(out)
         return out
+
+    def reload_script(self, source: Path | ScriptFile) -> None:
+        """Run another script file from its start, in manual mode. A file that does not load is refused:
+        ScriptError (said to the operator) and the current script runs on untouched."""
+        try:
+            script = source if isinstance(source, ScriptFile) else load_script(source)
+        except ScriptError as exc:
+            self.say("error", f"script not reloaded, {self.script.name} runs on: {exc}", "script")
+            raise
+        self._go_manual("script reloaded")
+        self.script, self.runner = script, ScriptRunner(script)
+        self._actors = {a.id: a for a in script.actors}
+        self._apply(self.runner.start(self.clock.now()))
+        self.say("info", f"script {script.name} loaded; manual mode", "script")
 
     def rehearse(self) -> FifoChannel[str]:
         """Until it is closed, recognised phrases go to this channel instead of acting (trigger check)."""

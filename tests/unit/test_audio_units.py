@@ -85,6 +85,17 @@ async def test_wav_microphone_blocks_cover_the_file_with_sample_times(tmp_path: 
     assert blocks[-1].t_end == pytest.approx(5.0 + 1000 / 16000)
 
 
+async def test_a_looping_wav_microphone_plays_the_file_again_with_continuing_times(tmp_path: Path) -> None:
+    samples = (np.arange(960) % 100).astype(np.int16)
+    mic = WavMicrophone(write_wav(tmp_path / "a.wav", samples), FakeClock(), block_samples=480, loop=True)
+    stream = mic.blocks()
+    blocks = [await anext(stream) for _ in range(5)]
+    await stream.aclose()  # type: ignore[attr-defined]
+    assert [b.t for b in blocks] == pytest.approx([0.0, 0.03, 0.06, 0.09, 0.12])
+    assert np.array_equal(blocks[2].samples, samples[:480])
+    assert mic.plays == 2
+
+
 async def test_wav_microphone_in_realtime_waits_for_each_block_on_the_clock(tmp_path: Path) -> None:
     clock = FakeClock()
     mic = WavMicrophone(write_wav(tmp_path / "a.wav", np.zeros(960, np.int16)), clock, realtime=True)

@@ -74,6 +74,14 @@ async def test_folder_camera_replays_images_in_name_order(tmp_path: Path) -> Non
     assert frames[0].image.shape == (48, 64, 3)
 
 
+async def test_a_looping_folder_camera_starts_over(tmp_path: Path) -> None:
+    for i in range(2):
+        cv2.imwrite(str(tmp_path / f"{i:04d}.png"), image(50 * i))
+    clock = FakeClock()
+    frames = await collect(FolderCamera(tmp_path, clock, fps=10.0, loop=True), clock, 0.55)
+    assert [int(f.image[0, 0, 0]) for f in frames] == [0, 50, 0, 50, 0, 50]
+
+
 async def test_folder_camera_errors_name_the_folder_or_file(tmp_path: Path) -> None:
     with pytest.raises(CameraError, match="not a folder"):
         FolderCamera(tmp_path / "missing")

@@ -1,0 +1,258 @@
+"""Faults for `lookout bench soak`, injected at real seams: the board watched at the emulator, a guide camera
+that stalls, a detector that stalls, line noise on the pty, and malformed script files."""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import dataclasses
+import multiprocessing
+import random
+import threading
+import time
+from collections import deque
+from collections.abc import AsyncIterator, Callable, Sequence
+from multiprocessing.connection import Connection
+from pathlib import Path
+from typing import Any
+
+from lookout.camera.base import CameraFrame, GuideCamera
+from lookout.gimbal.emulator import Emulator, EmulatorConfig
+from lookout.gimbal.pty_server import PtyServer
+from lookout.observations import Box, Detection
+from lookout.runtime.clock import Clock
+from lookout.vision.base import Detector, Frame
+
+Sample = tuple[float, float, float]
+"""(perf_counter time, largest |target speed| of any axis, largest |actual speed|), deg/s."""
+
+
+class BoardMonitor:
+    """Samples the emulated board's target and actual axis speeds every `period_s` from its own thread."""
+
+    def __init__(self, server: PtyServer, period_s: float = 0.002, keep_s: float = 120.0) -> None:
+        self.server = server
+        self.period_s = period_s
+        self.samples: deque[Sample] = deque(maxlen=round(keep_s / period_s))
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name="soak-board-monitor", daemon=True)
+
+    def start(self) -> None:
+        """Start sampling."""
+        self._thread.start()
+
+    def stop(self) -> None:
+        """Stop sampling."""
+        self._stop.set()
+        self._thread.join(timeout=2.0)
+
+    def now(self) -> Sample:
+        """The newest sample."""
+        return self.samples[-1] if self.samples else (time.perf_counter(), 0.0, 0.0)
+
+    def controls(self) -> int:
+        """CONTROL frames the board has taken so far."""
+        with self.server.lock:
+            return self.server.emulator.stats.controls
+
+    def first(self, since: float, until: float, actual_below: float | None = None) -> float | None:
+        """The first sample time in [since, until] with every target speed zero (or, given `actual_below`,
+        every actual speed below it)."""
+        for t, target, actual in list(self.samples):
+            if since <= t <= until and (target == 0.0 if actual_below is None else actual < actual_below):
+                return t
+        return None
+
+    def settled(self, since: float, until: float) -> float | None:
+        """When every target speed came to zero for good in [since, until]: the start of the zero run that
+        lasts to `until` (None when the board still turned at the end)."""
+        start: float | None = None
+        for t, target, _ in list(self.samples):
+            if since <= t <= until:
+                start = (start if start is not None else t) if target == 0.0 else None
+        return start
+
+    def peak_target(self, since: float, until: float) -> float:
+        """The largest |target speed| sampled in [since, until]."""
+        return max((s[1] for s in list(self.samples) if since <= s[0] <= until), default=0.0)
+
+    def _run(self) -> None:
+        while not self._stop.is_set():
+            with self.server.lock:
+                emulator = self.server.emulator
+                target = max(abs(v) for v in emulator.target_speeds)
+                actual = max(abs(v) for v in emulator.joint_speeds)
+            self.samples.append((time.perf_counter(), target, actual))
+            time.sleep(self.period_s)
+
+
+class StallingCamera:
+    """A guide camera whose frames stop while stalled (a hung USB camera); frames due meanwhile are lost."""
+
+    def __init__(self, camera: GuideCamera, clock: Clock) -> None:
+        self.camera = camera
+        self.name = camera.name
+        self.fps = getattr(camera, "fps", None)
+        self._clock = clock
+        self._flowing = asyncio.Event()
+        self._flowing.set()
+        self._resumed_t = -float("inf")
+
+    def stall(self) -> None:
+        """Stop delivering frames."""
+        self._flowing.clear()
+
+    def resume(self) -> None:
+        """Deliver frames again, from those due from now on."""
+        self._resumed_t = self._clock.now()
+        self._flowing.set()
+
+    async def frames(self) -> AsyncIterator[CameraFrame]:
+        """The camera's frames, none while stalled."""
+        async for frame in self.camera.frames():
+            if not self._flowing.is_set():
+                await self._flowing.wait()
+            if frame.t < self._resumed_t:
+                continue  # due during the stall
+            yield frame
+
+
+class StallingDetector:
+    """The real detector; while stalled, each detection blocks in its executor thread (a hung inference)."""
+
+    def __init__(self, detector: Detector) -> None:
+        self.detector = detector
+        self._flowing = threading.Event()
+        self._flowing.set()
+
+    def stall(self) -> None:
+        """Block every detection from now on."""
+        self._flowing.clear()
+
+    def resume(self) -> None:
+        """Let detections run again."""
+        self._flowing.set()
+
+    def detect(self, frame: Frame, rois: Sequence[Box] = (), full_frame: bool = True) -> list[Detection]:
+        """The detector's detections, once not stalled."""
+        self._flowing.wait()
+        found: list[Detection] = self.detector.detect(frame, rois, full_frame=full_frame)  # type: ignore[call-arg]
+        return found
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self.detector, name)
+
+
+def line_noise(server: PtyServer, seconds: float, rng: random.Random, corrupt_rate: float = 0.3) -> None:
+    """For `seconds` (blocking): the board's line corrupts bytes both ways at `corrupt_rate`, and bursts of
+    random bytes with fake frame headers reach the host every 50 ms."""
+    with server.lock:
+        clean = server.emulator.config
+        server.emulator.config = dataclasses.replace(clean, corrupt_rate=corrupt_rate)
+    try:
+        end = time.perf_counter() + seconds
+        while time.perf_counter() < end:
+            burst = bytearray(rng.randbytes(rng.randrange(8, 96)))
+            for _ in range(rng.randrange(1, 4)):  # '$' and '>' start v2 and v1 frames: make the parser wait
+                at = rng.randrange(len(burst))
+                burst[at : at + 1] = rng.choice((b"$", b">"))
+            server.inject(bytes(burst))
+            time.sleep(0.05)
+    finally:
+        with server.lock:
+            server.emulator.config = clean
+
+
+def _board_main(conn: Connection, link: str, seed: int) -> None:
+    server = PtyServer(Emulator(EmulatorConfig(seed=seed)), link=Path(link))
+    server.start()
+    monitor = BoardMonitor(server)
+    monitor.start()
+    rng = random.Random(seed)
+    calls: dict[str, Callable[..., Any]] = {
+        "unplug": server.unplug,
+        "replug": server.replug,
+        "noise": lambda seconds: line_noise(server, seconds, rng),
+        "now": monitor.now,
+        "first": monitor.first,
+        "settled": monitor.settled,
+        "peak": monitor.peak_target,
+        "controls": monitor.controls,
+    }
+    conn.send(server.path)
+    try:
+        while True:
+            name, args = conn.recv()
+            if name == "stop":
+                break
+            conn.send(calls[name](*args))
+    except EOFError:
+        pass  # the soak went away
+    finally:
+        monitor.stop()
+        server.stop()
+
+
+class BoardProcess:
+    """The emulated board on its pty in a process of its own (a board is its own device: the daemon's
+    threads must not delay it), with its monitor; faults and questions go to it over a pipe."""
+
+    def __init__(self, link: Path, seed: int = 0) -> None:
+        context = multiprocessing.get_context("spawn")
+        self._conn, child = context.Pipe()
+        self._proc = context.Process(target=_board_main, args=(child, str(link), seed), daemon=True)
+        self._proc.start()
+        child.close()
+        self.path: str = self._conn.recv()
+        self._lock = threading.Lock()
+
+    def call(self, name: str, *args: Any) -> Any:
+        """Run `name` in the board process and return its answer (blocking)."""
+        with self._lock:
+            self._conn.send((name, args))
+            return self._conn.recv()
+
+    async def ask(self, name: str, *args: Any) -> Any:
+        """`call` off the event loop."""
+        return await asyncio.to_thread(self.call, name, *args)
+
+    def stop(self) -> None:
+        """End the board process."""
+        with self._lock, contextlib.suppress(OSError):
+            self._conn.send(("stop", ()))
+        self._proc.join(timeout=5.0)
+        if self._proc.is_alive():
+            self._proc.kill()
+            self._proc.join()
+        self._conn.close()
+
+
+def malformed_scripts(good: dict[str, Any]) -> list[tuple[str, str]]:
+    """(what is wrong, file text) for malformed variants of the script file `good`."""
+    import json
+
+    text = json.dumps(good)
+    wrong_type = dict(good, actors=[{"id": "walker", "kind": 7}])
+    unknown_actor = json.loads(text)
+    unknown_actor["scripts"][0]["steps"][0]["behavior"] = {
+        "type": "frame", "targets": [{"actor": "nobody", "at": [0.5, 0.5]}]
+    }  # fmt: skip
+    return [
+        ("truncated JSON", text[: len(text) // 2]),
+        ("a field of the wrong type", json.dumps(wrong_type)),
+        ("an undeclared actor", json.dumps(unknown_actor)),
+        (
+            "nesting 2,000 levels deep",
+            json.dumps(dict(good, extra="X")).replace('"X"', "[" * 2000 + "]" * 2000),
+        ),
+        ("not a script at all", "\x00\xff binary"),
+    ]
+
+
+def write_malformed(folder: Path, index: int, good: dict[str, Any]) -> tuple[str, Path]:
+    """The index-th malformed variant written to a file in `folder`: (what is wrong, path)."""
+    variants = malformed_scripts(good)
+    what, text = variants[index % len(variants)]
+    path = folder / f"malformed-{index % len(variants)}.json"
+    path.write_text(text, encoding="utf-8", errors="surrogateescape")
+    return what, path
