@@ -86,7 +86,8 @@ def summarise(
     ttl_gaps: int,
 ) -> dict[str, Any]:
     """The soak's JSON result; `passed` when no task died, every fault that takes control away was
-    followed by zero speed within the budget, every fault was recovered from, and RSS grew < 10 MiB."""
+    followed by zero speed within the budget, every fault was recovered from, every malformed script was
+    refused with a ScriptError, and RSS grew < 10 MiB after the warm-up minute."""
     deaths = [t for t in tasks if t["status"] != "running" or t["restarts"]]
     intervals = np.diff(np.asarray(results)) if len(results) > 1 else np.zeros(0)
     lag = np.asarray(lags) if lags else np.zeros(1)
@@ -95,11 +96,13 @@ def summarise(
     late = [f for f in needing if _late(f, budget_s)]
     unrecovered = [f for f in faults if f["recovered_s"] is None]
     growth = host["growth_mb"]
+    reloads = [f for f in faults if f["kind"] == "bad_reload"]
     criteria = {
         "no_task_death": not deaths and safe_stop is None and not errors,
         "zero_within_budget": not late,
         "all_recovered": not unrecovered,
         "rss_growth_under_budget": growth is not None and growth < RSS_BUDGET_MB,
+        "malformed_scripts_refused": all(": refused" in f["note"] for f in reloads),
     }
     return {
         "passed": all(criteria.values()),
