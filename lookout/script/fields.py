@@ -91,6 +91,10 @@ def _check_phrase(text: str) -> str:
     words = len(phrase.split())
     if words > MAX_PHRASE_WORDS:
         raise ValueError(f"phrase has {words} words; a phrase may have at most {MAX_PHRASE_WORDS}")
+    if len(text) > MAX_PHRASE_CHARS:
+        raise ValueError(
+            f"phrase is {len(text)} characters long; a phrase may have at most {MAX_PHRASE_CHARS}"
+        )
     return phrase
 
 

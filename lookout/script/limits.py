@@ -123,9 +123,11 @@ def _duplicate_issues(data: Any, duplicates: list[tuple[dict[str, Any], str]]) -
     if not duplicates:
         return []
     paths = _paths_of({id(obj) for obj, _ in duplicates}, data)
+    order = {key: position for position, key in enumerate(paths)}
+    duplicates.sort(key=lambda found: order.get(id(found[0]), len(order)))
     return [
         (
-            json_path([*paths[id(obj)], key]),
+            json_path([*paths.get(id(obj), []), key]),
             f"duplicate key '{key}': a key may appear once in an object (only the last value would count)",
         )
         for obj, key in duplicates
@@ -133,7 +135,7 @@ def _duplicate_issues(data: Any, duplicates: list[tuple[dict[str, Any], str]]) -
 
 
 def _paths_of(wanted: set[int], data: Any) -> dict[int, list[int | str]]:
-    """The location of each object whose id() is in `wanted`, found without recursion."""
+    """The location of each object whose id() is in `wanted`, in document order, found without recursion."""
     found: dict[int, list[int | str]] = {}
     stack: list[tuple[Any, list[int | str]]] = [(data, [])]
     while stack and len(found) < len(wanted):
@@ -141,9 +143,9 @@ def _paths_of(wanted: set[int], data: Any) -> dict[int, list[int | str]]:
         if isinstance(value, dict):
             if id(value) in wanted:
                 found[id(value)] = loc
-            stack.extend((item, [*loc, key]) for key, item in value.items())
+            stack.extend((item, [*loc, key]) for key, item in reversed(value.items()))
         elif isinstance(value, list):
-            stack.extend((item, [*loc, i]) for i, item in enumerate(value))
+            stack.extend((item, [*loc, i]) for i, item in reversed(list(enumerate(value))))
     return found
 
 
