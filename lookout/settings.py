@@ -6,7 +6,7 @@ import os
 from pathlib import Path
 from typing import Any, Literal
 
-from pydantic import BaseModel, Field, SecretStr, ValidationError, field_validator
+from pydantic import BaseModel, Field, SecretStr, ValidationError, ValidationInfo, field_validator
 from pydantic_settings import (
     BaseSettings,
     PydanticBaseSettingsSource,
@@ -15,6 +15,7 @@ from pydantic_settings import (
 )
 
 from lookout.errors import ConfigError
+from lookout.gimbal.failsafe import board_timeout_problem
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 """The checkout this package runs from (meaningful for a development install)."""
@@ -40,7 +41,11 @@ class GimbalSettings(BaseModel):
     max_speed_dps: float = Field(180.0, gt=0)
     max_accel_dps2: float = Field(720.0, gt=0)
     watchdog_ms: float = Field(100.0, gt=0)
-    board_timeout_ms: int = Field(250, ge=0, le=65535, description="Board-side CONTROL watchdog; 0 = off")
+    board_timeout_ms: int = Field(
+        250,
+        description="Board-side CONTROL timeout, the last fail-safe: 50-250 ms, at least 3 control periods;"
+        " 0 (off) is refused",
+    )
     telemetry_hz: float = Field(50.0, gt=0, le=500)
     control_loop: Literal["process", "thread", "asyncio"] = "process"
     roll_limits_deg: tuple[float, float] | None = (-40.0, 40.0)
@@ -60,6 +65,14 @@ class GimbalSettings(BaseModel):
     def _ordered_limits(cls, value: tuple[float, float] | None) -> tuple[float, float] | None:
         if value is not None and not value[0] < value[1]:
             raise ValueError(f"joint limits must be (low, high) with low < high, got {value}")
+        return value
+
+    @field_validator("board_timeout_ms")
+    @classmethod
+    def _board_timeout_on(cls, value: int, info: ValidationInfo) -> int:
+        problem = board_timeout_problem(value, info.data.get("control_hz", 80.0))
+        if problem is not None:
+            raise ValueError(problem)
         return value
 
 

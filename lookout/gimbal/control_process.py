@@ -22,14 +22,14 @@ from lookout.gimbal import commands as c
 from lookout.gimbal.codec import encode_v2
 from lookout.gimbal.commands import Cmd, Vec3
 from lookout.gimbal.interface import SpeedCommand, Telemetry
-from lookout.gimbal.safety import ControlStep
+from lookout.gimbal.safety import ControlStep, RequestWatchdog
 from lookout.gimbal.ticker import TickStats, run_ticks, set_realtime
 
 if TYPE_CHECKING:
     from lookout.gimbal.driver_config import DriverConfig
 
-_REQ, _TEL, _HOME, _CTRL = 0, 6, 12, 18
-_SIZE = 21
+_REQ, _TEL, _HOME, _CTRL, _HOST_BEAT, _CONTROL_BEAT = 0, 6, 12, 18, 21, 22
+_SIZE = 23
 
 
 class SharedState:
@@ -115,6 +115,22 @@ class SharedState:
         """(generation, connected)."""
         return int(self.array[_CTRL + 1]), bool(self.array[_CTRL + 2])
 
+    def beat_host(self, t: float) -> None:
+        """The host is alive at monotonic time `t` (one aligned 8-byte store: no seqlock needed)."""
+        self.array[_HOST_BEAT] = t
+
+    def host_beat(self) -> float:
+        """When the host last said it was alive (0 = never)."""
+        return float(self.array[_HOST_BEAT])
+
+    def beat_control(self, t: float) -> None:
+        """The control process ticked at monotonic time `t`."""
+        self.array[_CONTROL_BEAT] = t
+
+    def control_beat(self) -> float:
+        """When the control process last ticked (0 = never)."""
+        return float(self.array[_CONTROL_BEAT])
+
     def stop(self) -> None:
         """Ask the control process to end."""
         self.array[_CTRL] = 1.0
@@ -130,6 +146,7 @@ class ControlProcess:
 
     def __init__(self, port: str, config: DriverConfig) -> None:
         self.shared, self._memfd = SharedState.create()
+        self.shared.beat_host(time.monotonic())  # the child checks the host's heartbeat from its first tick
         self.stats = TickStats(1.0 / config.control_hz)
         self.realtime = False
         self.ended = False  # the pipe closed: the process exited or died
@@ -235,16 +252,33 @@ def _child_main(memfd: int, pipe_w: int, parent_pid: int, port: str, config: Dri
             with contextlib.suppress(OSError):
                 state["fd"] = os.open(port, os.O_WRONLY | os.O_NOCTTY | os.O_NONBLOCK)
 
+    host = RequestWatchdog(config.host_timeout_s)
+    zero, release = c.build_control(c.Control.speeds(0.0, 0.0, 0.0)), c.build_control(c.Control.release())
+
     def tick() -> bool:
         if os.getppid() != parent_pid:  # the host died: stop and release the gimbal ourselves
-            write(c.build_control(c.Control.speeds(0.0, 0.0, 0.0)))
-            write(c.build_control(c.Control.release()))
+            write(zero)
+            write(release)
             return False
+        now = time.monotonic()
+        shared.beat_control(now)
         relink()
+        host.post(shared.host_beat())
+        change = host.update(now)
+        if change == "fired":  # the host hung (stopped, or its event loop blocked): stop, then release
+            send("event", "host_stalled")
+            write(zero)
+        elif change == "recovered":
+            send("event", "host_recovered")
+            step.core.reset()
+        if not host.fresh(now):
+            stats.record(time.perf_counter())
+            write(release)
+            return True
         request = shared.request()
         if request is not None:
             step.core.request(*request)
-        payload, events = step.payload(time.monotonic(), shared.telemetry(), shared.homing())
+        payload, events = step.payload(now, shared.telemetry(), shared.homing())
         for kind in events:
             send("event", kind)
         stats.record(time.perf_counter())

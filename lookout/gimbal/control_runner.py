@@ -5,6 +5,8 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import logging
+import os
+import signal
 import sys
 import time
 from collections.abc import Callable
@@ -47,6 +49,9 @@ class ControlRunner:
         self.process: ControlProcess | None = None
         self._loop: asyncio.AbstractEventLoop | None = None
         self._homing: c.Control | None = None
+        self._monitor_task: asyncio.Task[None] | None = None
+        self._beat = time.monotonic()  # when the thread or task loop last ticked
+        self.halted = False  # the loop failed or stalled: it writes nothing more
         self.stopping = False
 
     @property
@@ -62,6 +67,7 @@ class ControlRunner:
         if self.config.loop == "process":
             await self._start_process(connected)
             return
+        self._beat = time.monotonic()
         if self.config.loop == "thread":
             if self.config.switch_interval_s is not None:
                 # How long a thread waits for the GIL another holds; process-wide, only ever lowered.
@@ -72,10 +78,17 @@ class ControlRunner:
         else:
             self.ticker = AsyncTicker(period, self._tick)
         self.ticker.start()
+        if isinstance(self.ticker, ThreadTicker):
+            self._monitor_task = self._loop.create_task(self._monitor(), name="gimbal-heartbeat")
 
     async def stop(self) -> None:
         """Stop the loop; after this returns no CONTROL is written by it any more."""
         self.stopping = True
+        if self._monitor_task is not None:
+            self._monitor_task.cancel()
+            with contextlib.suppress(asyncio.CancelledError):
+                await self._monitor_task
+            self._monitor_task = None
         if self.process is not None:
             if self._loop is not None:
                 with contextlib.suppress(ValueError, OSError):
@@ -141,19 +154,68 @@ class ControlRunner:
                     ready.set_result(value)
                 elif kind == "event":
                     self._emit(value, event_text(value, self.config), False)
-            if proc.ended and not self.stopping:
+            if not proc.ended:
+                return
+            with contextlib.suppress(ValueError, OSError):
                 loop.remove_reader(proc.fileno)
+            if not self.stopping and not self.halted:
+                self.halted = True
                 self.safe_stop()
                 self._emit("fatal", "gimbal control process died; gimbal stopped and released", True)
 
         loop.add_reader(proc.fileno, on_message)
+        self._monitor_task = loop.create_task(self._monitor(), name="gimbal-heartbeat")
         try:
             await asyncio.wait_for(ready, 20.0)
         except TimeoutError as exc:
             await self.stop()
             raise GimbalError("gimbal control process did not start") from exc
 
+    async def _monitor(self) -> None:
+        """Beat for the control process; stop, release and report when the control loop's beat stops."""
+        period, timeout = self.config.heartbeat_period_s, self.config.control_timeout_s
+        last = since = time.monotonic()
+        while not self.stopping and not self.halted:
+            await asyncio.sleep(period)
+            now = time.monotonic()
+            proc = self.process
+            if proc is not None:
+                proc.shared.beat_host(now)
+            if now - last > timeout:  # this process itself stalled: the control loop had no chance to beat
+                since = now
+                if proc is None:
+                    ms = round((now - last) * 1000)
+                    text = (
+                        f"LookOut stalled for {ms} ms, its control thread with it; the board's own"
+                        f" {self.config.board_timeout_ms} ms timeout stops the gimbal in such a stall"
+                    )
+                    self._emit("host_stalled", text, False)
+            last = now
+            beat = proc.shared.control_beat() if proc is not None else self._beat
+            silent = now - max(beat, since)
+            if beat > 0.0 and silent > timeout:  # 0: the control process has not ticked yet
+                self._control_stalled(silent)
+                return
+
+    def _control_stalled(self, silent_s: float) -> None:
+        self.halted = True
+        what = "thread"
+        if self.process is not None:
+            what = "process"
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(self.process.pid, signal.SIGKILL)  # a hung process must never wake up and write
+        self.safe_stop()
+        self._emit(
+            "fatal",
+            f"gimbal control {what} stalled (no heartbeat for {round(silent_s * 1000)} ms);"
+            " gimbal stopped and released",
+            True,
+        )
+
     def _tick(self) -> bool:
+        if self.halted:
+            return False
+        self._beat = time.monotonic()
         try:
             payload, events = self.step.payload(self.clock.now(), self._latest(), self._homing)
             for kind in events:
@@ -163,6 +225,7 @@ class ControlRunner:
             return True
         except Exception as exc:  # a bug must not leave the gimbal turning
             log.exception("gimbal control loop failed")
+            self.halted = True
             self.safe_stop()
             self._emit_threadsafe("fatal", f"gimbal control stopped after an internal error: {exc}", True)
             return False

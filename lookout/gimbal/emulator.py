@@ -70,6 +70,7 @@ class Emulator:
     """A SimpleBGC board model advanced only by `step(dt)`: feed it host bytes, read its reply bytes."""
 
     SUBSTEP_S = 0.001
+    TURNING_DPS = 0.5
 
     def __init__(self, config: EmulatorConfig | None = None) -> None:
         self.config = config or EmulatorConfig()
@@ -86,6 +87,8 @@ class Emulator:
         self._stream = _Stream()
         self._last_control_t = 0.0
         self._auto_task_pending = False
+        self.driven_until = -math.inf  # the last time the board drove any axis at a nonzero speed
+        self.turning_until = -math.inf  # the last time any axis turned faster than TURNING_DPS
 
     # ------------------------------------------------------------ host side
 
@@ -108,8 +111,12 @@ class Emulator:
             while self._inbox and self._inbox[0][0] <= self.t + h:
                 self._handle(self._inbox.popleft()[1])
             self._watchdog()
+            if self.motors_on and any(self._desired(a) != 0.0 for a in self.axes):
+                self.driven_until = self.t
             self._dynamics(h)
             self.t += h
+            if any(abs(a.speed) > self.TURNING_DPS for a in self.axes):
+                self.turning_until = self.t
             self._emit_stream()
 
     # ------------------------------------------------------------ state

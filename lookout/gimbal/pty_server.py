@@ -34,6 +34,7 @@ class PtyServer:
         self._tty_path = ""
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
+        self._origin = (time.perf_counter(), self.emulator.t)
 
     @property
     def path(self) -> str:
@@ -45,10 +46,16 @@ class PtyServer:
         """The pty slave device, e.g. /dev/pts/7."""
         return self._tty_path
 
+    def emulator_time(self, perf: float) -> float:
+        """The emulator's time at perf_counter time `perf` (it steps in real time from start())."""
+        wall, emulated = self._origin
+        return emulated + perf - wall
+
     def start(self) -> str:
         """Open the pty, start serving and return the port path."""
         self._open_pty()
         self._stop.clear()
+        self._origin = (time.perf_counter(), self.emulator.t)
         self._thread = threading.Thread(target=self._run, name="gimbal-emulator", daemon=True)
         self._thread.start()
         return self.path
@@ -123,7 +130,7 @@ class PtyServer:
         self.stop()
 
     def _run(self) -> None:
-        last = time.perf_counter()
+        last = self._origin[0]
         next_tick = last + self.tick_s
         while not self._stop.is_set():
             timeout = max(0.0, next_tick - time.perf_counter())

@@ -365,8 +365,10 @@ class LookOut:
             self._hold("telemetry", "gimbal telemetry lost; gimbal stopped", "error", False)
         elif event.kind == "telemetry_recovered":
             self._unhold("telemetry", "gimbal telemetry back")
-        elif event.kind in ("board_error", "link_errors"):
+        elif event.kind in ("board_error", "link_errors", "host_recovered", "link_write_failed"):
             self.say("warning", event.message, "gimbal")
+        elif event.kind == "host_stalled":  # the fail-safe stopped (and released) the gimbal on its own
+            self.say("error", event.message, "gimbal")
         else:  # connected, and the driver's own watchdog, which recovers by itself within a tick
             log.info("gimbal: %s", event.message)
 

@@ -175,6 +175,18 @@ async def test_fatal_gimbal_event_runs_the_safe_stop() -> None:
     assert any("gimbal control process died" in s for s in speaker.said)
 
 
+async def test_a_stalled_host_reported_by_the_driver_is_said_out_loud() -> None:
+    clock = FakeClock()
+    lo, gimbal, speaker, _ = _lookout(clock)
+    async with lo:
+        await run_for(clock, 0.2)
+        gimbal.push_event("host_stalled", "gimbal stopped and released: LookOut itself stalled")
+        gimbal.push_event("host_recovered", "LookOut's heartbeat is back; gimbal control resumed")
+        await run_for(clock, 0.2)
+    assert any("LookOut itself stalled" in s for s in speaker.said)
+    assert any("heartbeat is back" in s for s in speaker.said)
+
+
 async def test_bad_enrollment_is_refused_with_a_clear_error() -> None:
     clock = FakeClock()
     lo, gimbal, _, _ = _lookout(clock)

@@ -56,6 +56,17 @@ def test_board_watchdog_stops_motion() -> None:
     assert emu.stats.watchdog_trips == 1
 
 
+def test_records_when_it_last_drove_and_last_turned() -> None:
+    emu = Emulator(EmulatorConfig(tau_s=0.01, latency_s=0.0))
+    emu.feed(encode_v2(Cmd.CONTROL_CONFIG, c.build_control_config(c.ControlConfig(timeout_ms=200))))
+    _speed(emu, yaw=30.0)
+    emu.step(0.1)
+    assert emu.driven_until == pytest.approx(emu.t, abs=0.002)
+    emu.step(0.5)  # no CONTROL since t = 0: the board's timeout zeroes the speed 200 ms in
+    assert emu.driven_until == pytest.approx(0.2, abs=0.002)
+    assert 0.2 < emu.turning_until < 0.3  # the axis then slows with its time constant
+
+
 def test_answers_service_commands() -> None:
     emu = Emulator(EmulatorConfig(latency_s=0.0, firmware=2687))
     emu.feed(encode_v2(Cmd.BOARD_INFO, c.build_board_info_request()))

@@ -6,6 +6,7 @@ import pytest
 
 from lookout.errors import ConfigError
 from lookout.gimbal import commands as c
+from lookout.gimbal.driver_config import DriverConfig, driver_config
 from lookout.gimbal.interface import SpeedCommand, Telemetry
 from lookout.gimbal.safety import (
     ControlCore,
@@ -120,3 +121,19 @@ def test_gimbal_settings_reject_bad_signs_and_limits() -> None:
         load_settings(gimbal={"axis_signs": (1.0, 0.5, 1.0)})
     with pytest.raises(ConfigError, match="low < high"):
         load_settings(gimbal={"yaw_limits_deg": (10.0, -10.0)})
+
+
+@pytest.mark.parametrize(
+    ("field", "value", "why"),
+    [
+        ("board_timeout_ms", 0, "cannot be switched off"),
+        ("board_timeout_ms", 1000, "at most 250"),
+        ("host_timeout_s", 0.0, "host_timeout_s must be in"),
+        ("control_timeout_s", 5.0, "control_timeout_s must be in"),
+    ],
+)
+def test_driver_config_refuses_a_fail_safe_switched_off(field: str, value: float, why: str) -> None:
+    with pytest.raises(ConfigError, match=why):
+        DriverConfig(**{field: value})  # type: ignore[arg-type]
+    with pytest.raises(ConfigError, match=why):
+        driver_config(None, **{field: value})
