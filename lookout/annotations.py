@@ -6,6 +6,7 @@ Boxes come back 0-based: the OTB/MOT 1-based top-left (1, 1) becomes (0, 0); wid
 from __future__ import annotations
 
 import csv
+import re
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TextIO
@@ -16,6 +17,19 @@ from lookout.observations import Box
 SINGLE_ANNOTATIONS = "annotations.csv"
 SINGLE_COLUMNS = ("frame", "file", "x", "y", "w", "h", "present", "clipped")
 MOT_PEDESTRIAN = 1
+DEFAULT_FPS = 30.0
+"""The frame rate of footage that names none (a folder without a number before "fps" in its path)."""
+_FPS_IN_NAME = re.compile(r"(\d+(?:\.\d+)?)fps")
+
+
+def fps_from_path(path: Path) -> float:
+    """The frame rate a path names (the number before "fps" in its deepest part that has one, as in
+    uav123_10fps), else DEFAULT_FPS."""
+    for part in reversed(path.resolve().parts):
+        match = _FPS_IN_NAME.search(part)
+        if match and float(match.group(1)) > 0:
+            return float(match.group(1))
+    return DEFAULT_FPS
 
 
 @dataclass(frozen=True, slots=True)

@@ -92,7 +92,7 @@ def run_actor(
         raise DataError(f"{sequence.name}: actor {actor} is hidden in the first frame")
     box = start_box(tracker, recording, first)
     inputs = recording.frames[0]
-    tracker.start(frames(0), box, _enrolled(inputs.detections, box), inputs.embeddings)
+    tracker.start(frames(0), box, _enrolled(inputs.detections, box), inputs.embeddings, sequence.time(0))
     answers: list[Answer | None] = []
     scores: list[FrameScore] = []
     t_ms: list[float] = []
@@ -100,7 +100,7 @@ def run_actor(
         inputs = recording.frames[i]
         frame = frames(i)
         t0 = time.perf_counter()
-        answer = tracker.step(frame, inputs.detections, inputs.embeddings)
+        answer = tracker.step(frame, inputs.detections, inputs.embeddings, sequence.time(i))
         step_ms = (time.perf_counter() - t0) * 1e3
         answers.append(answer)
         scores.append(score_frame(answer.box if answer else None, truth[i], sequence.frame_size))

@@ -49,12 +49,12 @@ def _resized(frames: Sequence[Frame], size: tuple[int, int]) -> tuple[list[Frame
 
 def _enroll_actors(pipe: TrackingPipeline, frame: Frame, first: Box, actors: int) -> None:
     """The annotated person plus the largest other people of the first frame, up to `actors`."""
-    pipe.enroll(frame, "actor1", box=first)
+    pipe.enroll(frame, "actor1", box=first, t=0.0)
     others = [d for d in pipe.detector.detect(frame) if d.label == "person"]
     others = [d for d in others if iou_matrix([first], [d.box])[0, 0] < 0.1]
     others.sort(key=lambda d: -d.box[2] * d.box[3])
     for k, det in enumerate(others[: actors - 1], start=2):
-        pipe.enroll(frame, f"actor{k}", box=det.box)
+        pipe.enroll(frame, f"actor{k}", box=det.box, t=0.0)
 
 
 def _pipeline(args: argparse.Namespace, detector: RoiDetector, embedder: Embedder) -> TrackingPipeline:
@@ -71,16 +71,17 @@ def _pipeline(args: argparse.Namespace, detector: RoiDetector, embedder: Embedde
     )
 
 
-async def _frames(frames: Sequence[Frame]) -> AsyncIterator[Frame]:
-    for frame in frames:
-        yield frame
+async def _frames(frames: Sequence[Frame], fps: float) -> AsyncIterator[tuple[float, Frame]]:
+    for k, frame in enumerate(frames, start=1):
+        yield k / fps, frame
 
 
-async def _pipelined_fps(pipe: TrackingPipeline, frames: Sequence[Frame]) -> float:
+async def _pipelined_fps(pipe: TrackingPipeline, frames: Sequence[Frame], rate: float) -> float:
+    """Frames per second of the pipelined tracker over `frames` (footage at `rate` frames per second)."""
     async with AsyncTrackingPipeline(pipe) as ap:
         start = time.perf_counter()
         count = 0
-        async for _ in ap.track(_frames(frames)):
+        async for _ in ap.track(_frames(frames, rate)):
             count += 1
         return count / (time.perf_counter() - start)
 
@@ -101,7 +102,7 @@ def _association_ms(detections: int, actors: int, seed: int) -> float:
         noisy = (noisy / np.linalg.norm(noisy, axis=1, keepdims=True)).astype(np.float32)
         dets = [Detection((x + step % 3, y, w, h), 0.9) for x, y, w, h in boxes]
         start = time.perf_counter()
-        tracker.update(dets, noisy, BENCH_SIZE)
+        tracker.update(dets, noisy, BENCH_SIZE, t=(step + 1) / 30.0)
         times.append(time.perf_counter() - start)
     return statistics.fmean(times[20:]) * 1e3
 
@@ -125,7 +126,7 @@ def _recall(
                     raise DataError(f"{footage.path}: the target is hidden in the first frame")
                 _enroll_actors(pipe, frame, first, args.recall_actors)
                 continue
-            obs = pipe.step(frame)["actor1"]
+            obs = pipe.step(frame, k / footage.fps)["actor1"]
             score = score_frame(obs.visible_box, truth[k], frame_size(frame))
             outcomes[score.outcome] += 1
             if truth[k] is not None:
@@ -156,8 +157,8 @@ def _speed(args: argparse.Namespace, detector: RoiDetector, embedder: Embedder, 
     stages: list[StageTimes] = []
     plans: list[DetectionPlan] = []
     start, start_cpu = time.perf_counter(), time.process_time()
-    for frame in frames[1:]:
-        pipe.step(frame)
+    for k, frame in enumerate(frames[1:], start=1):
+        pipe.step(frame, k / footage.fps)
         stages.append(pipe.last_times)
         plans.append(pipe.last_plan)
     fps_sync = len(stages) / (time.perf_counter() - start)
@@ -165,7 +166,7 @@ def _speed(args: argparse.Namespace, detector: RoiDetector, embedder: Embedder, 
 
     pipe = _pipeline(args, detector, embedder)
     _enroll_actors(pipe, frames[0], first, args.actors)
-    fps = asyncio.run(_pipelined_fps(pipe, frames[1:]))
+    fps = asyncio.run(_pipelined_fps(pipe, frames[1:], footage.fps))
     return {
         "fps": round(fps, 2),
         "fps_sync": round(fps_sync, 2),
@@ -275,7 +276,7 @@ def register(subparsers: Any) -> None:
         action="append",
         default=[],
         metavar="FIELD=VALUE",
-        help="override one TrackerConfig field (repeatable), e.g. --set coast_updates=0",
+        help="override one TrackerConfig field (repeatable), e.g. --set coast_s=0",
     )
     parser.add_argument("--no-speed", action="store_true", help="skip the speed run (recall, TP and FP only)")
     parser.set_defaults(func=_run)

@@ -136,9 +136,9 @@ def record(
         )
         t3 = time.perf_counter()
         if guided and i == 0:
-            guide.start(frame, first, detections, embeddings)
+            guide.start(frame, first, detections, embeddings, sequence.time(i))
         elif guided:
-            guide.step(frame, detections, embeddings)
+            guide.step(frame, detections, embeddings, sequence.time(i))
         frames.append(FrameInputs(tuple(detections), embeddings, (t1 - t0) * 1e3, (t3 - t2) * 1e3, plan.rois))
         if on_frame is not None:
             on_frame()

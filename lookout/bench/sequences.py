@@ -7,13 +7,13 @@ from __future__ import annotations
 
 import configparser
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Literal
 
 import cv2
 
-from lookout.annotations import MOT_PEDESTRIAN, SINGLE_ANNOTATIONS, read_mot_gt, read_single
+from lookout.annotations import MOT_PEDESTRIAN, SINGLE_ANNOTATIONS, fps_from_path, read_mot_gt, read_single
 from lookout.errors import DataError
 from lookout.observations import Box
 
@@ -29,9 +29,15 @@ class Sequence:
     frames: tuple[Path, ...]
     frame_size: tuple[int, int]
     actors: dict[str, tuple[Box | None, ...]]
+    fps: float
+    """Frames per second: seqinfo.ini's frameRate, else the number before "fps" in the path, else 30."""
 
     def __len__(self) -> int:
         return len(self.frames)
+
+    def time(self, i: int) -> float:
+        """The time (seconds) of frame i, the first frame at 0."""
+        return i / self.fps
 
     def scored_frames(self) -> int:
         """Frames scored per actor: all but the first (the enrollment frame), summed over actors."""
@@ -62,9 +68,14 @@ def load(folder: Path, root: Path | None = None) -> Sequence:
     raise DataError(f"{folder}: neither {SINGLE_ANNOTATIONS} nor seqinfo.ini found")
 
 
-def load_all(root: Path) -> list[Sequence]:
-    """Load every sequence found under `root`."""
-    return [load(folder, root) for folder in discover(root)]
+def load_all(root: Path, fps: float | None = None) -> list[Sequence]:
+    """Load every sequence found under `root`, each at its own rate or at `fps` when given."""
+    found = [load(folder, root) for folder in discover(root)]
+    if fps is None:
+        return found
+    if not fps > 0:
+        raise DataError(f"the frame rate must be positive, got {fps}")
+    return [replace(s, fps=fps) for s in found]
 
 
 def _image_size(path: Path) -> tuple[int, int]:
@@ -80,7 +91,8 @@ def _load_single(folder: Path, name: str) -> Sequence:
         raise DataError(
             f"{folder / SINGLE_ANNOTATIONS}:2: the target must be visible in the first (enrollment) frame"
         )
-    return Sequence(name, "single", single.files, _image_size(single.files[0]), {SINGLE_ACTOR: single.boxes})
+    size = _image_size(single.files[0])
+    return Sequence(name, "single", single.files, size, {SINGLE_ACTOR: single.boxes}, fps_from_path(folder))
 
 
 def _load_mot(folder: Path, name: str) -> Sequence:
@@ -91,6 +103,7 @@ def _load_mot(folder: Path, name: str) -> Sequence:
         image_dir = folder / section.get("imDir", "img1")
         ext = section.get("imExt", ".jpg")
         size = (int(section["imWidth"]), int(section["imHeight"]))
+        fps = float(section.get("frameRate", "0")) or fps_from_path(folder)
     except (KeyError, ValueError) as exc:
         raise DataError(f"{folder / 'seqinfo.ini'}: {exc}") from exc
     frames = tuple(sorted(image_dir.glob(f"*{ext}")))
@@ -108,4 +121,4 @@ def _load_mot(folder: Path, name: str) -> Sequence:
     }
     if not actors:
         raise DataError(f"{folder}: no pedestrian is visible in the first frame")
-    return Sequence(name, "mot", frames, size, actors)
+    return Sequence(name, "mot", frames, size, actors, fps)

@@ -56,6 +56,13 @@ def register(sub: Any) -> None:
         default=None,
         help="appearance embedder (default: the settings', fused); LookOut's gates follow its kind",
     )
+    parser.add_argument(
+        "--fps",
+        type=float,
+        default=None,
+        help="treat every sequence as this many frames per second (default: each its own: seqinfo.ini's"
+        " frameRate, else the number before 'fps' in its path, else 30)",
+    )
     parser.set_defaults(func=_run)
 
 
@@ -66,7 +73,7 @@ def _run(args: argparse.Namespace) -> int:
     overrides: dict[str, Any] = {"threads": args.threads, "embedder": args.embedder or base.vision.embedder}
     settings = settings_from_args(args, vision=base.vision.model_copy(update=overrides))
     data = args.data or settings.data / "tracking"
-    sequences = load_all(data)
+    sequences = load_all(data, args.fps)
     names = args.trackers or list(peers.TRACKERS)
     unknown = [n for n in names if n not in peers.TRACKERS]
     if unknown:
@@ -90,7 +97,7 @@ def _run(args: argparse.Namespace) -> int:
     result["unavailable"] = unavailable
     result["command"] = (
         f"lookout bench track --data {data} --trackers {','.join(names)} --runs {args.runs} --roi {args.roi}"
-        f" --threads {args.threads}"
+        f" --threads {args.threads}" + (f" --fps {args.fps:g}" if args.fps else "")
     )
     _print_tables(table_console(), result, sequences)
     if args.out:

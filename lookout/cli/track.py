@@ -12,7 +12,7 @@ from lookout.cli.config import settings_from_args
 from lookout.errors import ConfigError, DataError
 from lookout.observations import ActorObservation, Box
 from lookout.tracking.config import VARIANTS, TrackerConfig, appearance_gates
-from lookout.tracking.footage import Footage
+from lookout.tracking.footage import Footage, with_fps
 from lookout.tracking.pipeline import TrackingPipeline, embedder_kind
 from lookout.tracking.tracker import Point, Tracker
 
@@ -74,7 +74,7 @@ def _track(args: argparse.Namespace) -> int:
     from lookout.vision.roi import pass_budget
 
     settings = settings_from_args(args)
-    footage = Footage.open(Path(args.sequence))
+    footage = with_fps(Footage.open(Path(args.sequence)), args.fps)
     enrollments = _enrollments(args, footage)
     embedder = load_embedder(settings, args.embedder)
     config = TrackerConfig.ablated(
@@ -98,10 +98,10 @@ def _track(args: argparse.Namespace) -> int:
             break
         if index == 1:
             for ident, (actor, (box, point)) in enumerate(zip(actors, enrollments, strict=True), start=1):
-                enrolled = pipeline.enroll(frame, actor, box=box, point=point)
+                enrolled = pipeline.enroll(frame, actor, box=box, point=point, t=0.0)
                 rows.append((index, ident, ActorObservation(actor, enrolled, "tracked")))
             continue
-        observations = pipeline.step(frame)
+        observations = pipeline.step(frame, (index - 1) / footage.fps)
         rows.extend((index, k, observations[a]) for k, a in enumerate(actors, start=1))
     if not rows:
         raise DataError(f"{footage.path}: no frames")
@@ -143,4 +143,11 @@ def register(subparsers: Any) -> None:
     parser.add_argument("--no-rois", action="store_true", help="full-frame detector pass only")
     parser.add_argument("--full-frame-every", type=int, default=1, metavar="K")
     parser.add_argument("--frames", type=int, default=0, help="stop after this many frames")
+    parser.add_argument(
+        "--fps",
+        type=float,
+        default=None,
+        help="frame rate of the footage, for the tracker's durations (default: a video's own; else the"
+        " number before 'fps' in the folder's path, as in uav123_10fps; else 30)",
+    )
     parser.set_defaults(func=_track)

@@ -58,12 +58,12 @@ class Perception:
         """Each frame with its observation, in order; enrollments run between frames."""
         taken: deque[CameraFrame] = deque()
 
-        async def images() -> AsyncIterator[Frame]:
+        async def images() -> AsyncIterator[tuple[float, Frame]]:
             async for frame in frames:
                 self.latest = frame
                 await self._enroll_pending(frame)
                 taken.append(frame)
-                yield frame.image
+                yield frame.t, frame.image
 
         async for actors in self._async.track(images()):
             frame = taken.popleft()
@@ -78,7 +78,7 @@ class Perception:
                 if req.box is None and req.point is None:
                     req = replace(req, box=await self._nearest_centre(frame, req.kind))
                 box = await self._async.enroll(
-                    frame.image, req.actor, box=req.box, point=req.point, kind=req.kind
+                    frame.image, req.actor, box=req.box, point=req.point, kind=req.kind, t=frame.t
                 )
             except Exception as exc:
                 req.done.set_exception(exc)

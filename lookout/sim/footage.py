@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import re
 from abc import ABC, abstractmethod
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -11,13 +10,10 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from lookout.annotations import SINGLE_ANNOTATIONS, read_single
+from lookout.annotations import DEFAULT_FPS, SINGLE_ANNOTATIONS, fps_from_path, read_single
 from lookout.errors import DataError
 from lookout.observations import Box
 from lookout.vision.base import Frame
-
-_FPS_IN_NAME = re.compile(r"(\d+)fps")
-DEFAULT_SEQUENCE_FPS = 30.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -54,7 +50,7 @@ class SequenceFootage(Footage):
         self._folder = folder
         first = _read_image(self._annotations.files[0])
         size = (first.shape[1], first.shape[0])
-        super().__init__(folder.name, size, fps or _fps_from_path(folder), len(self._annotations.files), True)
+        super().__init__(folder.name, size, fps or fps_from_path(folder), len(self._annotations.files), True)
 
     def first_truth(self) -> tuple[int, Box]:
         """The index and world box of the first frame where the target is annotated as present."""
@@ -79,7 +75,7 @@ class VideoFootage(Footage):
             if not capture.isOpened():
                 raise DataError(f"{path}: cannot open video")
             size = (int(capture.get(cv2.CAP_PROP_FRAME_WIDTH)), int(capture.get(cv2.CAP_PROP_FRAME_HEIGHT)))
-            rate = fps or float(capture.get(cv2.CAP_PROP_FPS)) or DEFAULT_SEQUENCE_FPS
+            rate = fps or float(capture.get(cv2.CAP_PROP_FPS)) or DEFAULT_FPS
             count = int(capture.get(cv2.CAP_PROP_FRAME_COUNT))
         finally:
             capture.release()
@@ -101,14 +97,6 @@ class VideoFootage(Footage):
                 i += 1
         finally:
             capture.release()
-
-
-def _fps_from_path(folder: Path) -> float:
-    for part in reversed(folder.resolve().parts):
-        match = _FPS_IN_NAME.search(part)
-        if match:
-            return float(match.group(1))
-    return DEFAULT_SEQUENCE_FPS
 
 
 def _read_image(path: Path) -> Frame:

@@ -22,8 +22,8 @@ log = logging.getLogger(__name__)
 class FramePipeline(Protocol):
     """Detector, embedder and tracker run synchronously on one guide-camera frame."""
 
-    def enroll(self, actor: str, frame: Frame, box: Box) -> None:
-        """Enroll `actor` from its box in `frame` (crop pixels)."""
+    def enroll(self, actor: str, frame: Frame, box: Box, t: float) -> None:
+        """Enroll `actor` from its box in `frame` (crop pixels) taken at time `t`."""
         ...
 
     def process(self, frame: Frame, t: float) -> FrameObservation:
@@ -143,7 +143,7 @@ async def run_loop(
             if actor in enrolled:
                 continue
             try:
-                pipeline.enroll(actor, image, box)
+                pipeline.enroll(actor, image, box, t)
             except DataError as exc:  # no detection fits the box in this frame: try the next one
                 log.info("frame %d: cannot enroll %s yet: %s", world.index, actor, exc)
                 continue

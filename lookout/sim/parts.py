@@ -32,13 +32,14 @@ class PipelineAdapter:
     def __init__(self, pipeline: TrackingPipeline) -> None:
         self.pipeline = pipeline
 
-    def enroll(self, actor: str, frame: Frame, box: Box) -> None:
-        """Enroll `actor` from the detection that best fits `box` (the box itself when none fits)."""
-        self.pipeline.enroll(frame, actor, box=box)
+    def enroll(self, actor: str, frame: Frame, box: Box, t: float) -> None:
+        """Enroll `actor` from the detection that best fits `box` (the box itself when none fits) in the
+        frame of sim time `t`."""
+        self.pipeline.enroll(frame, actor, box=box, t=t)
 
     def process(self, frame: Frame, t: float) -> FrameObservation:
-        """Track one frame."""
-        actors = self.pipeline.step(frame)
+        """Track the frame of sim time `t`."""
+        actors = self.pipeline.step(frame, t)
         return FrameObservation(t, (frame.shape[1], frame.shape[0]), actors)
 
 

@@ -14,6 +14,8 @@ from lookout.tracking.pipeline import DetectionPlan, StageTimes, TrackingPipelin
 from lookout.vision.base import Frame
 
 Observations = dict[str, ActorObservation]
+TimedFrame = tuple[float, Frame]
+"""A frame and the time (seconds) it was taken."""
 
 
 class AsyncTrackingPipeline:
@@ -38,36 +40,37 @@ class AsyncTrackingPipeline:
         if self._own:
             self._executor.shutdown(wait=True)
 
-    async def step(self, frame: Frame) -> Observations:
-        """Track one frame (all stages in the executor, one after the other)."""
+    async def step(self, frame: Frame, t: float) -> Observations:
+        """Track the frame taken at time `t` (all stages in the executor, one after the other)."""
         loop = asyncio.get_running_loop()
-        out = await loop.run_in_executor(self._executor, self.pipeline.step, frame)
+        out = await loop.run_in_executor(self._executor, self.pipeline.step, frame, t)
         self.last_times = self.pipeline.last_times
         return out
 
     async def enroll(self, frame: Frame, actor: str, **where: object) -> Box:
-        """TrackingPipeline.enroll in the executor (keywords box=, point=, kind=)."""
+        """TrackingPipeline.enroll in the executor (keywords box=, point=, kind=, t=)."""
         loop = asyncio.get_running_loop()
         return await loop.run_in_executor(
             self._executor,
             lambda: self.pipeline.enroll(frame, actor, **where),  # type: ignore[arg-type]
         )
 
-    async def track(self, frames: AsyncIterable[Frame]) -> AsyncIterator[Observations]:
-        """One observation dict per frame, in order; frame n+1 is detected while frame n is associated.
+    async def track(self, frames: AsyncIterable[TimedFrame]) -> AsyncIterator[Observations]:
+        """One observation dict per (time, frame), in order; frame n+1 is detected while frame n is
+        associated.
 
         The detection plan (regions of interest) for frame n+1 comes from the tracker state after frame n-1.
         """
         loop = asyncio.get_running_loop()
         plan: DetectionPlan | None = None
-        pending: tuple[Frame, asyncio.Future[tuple[list[Detection], float]]] | None = None
+        pending: tuple[TimedFrame, asyncio.Future[tuple[list[Detection], float]]] | None = None
         try:
-            async for frame in frames:
+            async for t, frame in frames:
                 size = frame_size(frame)
                 if plan is None:
                     plan = self.pipeline.plan(size)
                 previous = pending
-                pending = (frame, loop.run_in_executor(self._executor, self._detect, frame, plan))
+                pending = ((t, frame), loop.run_in_executor(self._executor, self._detect, frame, plan))
                 if previous is not None:
                     out, plan = await self._finish(*previous)
                     yield out
@@ -85,15 +88,18 @@ class AsyncTrackingPipeline:
         return detections, (time.perf_counter() - start) * 1e3
 
     async def _finish(
-        self, frame: Frame, detecting: asyncio.Future[tuple[list[Detection], float]]
+        self, timed: TimedFrame, detecting: asyncio.Future[tuple[list[Detection], float]]
     ) -> tuple[Observations, DetectionPlan]:
         detections, detect_ms = await detecting
         loop = asyncio.get_running_loop()
-        out, plan = await loop.run_in_executor(self._executor, self._associate, frame, detections)
+        out, plan = await loop.run_in_executor(self._executor, self._associate, timed, detections)
         t = self.pipeline.last_times
         self.last_times = StageTimes(detect_ms, t.embed_ms, t.associate_ms, t.detections, t.embedded)
         return out, plan
 
-    def _associate(self, frame: Frame, detections: list[Detection]) -> tuple[Observations, DetectionPlan]:
-        out = self.pipeline.associate(frame, detections)
+    def _associate(
+        self, timed: TimedFrame, detections: list[Detection]
+    ) -> tuple[Observations, DetectionPlan]:
+        t, frame = timed
+        out = self.pipeline.associate(frame, detections, t)
         return out, self.pipeline.plan(frame_size(frame))

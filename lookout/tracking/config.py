@@ -5,6 +5,10 @@ distances have different scales: APPEARANCE_GATES holds them per embedder kind, 
 on the shared footage and chosen by recall and wrong boxes (docs/benchmarks.md, Tracker pipeline).
 recovery_continuity is on by default because it measured better (same section).
 
+Every duration is in seconds of frame time (the frames' timestamps), never a count of updates, so the
+tracker behaves the same at any frame rate. The defaults keep the behaviour tuned on the shared footage
+at TUNED_FPS: a coast of 3 updates there is coast_s 0.3 (docs/benchmarks.md, Time base).
+
 The dataclass defaults are the paper's tracker. IMPROVEMENTS are LookOut's measured changes to it (docs/
 benchmarks.md, Tracker pipeline): every variant but "paper" has them, and for_embedder (the product
 default) is "full" with the embedder's gates.
@@ -26,19 +30,25 @@ ABLATIONS = ("full", "no_recovery", "faulty_encodings", "greedy_encodings", "sim
 VARIANTS = (*ABLATIONS, "paper")
 """Every named tracker variant: Table 2's, plus "paper", the paper's tracker without IMPROVEMENTS."""
 
+TUNED_FPS = 10.0
+"""The frame rate at which the durations below equal the update counts they were tuned as."""
+
+TIME_TOLERANCE_S = 1e-6
+"""Durations are compared with this slack, so 3 frame intervals of 0.1 s reach 0.3 s."""
+
 IMPROVEMENTS: dict[str, object] = {
-    "coast_updates": 3,
+    "coast_s": 0.3,
     "iou_reference": "predicted",
-    "template_updates": 30,
+    "template_s": 3.0,
     "loose_recovery_margin": 0.05,
-    "loose_after_updates": 4,
+    "loose_after_s": 0.4,
     "tracked_first": True,
 }
 """LookOut's changes to the paper's tracker, each kept because it measured better on the shared footage:
-coast through up to 3 missed detections, follow a look found by the template locator for up to 30,
-measure IoU against the Kalman prediction, recover an actor lost for more than 4 updates whose look
-has drifted a little when no look-alike is beside it (over a longer R), and assign tracked actors
-before lost ones."""
+coast through 0.3 s of missed detections, follow a look found by the template locator for up to 3 s,
+measure IoU against the Kalman prediction, recover an actor lost for more than 0.4 s whose look
+has drifted a little when no look-alike is beside it (over a longer recovery), and assign tracked
+actors before lost ones (tuned as 3 updates, 30, 4 at TUNED_FPS)."""
 
 
 APPEARANCE_GATES: dict[str, tuple[float, float]] = {
@@ -53,6 +63,19 @@ sequences: histogram 0.01-0.02 / 0.02-0.05 / 0.06-0.11, cnn 0.08-0.18 / 0.21-0.2
 fused 0.06-0.11 / 0.14-0.17 / 0.19-0.25; other people 5 %: histogram 0.06-0.27, cnn 0.27-0.47,
 fused 0.19-0.39.
 """
+
+
+DURATIONS = (
+    "gallery_interval_s",
+    "short_loss_s",
+    "recovery_short_s",
+    "recovery_long_s",
+    "loose_recovery_s",
+    "loose_after_s",
+    "coast_s",
+    "template_s",
+)
+"""The TrackerConfig fields that are durations in seconds."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -78,32 +101,35 @@ class TrackerConfig:
     """Thin when the live bank is this fraction larger than L_k (the paper's 10 %)."""
     distinct_cost: float = 0.05
     """An encoding joins the gallery only if its cosine distance to every stored one exceeds this."""
-    gallery_period: int = 1
-    """Offer the matched encoding to the gallery every this many uncrowded tracked updates."""
-    short_loss_updates: int = 4
-    """A loss of at most this many updates is short."""
-    recovery_short: int = 2
-    """R after a short loss: sequential matches needed to leave recovery."""
-    recovery_long: int = 4
-    """R after a long loss."""
+    gallery_interval_s: float = 0.0
+    """Offer the matched encoding to the gallery when at least this long has passed since the last offer
+    (0: every uncrowded tracked update; a repeated frame's encoding is no distinct one anyway)."""
+    short_loss_s: float = 0.4
+    """A loss of at most this long (from the last match to the last miss) is short (4 updates)."""
+    recovery_short_s: float = 0.1
+    """After a short loss, the sequential matches of a recovery must span this long before the actor is
+    tracked again: the paper's R = 2 matches at TUNED_FPS. A time span, not a count of matches, because
+    two matches of two near-identical frames 1/60 s apart are hardly more evidence than one."""
+    recovery_long_s: float = 0.3
+    """The same after a long loss (R = 4 at TUNED_FPS)."""
     recovery_continuity: bool = True
-    """True: the R matches of a recovery must chain (each within the IoU gate of the previous one)."""
+    """True: the matches of a recovery must chain (each within the IoU gate of the previous one)."""
     tracked_first: bool = False
     """True: tracked actors are assigned first, lost and recovering ones only the detections left (False:
     one assignment for all, the paper, where a lost actor's appearance-only cost can take a tracked
     actor's detection)."""
     loose_recovery_margin: float = 0.0
     """Added to both appearance gates for a lost or recovering actor (0: the strict gates only)..."""
-    loose_recovery_length: int = 8
-    """...and R of a recovery in which any match needed that margin..."""
-    loose_after_updates: int = 0
-    """...for an actor lost for more than this many updates (0: any lost or recovering actor)."""
-    coast_updates: int = 0
-    """A tracked actor missed by the detector stays tracked on its predicted box for this many updates in
-    a row before it is lost (0: lost at the first miss, the paper)."""
-    template_updates: int = 0
+    loose_recovery_s: float = 0.7
+    """...and the span of a recovery in which any match needed that margin (R = 8 at TUNED_FPS)..."""
+    loose_after_s: float = 0.0
+    """...for an actor lost for more than this long (0: any lost or recovering actor)."""
+    coast_s: float = 0.0
+    """A tracked actor missed by the detector stays tracked on its predicted box until it has been
+    unmatched for longer than this (0: lost at the first miss, the paper)."""
+    template_s: float = 0.0
     """A tracked actor missed by the detector but found by its look (the pipeline's template locator)
-    stays tracked on that box for up to this many updates in a row (0: never)."""
+    stays tracked on that box until it has been unmatched for longer than this (0: never)."""
     iou_reference: IouReference = "last"
     """What a tracked actor's IoU cost is measured against: its "last" detection (the paper) or its
     Kalman-"predicted" box for this update."""
@@ -115,14 +141,16 @@ class TrackerConfig:
     """False is the "Greedy Encodings" ablation: every offered encoding joins the gallery."""
     history: History = "managed"
     """"last_l" is the "Simple History" ablation: the gallery keeps the last L_k encodings only."""
-    smooth_process_std: float = 1.0
-    """Kalman process noise (pixels per update^2) on box centre and size."""
-    smooth_measurement_std: float = 4.0
-    """Kalman measurement noise (pixels) of a detector box."""
+    smooth_process_noise: float = 1000.0
+    """Kalman process noise: spectral density (px^2/s^3) of white acceleration on box centre and size;
+    1000 adds the tuned 1 px per update of speed noise at TUNED_FPS, and the same per second at any rate."""
+    smooth_measurement_noise: float = 1.6
+    """Kalman measurement noise of a detector box times the frame interval (px^2 s): each box's variance
+    is this over the interval, 4 px std at TUNED_FPS, so the smoothing lag in seconds is rate-free."""
     roi_scale: float = 1.5
     """Side of a region of interest in box heights (as VisionSettings.roi_scale, measured by vision)."""
-    roi_growth: float = 0.25
-    """A lost actor's region widens by this fraction of its side per update lost..."""
+    roi_growth: float = 2.5
+    """A lost actor's region widens by this fraction of its side per second lost (0.25 per update)..."""
     roi_max_growth: float = 2.0
     """...up to this factor: a wider crop is shrunk so much that small people vanish (measured)."""
     seed: int = 0
@@ -137,25 +165,20 @@ class TrackerConfig:
         for name in (*appearance_fields, "isolated_max_avg_appearance_cost"):
             if not 0.0 <= getattr(self, name) <= 2.0:
                 problems.append(f"{name} must be in [0, 2]")
-        for name in (
-            "n_lowest",
-            "gallery_size",
-            "gallery_period",
-            "recovery_short",
-            "recovery_long",
-            "loose_recovery_length",
-        ):
+        for name in ("n_lowest", "gallery_size"):
             if getattr(self, name) < 1:
                 problems.append(f"{name} must be at least 1")
-        for name in ("short_loss_updates", "coast_updates", "template_updates", "loose_after_updates"):
-            if getattr(self, name) < 0:
-                problems.append(f"{name} must be at least 0")
+        for name in DURATIONS:
+            if not getattr(self, name) >= 0:
+                problems.append(f"{name} must be at least 0 seconds")
         if self.iou_reference not in ("last", "predicted"):
             problems.append(f"iou_reference must be 'last' or 'predicted', not {self.iou_reference!r}")
-        nonnegative = ("thin_margin", "loose_recovery_margin", "smooth_process_std", "smooth_measurement_std")
+        nonnegative = ("thin_margin", "loose_recovery_margin", "smooth_process_noise")
         for name in (*nonnegative, "roi_growth"):
             if getattr(self, name) < 0:
                 problems.append(f"{name} must not be negative")
+        if not self.smooth_measurement_noise > 0:
+            problems.append("smooth_measurement_noise must be positive")
         if self.roi_scale <= 0:
             problems.append("roi_scale must be positive")
         if self.roi_max_growth < 1:
@@ -189,11 +212,13 @@ class TrackerConfig:
             raise ConfigError(f"unknown tracker config field(s): {', '.join(unknown)}")
         return replace(cls(), **{**switches[name], **overrides})  # type: ignore[arg-type]
 
-    def recovery_length(self, lost_updates: int) -> int:
-        """R for an actor lost for `lost_updates` updates (1 when recovery is off)."""
+    def recovery_span(self, lost_s: float) -> float:
+        """How long the matches of a recovery must span for an actor lost for `lost_s` seconds (0, one
+        match, when recovery is off)."""
         if not self.recovery:
-            return 1
-        return self.recovery_short if lost_updates <= self.short_loss_updates else self.recovery_long
+            return 0.0
+        short = lost_s <= self.short_loss_s + TIME_TOLERANCE_S
+        return self.recovery_short_s if short else self.recovery_long_s
 
 
 def appearance_gates(kind: str) -> dict[str, float]:

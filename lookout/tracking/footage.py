@@ -2,15 +2,16 @@
 
 from __future__ import annotations
 
+import configparser
 from collections.abc import Iterator
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Literal
 
 import cv2
 import numpy as np
 
-from lookout.annotations import SINGLE_ANNOTATIONS, read_mot_gt, read_single
+from lookout.annotations import DEFAULT_FPS, SINGLE_ANNOTATIONS, fps_from_path, read_mot_gt, read_single
 from lookout.errors import DataError
 from lookout.observations import Box
 from lookout.vision.base import Frame
@@ -27,17 +28,21 @@ class Footage:
     layout: Layout
     files: list[Path] = field(default_factory=list)
     truth: list[Box | None] | None = None
+    fps: float = DEFAULT_FPS
+    """Frames per second: a video's own rate, a MOT folder's seqinfo.ini frameRate, else the number before
+    "fps" in the path, else DEFAULT_FPS."""
 
     @classmethod
     def open(cls, path: Path) -> Footage:
         """Recognise the layout of `path`; DataError naming the path when it is none of them."""
         if path.is_file():
-            return cls(path, "video")
+            return cls(path, "video", fps=_video_fps(path))
         if (path / SINGLE_ANNOTATIONS).is_file():
             annotations = read_single(path)
-            return cls(path, "single", list(annotations.files), list(annotations.boxes))
+            return cls(path, "single", list(annotations.files), list(annotations.boxes), fps_from_path(path))
         if (path / "img1").is_dir():
-            return cls(path, "mot", _images(path / "img1"), _read_mot_first_identity(path))
+            truth = _read_mot_first_identity(path)
+            return cls(path, "mot", _images(path / "img1"), truth, mot_fps(path))
         if not path.exists():
             raise DataError(f"{path}: no such file or folder")
         raise DataError(f"{path}: not a video, a folder with annotations.csv, or a MOT folder with img1/")
@@ -65,6 +70,35 @@ class Footage:
     def first_box(self) -> Box | None:
         """The target's first annotated box, if any."""
         return next((b for b in self.truth or [] if b is not None), None)
+
+
+def with_fps(footage: Footage, fps: float | None) -> Footage:
+    """`footage` at `fps` when given (DataError unless positive), else at its own rate."""
+    if fps is None:
+        return footage
+    if not fps > 0:
+        raise DataError(f"{footage.path}: the frame rate must be positive, got {fps}")
+    return replace(footage, fps=fps)
+
+
+def mot_fps(folder: Path) -> float:
+    """A MOT folder's seqinfo.ini frameRate, else the rate its path names."""
+    info = configparser.ConfigParser()
+    info.read(folder / "seqinfo.ini")
+    try:
+        rate = float(info["Sequence"]["frameRate"])
+    except (KeyError, ValueError):
+        return fps_from_path(folder)
+    return rate if rate > 0 else fps_from_path(folder)
+
+
+def _video_fps(path: Path) -> float:
+    capture = cv2.VideoCapture(str(path))
+    try:
+        rate = float(capture.get(cv2.CAP_PROP_FPS)) if capture.isOpened() else 0.0
+    finally:
+        capture.release()
+    return rate if rate > 0 else fps_from_path(path)
 
 
 def _images(folder: Path) -> list[Path]:

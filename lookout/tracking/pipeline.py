@@ -62,7 +62,7 @@ def follow_looks(locator: TemplateLocator, tracker: Tracker, frame: Frame) -> No
     """After an update: remember the look of each actor matched to a detection; forget untracked ones."""
     for actor in tracker.actors:
         status = tracker.status(actor)
-        if status.state == "tracked" and not status.missed:
+        if status.state == "tracked" and not status.coasting:
             locator.remember(frame, actor, tracker.last_detection(actor))
         elif status.state != "tracked":
             locator.forget(actor)
@@ -72,7 +72,7 @@ class TrackingPipeline:
     """Runs detector, embedder and tracker on one frame at a time, in the calling thread.
 
     Without a `tracker`, one is made with the appearance gates measured for the embedder's kind; a
-    template locator is made when the tracker follows looks (template_updates) and none is given.
+    template locator is made when the tracker follows looks (template_s) and none is given.
     """
 
     def __init__(
@@ -91,10 +91,10 @@ class TrackingPipeline:
         self.embedder = embedder
         self.tracker = tracker or Tracker(TrackerConfig.for_embedder(embedder_kind(embedder)))
         self.use_rois = use_rois
-        if locator is None and self.tracker.config.template_updates:
+        if locator is None and self.tracker.config.template_s:
             locator = TemplateLocator()
         self.locator = locator
-        """Finds a tracked actor by its look when the detector misses it (the tracker's template_updates)."""
+        """Finds a tracked actor by its look when the detector misses it (the tracker's template_s)."""
         self.full_frame_every = full_frame_every
         """With k > 1 the full-frame pass runs on every k-th frame only (ROI passes on every frame)."""
         self.budget = budget
@@ -113,9 +113,11 @@ class TrackingPipeline:
         box: Box | None = None,
         point: Point | None = None,
         kind: str = "person",
+        t: float | None = None,
     ) -> Box:
-        """Enroll `actor` from one frame: the detection best fitting `box` (else `box` itself) or the
-        smallest one holding `point`; returns the enrolled box."""
+        """Enroll `actor` from one frame taken at time `t` (seconds; default the latest update's): the
+        detection best fitting `box` (else `box` itself) or the smallest one holding `point`; returns the
+        enrolled box."""
         size = frame_size(frame)
         if box is None and point is not None:
             h = size[1] / 6.0  # a point's region: half the frame height on a side
@@ -128,7 +130,7 @@ class TrackingPipeline:
         chosen = select_enrollment(detections, box=box, point=point)
         enrolled = detections[chosen].box if chosen is not None else box
         assert enrolled is not None
-        self.tracker.enroll(actor, enrolled, self.embedder.embed(frame, [enrolled]), kind)
+        self.tracker.enroll(actor, enrolled, self.embedder.embed(frame, [enrolled]), kind, t=t)
         if self.locator is not None:
             self.locator.remember(frame, actor, enrolled)
         return enrolled
@@ -171,8 +173,11 @@ class TrackingPipeline:
             return self.detector.detect(frame)
         return self.detector.detect(frame, plan.rois, full_frame=plan.full_frame)
 
-    def associate(self, frame: Frame, detections: Sequence[Detection]) -> dict[str, ActorObservation]:
-        """Embed the detections the tracker asks for and associate; updates `last_times` but detect_ms."""
+    def associate(
+        self, frame: Frame, detections: Sequence[Detection], t: float
+    ) -> dict[str, ActorObservation]:
+        """Embed the detections the tracker asks for and associate those of the frame taken at time `t`
+        (seconds); updates `last_times` but detect_ms."""
         embed_s = 0.0
         size = frame_size(frame)
 
@@ -186,7 +191,7 @@ class TrackingPipeline:
         locator = self.locator
         locate = locator.finder(frame) if locator is not None else None
         start = time.perf_counter()
-        out = self.tracker.update(detections, embed, size, locate)
+        out = self.tracker.update(detections, embed, size, locate, t=t)
         if locator is not None:
             follow_looks(locator, self.tracker, frame)
         total_s = time.perf_counter() - start
@@ -199,13 +204,16 @@ class TrackingPipeline:
         )
         return out
 
-    def step(self, frame: Frame) -> dict[str, ActorObservation]:
-        """Track one frame: detect (full frame plus each actor's region), embed where needed, associate."""
+    def step(self, frame: Frame, t: float) -> dict[str, ActorObservation]:
+        """Track the frame taken at time `t` (seconds): detect (full frame plus each actor's region), embed
+        where needed, associate."""
         size = frame_size(frame)
         start = time.perf_counter()
         detections = self.detect(frame, self.plan(size))
         detect_ms = (time.perf_counter() - start) * 1e3
-        out = self.associate(frame, detections)
-        t = self.last_times
-        self.last_times = StageTimes(detect_ms, t.embed_ms, t.associate_ms, t.detections, t.embedded)
+        out = self.associate(frame, detections, t)
+        last = self.last_times
+        self.last_times = StageTimes(
+            detect_ms, last.embed_ms, last.associate_ms, last.detections, last.embedded
+        )
         return out

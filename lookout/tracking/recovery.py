@@ -1,55 +1,70 @@
-"""The track life cycle: tracked -> lost -> recovering -> tracked, with a dynamic recovery length R."""
+"""The track life cycle: tracked -> lost -> recovering -> tracked, with a dynamic recovery span."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
 from lookout.observations import TrackState
-from lookout.tracking.config import TrackerConfig
+from lookout.tracking.config import TIME_TOLERANCE_S, TrackerConfig
 
 
 @dataclass(frozen=True, slots=True)
 class TrackStatus:
-    """Where one actor's track stands after an update."""
+    """Where one actor's track stands after an update; times are seconds of frame time."""
 
     state: TrackState = "tracked"
-    lost_updates: int = 0
-    """Updates since the actor was last tracked (0 while tracked)."""
+    unseen_s: float = 0.0
+    """Time since the actor was last matched while tracked (0 while it is): how long it has coasted
+    while still tracked, how long it has been gone while lost or recovering."""
     hits: int = 0
     """Sequential matches in the current recovery."""
-    needed: int = 0
-    """R of the current recovery (0 outside recovery)."""
-    missed: int = 0
-    """Updates in a row without a match while still tracked (coasting on the motion prior)."""
+    span_s: float = 0.0
+    """Time from the first to the latest match of the current recovery."""
+    needed_s: float = 0.0
+    """The span the current recovery needs (0 outside recovery)."""
     loose: bool = False
     """Whether a match of the current recovery passed only the loose appearance gates."""
 
+    @property
+    def coasting(self) -> bool:
+        """Tracked, but not matched to a detection this update (held on a prediction or a look)."""
+        return self.state == "tracked" and self.unseen_s > 0
+
 
 def step(
-    status: TrackStatus, matched: bool, config: TrackerConfig, held: bool = False, loose: bool = False
+    status: TrackStatus,
+    matched: bool,
+    config: TrackerConfig,
+    dt: float,
+    held: bool = False,
+    loose: bool = False,
 ) -> TrackStatus:
-    """The status after one update in which the actor was (or was not) matched to a detection.
+    """The status after an update `dt` seconds after the previous one, in which the actor was (or was
+    not) matched to a detection.
 
-    A miss while tracked loses the actor once it has coasted coast_updates misses in a row, or
-    template_updates when every miss was `held` (found by its look). A match while lost starts a
-    recovery whose R is fixed then: recovery_short when lost for at most short_loss_updates updates,
-    else recovery_long. A miss in recovery loses the actor again; R sequential matches make it tracked.
+    A tracked actor missed by the detector stays tracked until it has been unmatched for longer than
+    coast_s, or template_s while every miss is `held` (found by its look). A match while lost starts a
+    recovery whose span is fixed then: recovery_short_s when lost for at most short_loss_s, else
+    recovery_long_s. A miss in recovery loses the actor again; sequential matches spanning the needed
+    time make it tracked.
     """
     if status.state == "tracked":
         if matched:
             return TrackStatus("tracked")
-        if status.missed < (config.template_updates if held else config.coast_updates):
-            return TrackStatus("tracked", missed=status.missed + 1)
-        return TrackStatus("lost", lost_updates=status.missed + 1)
-    lost = status.lost_updates + 1
+        unseen = status.unseen_s + dt
+        if unseen <= (config.template_s if held else config.coast_s) + TIME_TOLERANCE_S:
+            return TrackStatus("tracked", unseen_s=unseen)
+        return TrackStatus("lost", unseen_s=unseen)
+    unseen = status.unseen_s + dt
     if not matched:
-        return TrackStatus("lost", lost_updates=lost)
+        return TrackStatus("lost", unseen_s=unseen)
     if status.state == "lost":
-        needed, hits = config.recovery_length(status.lost_updates), 1
+        needed, hits, span = config.recovery_span(status.unseen_s), 1, 0.0
     else:
-        needed, hits, loose = status.needed, status.hits + 1, loose or status.loose
+        needed, hits, span = status.needed_s, status.hits + 1, status.span_s + dt
+        loose = loose or status.loose
     if loose and config.recovery:
-        needed = max(needed, config.loose_recovery_length)
-    if hits >= needed:
+        needed = max(needed, config.loose_recovery_s)
+    if span >= needed - TIME_TOLERANCE_S:
         return TrackStatus("tracked")
-    return TrackStatus("recovering", lost_updates=lost, hits=hits, needed=needed, loose=loose)
+    return TrackStatus("recovering", unseen_s=unseen, hits=hits, span_s=span, needed_s=needed, loose=loose)

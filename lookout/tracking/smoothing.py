@@ -1,11 +1,21 @@
-"""Kalman smoothing of an actor's output box (constant velocity on centre and size, filterpy)."""
+"""Kalman smoothing of an actor's output box (constant velocity on centre and size, filterpy).
+
+Time is in seconds: the process noise is continuous white acceleration (filterpy's
+Q_continuous_white_noise over each frame interval) and a box's measurement variance is a density over
+the interval, so the filter settles in the same time at any frame rate.
+"""
 
 from __future__ import annotations
 
 import numpy as np
+from filterpy.common import Q_continuous_white_noise
 from filterpy.kalman import KalmanFilter
 
 from lookout.observations import Box
+from lookout.tracking.config import TUNED_FPS
+
+INITIAL_SPEED_STD = 160.0
+"""Prior std (px/s) of a new box's speed and growth: a few box widths a second."""
 
 
 def _measurement(box: Box) -> np.ndarray:
@@ -20,44 +30,59 @@ def _box(z: np.ndarray) -> Box:
 
 
 class BoxSmoother:
-    """Smooths noisy detector boxes of one actor; one predict + update per tracker update."""
+    """Smooths noisy detector boxes of one actor, advanced to each frame's time `t` (seconds)."""
 
-    def __init__(self, box: Box, process_std: float, measurement_std: float) -> None:
+    def __init__(self, box: Box, t: float, process_noise: float, measurement_noise: float) -> None:
         kf = KalmanFilter(dim_x=8, dim_z=4)
-        kf.F = np.eye(8)
-        kf.F[:4, 4:] = np.eye(4)
         kf.H = np.eye(4, 8)
-        kf.R = np.eye(4) * measurement_std**2
-        # Piecewise white acceleration noise per coordinate, dt = one update.
-        q = process_std**2
-        block = np.array([[0.25, 0.5], [0.5, 1.0]]) * q
-        kf.Q = np.zeros((8, 8))
-        for k in range(4):
-            kf.Q[np.ix_([k, k + 4], [k, k + 4])] = block
-        kf.P = np.diag([measurement_std**2] * 4 + [(4.0 * measurement_std) ** 2] * 4)
+        # The box's own variance as one box at the tuned rate gives it.
+        kf.P = np.diag([measurement_noise * TUNED_FPS] * 4 + [INITIAL_SPEED_STD**2] * 4)
         kf.x = np.concatenate([_measurement(box), np.zeros(4)])[:, None]
         self._kf = kf
+        self._q = process_noise
+        self._r = measurement_noise
+        self.t = t
+        """The time of the filter's state."""
 
     @property
     def box(self) -> Box:
         """The current smoothed box."""
         return _box(self._kf.x[:, 0])
 
-    def predicted(self, updates: int = 1) -> Box:
-        """Where the box will be `updates` updates from now, without changing the filter."""
-        x = self._kf.x[:, 0].copy()
-        for _ in range(updates):
-            x = self._kf.F @ x
-        return _box(x)
+    def predicted(self, t: float) -> Box:
+        """Where the box will be at time `t`, without changing the filter."""
+        return _box(_transition(max(t - self.t, 0.0)) @ self._kf.x[:, 0])
 
-    def update(self, box: Box) -> Box:
-        """Advance one update and fold in the detector's `box`; returns the smoothed box."""
-        self._kf.predict()
-        self._kf.update(_measurement(box))
+    def update(self, box: Box, t: float) -> Box:
+        """Advance to time `t` and fold in the detector's `box`; returns the smoothed box (a box of a
+        time not after the filter's is ignored: the filter already holds that instant)."""
+        dt = self._advance(t)
+        if dt <= 0:
+            return self.box
+        self._kf.update(_measurement(box), R=np.eye(4) * (self._r / dt))
         return self.box
 
-    def coast(self) -> Box:
-        """Advance one update without a measurement, the size held; returns the predicted box."""
-        self._kf.x[6:8] = 0.0  # a size trend from a few noisy boxes runs away when extrapolated
-        self._kf.predict()
+    def coast(self, t: float) -> Box:
+        """Advance to time `t` without a measurement, the size held; returns the predicted box."""
+        if t > self.t:
+            self._kf.x[6:8] = 0.0  # a size trend from a few noisy boxes runs away when extrapolated
+            self._advance(t)
         return self.box
+
+    def _advance(self, t: float) -> float:
+        dt = t - self.t
+        if dt <= 0:
+            return 0.0
+        block = Q_continuous_white_noise(dim=2, dt=dt, spectral_density=self._q)
+        q = np.zeros((8, 8))
+        for k in range(4):
+            q[np.ix_([k, k + 4], [k, k + 4])] = block
+        self._kf.predict(F=_transition(dt), Q=q)
+        self.t = t
+        return dt
+
+
+def _transition(dt: float) -> np.ndarray:
+    f = np.eye(8)
+    f[:4, 4:] = np.eye(4) * dt
+    return f

@@ -11,7 +11,7 @@ import numpy.typing as npt
 from lookout.errors import DataError
 from lookout.observations import ActorObservation, Box, Detection
 from lookout.tracking import costs
-from lookout.tracking.config import TrackerConfig
+from lookout.tracking.config import TIME_TOLERANCE_S, TrackerConfig
 from lookout.tracking.gallery import Gallery
 from lookout.tracking.recovery import TrackStatus, step
 from lookout.tracking.smoothing import BoxSmoother
@@ -37,8 +37,10 @@ class _Track:
     status: TrackStatus
     last_box: Box
     smoother: BoxSmoother
+    t: float
+    """The time of the track's latest update (its enrollment time before any)."""
     extending: bool = False
-    offers: int = 0
+    offered_at: float | None = None
 
 
 class _LazyEmbeddings:
@@ -97,6 +99,8 @@ class Tracker:
         self.config = config or TrackerConfig()
         self._rng = np.random.default_rng(self.config.seed)
         self._tracks: dict[str, _Track] = {}
+        self._now: float | None = None
+        self._interval = 0.0
         self.embedded_last_update = 0
         """How many detections the last update embedded (for benchmarks)."""
 
@@ -105,20 +109,34 @@ class Tracker:
         """Enrolled actor ids, in enrollment order."""
         return tuple(self._tracks)
 
-    def enroll(self, actor: str, box: Box, encodings: npt.ArrayLike, kind: str = "person") -> None:
-        """Enroll `actor` at `box` with one or more appearance encodings of it; it is tracked at once."""
+    @property
+    def now(self) -> float | None:
+        """The frame time (seconds) of the latest update, None before any."""
+        return self._now
+
+    def enroll(
+        self, actor: str, box: Box, encodings: npt.ArrayLike, kind: str = "person", t: float | None = None
+    ) -> None:
+        """Enroll `actor` at `box` with one or more appearance encodings of it; it is tracked at once.
+
+        `t` is the time of the frame it was enrolled from (default: the latest update's, else 0); an
+        update of an earlier frame (one still in the pipeline) leaves its track as it is."""
         if actor in self._tracks:
             raise DataError(f"actor {actor!r} is already enrolled")
         if box[2] <= 0 or box[3] <= 0:
             raise DataError(f"enrollment box of {actor!r} has no area: {box}")
         cfg = self.config
+        if t is not None and not np.isfinite(t):
+            raise DataError(f"enrollment time must be a finite number of seconds, got {t}")
+        now = t if t is not None else (self._now if self._now is not None else 0.0)
         self._tracks[actor] = _Track(
             actor=actor,
             kind=kind,
             gallery=Gallery(encodings, cfg, self._rng),
             status=TrackStatus(),
             last_box=box,
-            smoother=BoxSmoother(box, cfg.smooth_process_std, cfg.smooth_measurement_std),
+            smoother=BoxSmoother(box, now, cfg.smooth_process_noise, cfg.smooth_measurement_noise),
+            t=now,
         )
 
     def set_extended_enrollment(self, actor: str, on: bool) -> None:
@@ -143,10 +161,20 @@ class Tracker:
         embeddings: EmbeddingSource,
         frame_size: tuple[int, int],
         locate: LocateFn | None = None,
+        *,
+        t: float,
     ) -> dict[str, ActorObservation]:
-        """Associate this frame's detections with the enrolled actors; one observation per actor.
+        """Associate the detections of the frame taken at time `t` (seconds, after the previous update's)
+        with the enrolled actors; one observation per actor.
 
         A tracked actor left unmatched coasts on its predicted box, or on the box `locate` finds."""
+        if not np.isfinite(t):
+            raise DataError(f"frame time must be a finite number of seconds, got {t}")
+        if self._now is not None and t <= self._now:
+            raise DataError(f"frame time {t} s is not after the previous update's {self._now} s")
+        if self._now is not None:
+            self._interval = t - self._now
+        self._now = t
         tracks = list(self._tracks.values())
         m = len(detections)
         lazy = _LazyEmbeddings(embeddings, m)
@@ -154,37 +182,41 @@ class Tracker:
         crowded = np.zeros(len(tracks), dtype=np.bool_)
         loose: set[int] = set()
         if tracks and m:
-            matches, crowded, loose = self._associate(tracks, detections, lazy)
+            matches, crowded, loose = self._associate(tracks, detections, lazy, t)
         cfg = self.config
         out: dict[str, ActorObservation] = {}
         for i, track in enumerate(tracks):
             j = matches.get(i)
             before = track.status
             found = None
-            if j is None and before.state == "tracked" and locate is not None and cfg.template_updates:
-                found = locate(track.actor, track.smoother.predicted(1))
-            track.status = step(before, j is not None, cfg, held=found is not None, loose=i in loose)
+            if j is None and before.state == "tracked" and locate is not None and cfg.template_s:
+                found = locate(track.actor, track.smoother.predicted(t))
+            dt = max(t - track.t, 0.0)
+            track.t = max(track.t, t)
+            track.status = step(before, j is not None, cfg, dt, held=found is not None, loose=i in loose)
             if j is None:
                 if track.status.state != "tracked":
                     out[track.actor] = ActorObservation(track.actor, None, track.status.state)
                     continue
                 # Held by its predicted box or by its look: the identity carries on, but control and
                 # cues see only detector boxes (template and coasting boxes made the camera jerk).
-                box = track.smoother.update(found) if found is not None else track.smoother.coast()
+                box = track.smoother.update(found, t) if found is not None else track.smoother.coast(t)
                 out[track.actor] = ActorObservation(
                     track.actor, _clip(box, frame_size), "tracked", measured=False
                 )
                 continue
             det_box = detections[j].box
             if before.state == "lost":
-                track.smoother = BoxSmoother(det_box, cfg.smooth_process_std, cfg.smooth_measurement_std)
+                track.smoother = BoxSmoother(
+                    det_box, t, cfg.smooth_process_noise, cfg.smooth_measurement_noise
+                )
                 smoothed = track.smoother.box
             else:
-                smoothed = track.smoother.update(det_box)
+                smoothed = track.smoother.update(det_box, t)
             track.last_box = det_box
             normal = before.state == "tracked" and track.status.state == "tracked"
             if normal and (not crowded[i] or not cfg.uncrowded_encodings_only):
-                self._offer(track, lazy, j)
+                self._offer(track, lazy, j, t)
             if track.status.state == "tracked":
                 out[track.actor] = ActorObservation(track.actor, _clip(smoothed, frame_size), "tracked")
             else:
@@ -193,14 +225,18 @@ class Tracker:
         return out
 
     def predicted_boxes(self) -> dict[str, Box]:
-        """Where to look for each actor next: its predicted box while tracked, else its last box,
-        enlarged by roi_growth per update lost."""
+        """Where to look for each actor in the next frame (expected one frame interval after the latest):
+        its predicted box while tracked, else its last box, enlarged by roi_growth per second lost."""
         out: dict[str, Box] = {}
+        cfg = self.config
         for actor, track in self._tracks.items():
             status = track.status
-            x, y, w, h = track.smoother.predicted(1) if status.state == "tracked" else track.last_box
-            cfg = self.config
-            grow = min(1.0 + cfg.roi_growth * status.lost_updates, cfg.roi_max_growth)
+            if status.state == "tracked":
+                x, y, w, h = track.smoother.predicted(track.smoother.t + self._interval)
+            else:
+                x, y, w, h = track.last_box
+            lost_s = status.unseen_s if status.state != "tracked" else 0.0
+            grow = min(1.0 + cfg.roi_growth * lost_s, cfg.roi_max_growth)
             out[actor] = (x + w / 2 * (1 - grow), y + h / 2 * (1 - grow), w * grow, h * grow)
         return out
 
@@ -209,12 +245,12 @@ class Tracker:
         return plan_rois(list(self.predicted_boxes().values()), frame_size, self.config.roi_scale)
 
     def _associate(
-        self, tracks: list[_Track], detections: Sequence[Detection], lazy: _LazyEmbeddings
+        self, tracks: list[_Track], detections: Sequence[Detection], lazy: _LazyEmbeddings, now: float
     ) -> tuple[dict[int, int], npt.NDArray[np.bool_], set[int]]:
         cfg = self.config
         n, m = len(tracks), len(detections)
         det_boxes = np.array([d.box for d in detections], dtype=np.float64)
-        iou_cost = 1.0 - costs.iou_matrix([self._reference_box(t) for t in tracks], det_boxes)
+        iou_cost = 1.0 - costs.iou_matrix([self._reference_box(t, now) for t in tracks], det_boxes)
         tracked = np.array([t.status.state == "tracked" for t in tracks], dtype=np.bool_)
         labels = np.array([d.label for d in detections])
         allowed = np.stack([labels == t.kind for t in tracks])
@@ -227,8 +263,8 @@ class Tracker:
                 lo, avg = costs.appearance_costs(tracks[i].gallery.encodings, queries, cfg.n_lowest)
                 min_cost[i, need], avg_cost[i, need] = lo, avg
         recovering = np.array([t.status.state == "recovering" for t in tracks], dtype=np.bool_)
-        lost_for = np.array([t.status.lost_updates for t in tracks])
-        loose_ok = ~tracked & (lost_for > cfg.loose_after_updates)
+        lost_for = np.array([t.status.unseen_s for t in tracks])
+        loose_ok = ~tracked & (lost_for > cfg.loose_after_s + TIME_TOLERANCE_S)
         inputs = costs.CostInputs(iou_cost, min_cost, avg_cost, tracked, recovering, allowed, loose_ok)
 
         def cost_among(free: npt.NDArray[np.bool_]) -> npt.NDArray[np.float64]:
@@ -241,19 +277,21 @@ class Tracker:
         loose = {i for i, j in pairs if not tracked[i] and not strict[i, j]}
         return dict(pairs), costs.crowded(iou_cost, cfg.tau_overlap), loose
 
-    def _reference_box(self, track: _Track) -> Box:
-        """The box a track's IoU cost is measured against this update."""
+    def _reference_box(self, track: _Track, now: float) -> Box:
+        """The box a track's IoU cost is measured against in the update at time `now`."""
         if track.status.state == "tracked" and (
-            track.status.missed or self.config.iou_reference == "predicted"
+            track.status.coasting or self.config.iou_reference == "predicted"
         ):
-            return track.smoother.predicted(1)
+            return track.smoother.predicted(now)
         return track.last_box
 
-    def _offer(self, track: _Track, lazy: _LazyEmbeddings, j: int) -> None:
-        track.offers += 1
+    def _offer(self, track: _Track, lazy: _LazyEmbeddings, j: int, now: float) -> None:
         if track.extending:
             track.gallery.extend_enrollment(lazy.get([j])[0])
-        elif (track.offers - 1) % self.config.gallery_period == 0:
+            return
+        last = track.offered_at
+        if last is None or now - last >= self.config.gallery_interval_s - TIME_TOLERANCE_S:
+            track.offered_at = now
             track.gallery.offer(lazy.get([j])[0])
 
     def _track(self, actor: str) -> _Track:

@@ -53,9 +53,9 @@ def _run(footage: Footage, pipe: TrackingPipeline, first: int, last: int) -> lis
         if index == first:
             box = footage.truth[index - 1]
             assert box is not None
-            pipe.enroll(frame, "actor", box=box)
+            pipe.enroll(frame, "actor", box=box, t=(index - 1) / footage.fps)
             continue
-        out.append(pipe.step(frame)["actor"])
+        out.append(pipe.step(frame, (index - 1) / footage.fps)["actor"])
     return out
 
 

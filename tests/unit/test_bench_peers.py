@@ -33,11 +33,11 @@ def _run(name: str) -> list[Box | None]:
     tracker = peers.make(name)
     frame = np.zeros((SIZE[1], SIZE[0], 3), np.uint8)
     dets, codes = _scene(0)
-    tracker.start(frame, _target(0), dets, codes)
+    tracker.start(frame, _target(0), dets, codes, 0.0)
     out: list[Box | None] = []
     for i in range(1, 100):
         dets, codes = _scene(i)
-        answer = tracker.step(frame, dets, codes)
+        answer = tracker.step(frame, dets, codes, i / 10.0)  # the rate the durations were tuned at
         out.append(answer.box if answer else None)
     return out
 
@@ -88,9 +88,9 @@ def test_opencv_mil_follows_a_textured_target() -> None:
         x = 20 + i
         frame[30:70, x : x + 16] = patch
         if i == 0:
-            tracker.start(frame, (float(x), 30.0, 16.0, 40.0), [], np.zeros((0, 3), np.float32))
+            tracker.start(frame, (float(x), 30.0, 16.0, 40.0), [], np.zeros((0, 3), np.float32), 0.0)
             continue
-        answer = tracker.step(frame, [], np.zeros((0, 3), np.float32))
+        answer = tracker.step(frame, [], np.zeros((0, 3), np.float32), i / 30.0)
         right += answer is not None and iou(answer.box, (float(x), 30.0, 16.0, 40.0)) >= 0.5
     assert right >= 15
 

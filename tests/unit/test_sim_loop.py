@@ -34,7 +34,7 @@ class BlobPipeline:
     def __init__(self) -> None:
         self.actor: str | None = None
 
-    def enroll(self, actor: str, frame: Frame, box: Box) -> None:
+    def enroll(self, actor: str, frame: Frame, box: Box, t: float) -> None:
         self.actor = actor
 
     def process(self, frame: Frame, t: float) -> FrameObservation:

@@ -14,6 +14,8 @@ from lookout.tracking.async_pipeline import AsyncTrackingPipeline
 from lookout.tracking.pipeline import TrackingPipeline
 from lookout.vision.roi import PassBudget
 
+DT = 0.1  # frames at the rate the tracker's defaults were tuned at
+
 W, H = 320, 180
 COLOURS = [(0, 0, 255), (255, 0, 0), (0, 255, 0)]
 
@@ -64,7 +66,7 @@ def test_pipeline_enrolls_from_a_point_and_tracks_with_rois() -> None:
     pipe = TrackingPipeline(detector, embedder)
     assert pipe.enroll(render(0), "red", point=(30, 70)) == scene(0)[0][1]
     for t in range(1, 30):
-        obs = pipe.step(render(t))["red"]
+        obs = pipe.step(render(t), t * DT)["red"]
         assert obs.state == "tracked"
         assert obs.box is not None
         assert abs(obs.box[0] - scene(t)[0][1][0]) < 6
@@ -79,27 +81,27 @@ def test_pipeline_without_rois_asks_for_the_full_frame_only() -> None:
     detector = ScriptedDetector()
     pipe = TrackingPipeline(detector, ColourEmbedder(), use_rois=False)
     pipe.enroll(render(0), "red", box=(20, 40, 20, 60))
-    pipe.step(render(1))
+    pipe.step(render(1), DT)
     assert detector.rois == [[], []]
 
 
-async def _frames(n: int) -> AsyncIterator[np.ndarray]:
+async def _frames(n: int) -> AsyncIterator[tuple[float, np.ndarray]]:
     for t in range(1, n):
-        yield render(t)
+        yield t * DT, render(t)
         await asyncio.sleep(0)
 
 
 async def test_async_track_gives_the_same_observations_in_order() -> None:
     sync = TrackingPipeline(ScriptedDetector(), ColourEmbedder(), use_rois=False)
     sync.enroll(render(0), "blue", point=(155, 60))
-    expected = [sync.step(render(t)) for t in range(1, 20)]
+    expected = [sync.step(render(t), t * DT) for t in range(1, 20)]
     async with AsyncTrackingPipeline(
         TrackingPipeline(ScriptedDetector(), ColourEmbedder(), use_rois=False)
     ) as ap:
         await ap.enroll(render(0), "blue", point=(155, 60))
         got = [obs async for obs in ap.track(_frames(20))]
         assert got == expected
-        single = await ap.step(render(20))
+        single = await ap.step(render(20), 20 * DT)
         assert single["blue"].state == "tracked"
 
 
@@ -169,7 +171,7 @@ def test_bad_frame_is_a_clear_error() -> None:
 
     pipe = TrackingPipeline(ScriptedDetector(), ColourEmbedder())
     with pytest.raises(VisionError, match="H x W x 3"):
-        pipe.step(np.zeros((10, 10), np.uint8))
+        pipe.step(np.zeros((10, 10), np.uint8), DT)
 
 
 def test_default_tracker_takes_the_appearance_gates_of_the_embedder_kind() -> None:
@@ -204,8 +206,8 @@ def test_reduced_full_frame_rate_keeps_a_lost_actor_in_its_region() -> None:
     pipe = TrackingPipeline(detector, ColourEmbedder(), full_frame_every=3)
     frame = np.zeros((120, 160, 3), np.uint8)
     pipe.enroll(frame, "a", box=(60.0, 30.0, 20.0, 50.0))
-    states = [pipe.step(frame)["a"].state for _ in range(6)]
-    coast = pipe.tracker.config.coast_updates
+    states = [pipe.step(frame, k * DT)["a"].state for k in range(1, 7)]
+    coast = round(pipe.tracker.config.coast_s / DT)
     assert states == ["tracked"] * coast + ["lost"] * (6 - coast)  # coasting, then lost
     assert detector.passes[1:] == [(1, True), (1, False), (1, False), (1, True), (1, False), (1, False)]
 
@@ -228,7 +230,7 @@ def test_the_pixel_budget_spaces_out_the_full_frame_pass_with_more_actors() -> N
         detector.full.clear()
         detector.rois.clear()
         for t in range(1, 7):
-            pipe.step(render(t))
+            pipe.step(render(t), t * DT)
         pixels = sum(61_440 * f + 16_384 * len(r) for f, r in zip(detector.full, detector.rois, strict=True))
         return "".join("F" if f else "." for f in detector.full), pixels
 
@@ -259,8 +261,8 @@ def test_the_pipeline_follows_a_textured_look_the_detector_misses() -> None:
     assert pipe.locator is not None  # LookOut's tracker follows looks, so the pipeline makes a locator
     pipe.enroll(textured(0), "a", box=(40.0, 40.0, 20.0, 60.0))
     for t in (1, 2):
-        assert pipe.step(textured(t))["a"].visible
-    held = [pipe.step(textured(t))["a"] for t in range(3, 12)]
+        assert pipe.step(textured(t), t * DT)["a"].visible
+    held = [pipe.step(textured(t), t * DT)["a"] for t in range(3, 12)]
     assert all(o.state == "tracked" and not o.measured for o in held)
     last = held[-1].estimated_box
     assert last is not None
@@ -291,7 +293,7 @@ def test_a_short_budget_gives_the_full_frame_pass_instead_of_a_lost_actors_wide_
         pipe.enroll(render(0), "stander", box=scene(0)[1][1])
         detector.passes.clear()
         for t in range(1, 16):
-            pipe.step(render(t))
+            pipe.step(render(t), t * DT)
         assert pipe.tracker.status("stander").state == "lost"
         return detector.passes
 

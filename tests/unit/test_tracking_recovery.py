@@ -1,18 +1,22 @@
-"""The recovery life cycle: lost, recovering with a dynamic R, tracked."""
+"""The recovery life cycle: lost, recovering with a dynamic span, tracked; durations in seconds."""
 
 from __future__ import annotations
 
+import pytest
+
+from lookout.errors import ConfigError
 from lookout.tracking.config import TrackerConfig
 from lookout.tracking.recovery import TrackStatus, step
 
 CFG = TrackerConfig()
+DT = 0.1  # the tuned rate: the paper's R = 2 and 4 matches, a short loss of 4 updates
 
 
-def _run(pattern: str, config: TrackerConfig = CFG) -> list[str]:
+def _run(pattern: str, config: TrackerConfig = CFG, dt: float = DT) -> list[str]:
     status = TrackStatus()
     states = []
     for c in pattern:
-        status = step(status, c == "x", config)
+        status = step(status, c == "x", config, dt)
         states.append(status.state)
     return states
 
@@ -51,51 +55,67 @@ def test_no_recovery_ablation_accepts_one_match() -> None:
     assert _run("......x", TrackerConfig.ablated("no_recovery"))[-1] == "tracked"
 
 
-def test_recovery_lengths_come_from_the_config() -> None:
-    cfg = TrackerConfig(short_loss_updates=1, recovery_short=3, recovery_long=5)
-    assert cfg.recovery_length(1) == 3
-    assert cfg.recovery_length(2) == 5
+def test_recovery_spans_come_from_the_config() -> None:
+    cfg = TrackerConfig(short_loss_s=0.1, recovery_short_s=0.2, recovery_long_s=0.4)
+    assert cfg.recovery_span(0.1) == 0.2
+    assert cfg.recovery_span(0.2) == 0.4
 
 
-def test_a_coasting_actor_stays_tracked_through_coast_updates_misses() -> None:
-    cfg = TrackerConfig(coast_updates=2)
+def test_a_coasting_actor_stays_tracked_while_unmatched_for_up_to_coast_s() -> None:
+    cfg = TrackerConfig(coast_s=0.2)
     assert _run("x..x", cfg) == ["tracked"] * 4
     assert _run("x...", cfg) == ["tracked", "tracked", "tracked", "lost"]
 
 
-def test_a_loss_after_coasting_counts_the_coasted_updates() -> None:
+def test_a_loss_after_coasting_counts_the_coasted_time() -> None:
     status = TrackStatus()
-    cfg = TrackerConfig(coast_updates=2, short_loss_updates=2)
+    cfg = TrackerConfig(coast_s=0.2, short_loss_s=0.2)
     for _ in range(3):
-        status = step(status, False, cfg)
-    assert status == TrackStatus("lost", lost_updates=3)
-    assert cfg.recovery_length(status.lost_updates) == cfg.recovery_long
+        status = step(status, False, cfg, DT)
+    assert status.state == "lost"
+    assert status.unseen_s == pytest.approx(0.3)
+    assert cfg.recovery_span(status.unseen_s) == cfg.recovery_long_s
 
 
-def test_held_misses_last_template_updates_and_plain_misses_coast_updates() -> None:
-    cfg = TrackerConfig(coast_updates=1, template_updates=3)
+def test_held_misses_last_template_s_and_plain_misses_coast_s() -> None:
+    cfg = TrackerConfig(coast_s=0.1, template_s=0.3)
     status = TrackStatus()
     states = []
     for held in (True, True, True, True):
-        status = step(status, False, cfg, held=held)
+        status = step(status, False, cfg, DT, held=held)
         states.append(status.state)
     assert states == ["tracked", "tracked", "tracked", "lost"]
-    status = step(TrackStatus(), False, cfg, held=True)
-    status = step(status, False, cfg, held=False)  # one plain miss after a held one exceeds coast_updates
+    status = step(TrackStatus(), False, cfg, DT, held=True)
+    status = step(status, False, cfg, DT, held=False)  # a plain miss after a held one exceeds coast_s
     assert status.state == "lost"
 
 
-def test_a_loose_match_makes_the_recovery_last_loose_recovery_length() -> None:
-    cfg = TrackerConfig(loose_recovery_length=5)
-    status = TrackStatus("lost", lost_updates=2)  # a short loss: R = 2
+def test_a_loose_match_makes_the_recovery_span_loose_recovery_s() -> None:
+    cfg = TrackerConfig(loose_recovery_s=0.4)
+    status = TrackStatus("lost", unseen_s=0.2)  # a short loss: 0.1 s
     states = []
     for loose in (False, True, False, False, False):  # the second match passed the loose gates only
-        status = step(status, True, cfg, loose=loose)
+        status = step(status, True, cfg, DT, loose=loose)
         states.append(status.state)
     assert states == ["recovering"] * 4 + ["tracked"]
-    assert step(TrackStatus("lost", lost_updates=2), True, cfg, loose=True).needed == 5
+    assert step(TrackStatus("lost", unseen_s=0.2), True, cfg, DT, loose=True).needed_s == 0.4
 
 
 def test_a_loose_match_needs_no_more_than_one_when_recovery_is_off() -> None:
-    cfg = TrackerConfig.ablated("no_recovery", loose_recovery_length=5)
-    assert step(TrackStatus("lost", lost_updates=9), True, cfg, loose=True).state == "tracked"
+    cfg = TrackerConfig.ablated("no_recovery", loose_recovery_s=0.5)
+    assert step(TrackStatus("lost", unseen_s=0.9), True, cfg, DT, loose=True).state == "tracked"
+
+
+@pytest.mark.parametrize("repeat", [1, 3, 6])
+def test_the_life_cycle_is_the_same_at_any_frame_rate(repeat: int) -> None:
+    # Every frame repeated `repeat` times at `repeat` times the rate: the same state per original frame.
+    cfg = TrackerConfig.ablated("full")
+    pattern = "x....xx.x.......xxxxxxx...xx..........x.xxxxxxxxx"
+    reference = _run(pattern, cfg)
+    fast = _run("".join(c * repeat for c in pattern), cfg, DT / repeat)
+    assert fast[repeat - 1 :: repeat] == reference
+
+
+def test_a_negative_duration_is_rejected() -> None:
+    with pytest.raises(ConfigError, match="coast_s must be at least 0 seconds"):
+        TrackerConfig(coast_s=-1)

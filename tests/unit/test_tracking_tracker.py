@@ -8,12 +8,13 @@ import numpy as np
 import pytest
 
 from lookout.errors import DataError
-from lookout.observations import Box, Detection
+from lookout.observations import ActorObservation, Box, Detection
 from lookout.tracking.config import TrackerConfig
-from lookout.tracking.tracker import Tracker, select_enrollment
+from lookout.tracking.tracker import EmbeddingSource, LocateFn, Tracker, select_enrollment
 
 DIM = 32
 FRAME = (640, 360)
+DT = 0.1
 
 
 class People:
@@ -35,6 +36,17 @@ class People:
         return dets, embs.astype(np.float32)
 
 
+def _update(
+    tracker: Tracker,
+    detections: list[Detection],
+    embeddings: EmbeddingSource,
+    frame: tuple[int, int],
+    locate: LocateFn | None = None,
+) -> dict[str, ActorObservation]:
+    """One update DT after the tracker's latest (frames at the rate the defaults were tuned at)."""
+    return tracker.update(detections, embeddings, frame, locate, t=(tracker.now or 0.0) + DT)
+
+
 def _enrolled(
     people: People, boxes: dict[str, tuple[int, Box]], config: TrackerConfig | None = None
 ) -> Tracker:
@@ -49,7 +61,7 @@ def test_tracks_a_moving_actor_by_iou_and_ignores_a_distractor() -> None:
     tracker = _enrolled(people, {"red": (0, (100, 100, 40, 100))})
     for t in range(20):
         dets, embs = people.frame([(1, (400, 100, 40, 100)), (0, (100 + 4 * t, 100, 40, 100))])
-        obs = tracker.update(dets, embs, FRAME)["red"]
+        obs = _update(tracker, dets, embs, FRAME)["red"]
         assert obs.state == "tracked"
         assert obs.box is not None
         assert abs(obs.box[0] - (100 + 4 * t)) < 12
@@ -69,13 +81,13 @@ def test_uncrowded_tracking_embeds_only_the_matched_detection_for_the_gallery() 
         Detection((102, 100, 40, 100), 0.9),
         Detection((250, 50, 40, 100), 0.9),
     ]
-    tracker.update(dets, embed, FRAME)
+    _update(tracker, dets, embed, FRAME)
     assert asked == [[1]]
-    quiet = Tracker(TrackerConfig(gallery_period=1000))
+    quiet = Tracker(TrackerConfig(gallery_interval_s=100.0))
     quiet.enroll("red", (100, 100, 40, 100), people.encode(0))
-    quiet.update(dets, embed, FRAME)  # first offer happens on the first update
+    _update(quiet, dets, embed, FRAME)  # first offer happens on the first update
     asked.clear()
-    quiet.update(dets, embed, FRAME)
+    _update(quiet, dets, embed, FRAME)
     assert asked == []
     assert quiet.embedded_last_update == 0
 
@@ -87,7 +99,7 @@ def test_crowded_actor_keeps_its_id_by_appearance_when_boxes_cross() -> None:
         red = (100 + 5 * t, 100, 40, 100)
         other = (250 - 5 * t, 100, 40, 100)
         dets, embs = people.frame([(1, other), (0, red)])
-        obs = tracker.update(dets, embs, FRAME)["red"]
+        obs = _update(tracker, dets, embs, FRAME)["red"]
         if obs.box is not None:
             iou_red = _iou(obs.box, red)
             assert iou_red > 0.5, f"frame {t}: red box drifted to the other person"
@@ -98,11 +110,11 @@ def test_distractor_is_never_taken_while_the_actor_is_hidden() -> None:
     tracker = _enrolled(people, {"red": (0, (100, 100, 40, 100))})
     for _ in range(5):
         dets, embs = people.frame([(0, (100, 100, 40, 100))])
-        tracker.update(dets, embs, FRAME)
-    tracker.update(*people.frame([]), FRAME)  # red goes behind something: lost
+        _update(tracker, dets, embs, FRAME)
+    _update(tracker, *people.frame([]), FRAME)  # red goes behind something: lost
     for _ in range(30):  # another person then stands where red was
         dets, embs = people.frame([(1, (102, 100, 40, 100))])
-        obs = tracker.update(dets, embs, FRAME)["red"]
+        obs = _update(tracker, dets, embs, FRAME)["red"]
         assert obs.state == "lost"
         assert obs.box is None
 
@@ -111,10 +123,10 @@ def test_actor_is_recovered_anywhere_after_a_long_loss_in_four_updates() -> None
     people = People(2)
     tracker = _enrolled(people, {"red": (0, (100, 100, 40, 100))})
     for _ in range(10):
-        tracker.update(*people.frame([(1, (300, 100, 40, 100))]), FRAME)
+        _update(tracker, *people.frame([(1, (300, 100, 40, 100))]), FRAME)
     states = []
     for _ in range(5):  # red reappears far from where it was lost (no motion gating)
-        obs = tracker.update(*people.frame([(1, (300, 100, 40, 100)), (0, (550, 200, 40, 100))]), FRAME)
+        obs = _update(tracker, *people.frame([(1, (300, 100, 40, 100)), (0, (550, 200, 40, 100))]), FRAME)
         states.append(obs["red"].state)
     assert states == ["recovering", "recovering", "recovering", "tracked", "tracked"]
     assert obs["red"].box is not None
@@ -124,10 +136,10 @@ def test_actor_is_recovered_anywhere_after_a_long_loss_in_four_updates() -> None
 def test_short_detector_hiccup_recovers_in_two_updates() -> None:
     people = People(1)
     tracker = _enrolled(people, {"red": (0, (100, 100, 40, 100))})
-    tracker.update(*people.frame([(0, (100, 100, 40, 100))]), FRAME)
-    states = [tracker.update(*people.frame([]), FRAME)["red"].state for _ in range(2)]
+    _update(tracker, *people.frame([(0, (100, 100, 40, 100))]), FRAME)
+    states = [_update(tracker, *people.frame([]), FRAME)["red"].state for _ in range(2)]
     states += [
-        tracker.update(*people.frame([(0, (100, 100, 40, 100))]), FRAME)["red"].state for _ in range(2)
+        _update(tracker, *people.frame([(0, (100, 100, 40, 100))]), FRAME)["red"].state for _ in range(2)
     ]
     assert states == ["lost", "lost", "recovering", "tracked"]
 
@@ -140,11 +152,11 @@ def test_encodings_join_the_gallery_only_when_uncrowded() -> None:
     ):
         tracker = _enrolled(people, {"red": (0, (100, 100, 40, 100))}, config)
         for _ in range(10):  # crowded: another person overlaps red all the time
-            tracker.update(*people.frame([(0, (100, 100, 40, 100)), (1, (120, 100, 40, 100))]), FRAME)
+            _update(tracker, *people.frame([(0, (100, 100, 40, 100)), (1, (120, 100, 40, 100))]), FRAME)
         assert (tracker.gallery("red").live_size > 0) is expect_growth
     tracker = _enrolled(people, {"red": (0, (100, 100, 40, 100))})
     for _ in range(10):
-        tracker.update(*people.frame([(0, (100, 100, 40, 100))]), FRAME)
+        _update(tracker, *people.frame([(0, (100, 100, 40, 100))]), FRAME)
     assert tracker.gallery("red").live_size > 0
 
 
@@ -158,7 +170,7 @@ def test_three_actors_among_other_people_keep_their_ids() -> None:
         placed += [(k, (float(rng.uniform(0, 600)), float(rng.uniform(0, 260)), 30, 90)) for k in (3, 4, 5)]
         order = rng.permutation(len(placed))
         dets, embs = people.frame([placed[k] for k in order])
-        out = tracker.update(dets, embs, FRAME)
+        out = _update(tracker, dets, embs, FRAME)
         for actor, (_who, box) in start.items():
             o = out[actor]
             if o.box is not None:
@@ -169,8 +181,8 @@ def test_three_actors_among_other_people_keep_their_ids() -> None:
 def test_detection_of_another_kind_is_not_matched() -> None:
     people = People(1)
     tracker = _enrolled(people, {"red": (0, (100, 100, 40, 100))})
-    obs = tracker.update(
-        [Detection((100, 100, 40, 100), 0.9, "car")], people.frame([(0, (0, 0, 1, 1))])[1], FRAME
+    obs = _update(
+        tracker, [Detection((100, 100, 40, 100), 0.9, "car")], people.frame([(0, (0, 0, 1, 1))])[1], FRAME
     )
     assert obs["red"].state == "lost"
 
@@ -183,7 +195,7 @@ def test_same_seed_same_output() -> None:
         for t in range(40):
             hidden = 15 <= t < 25
             placed = [(1, (300, 100, 40, 100))] + ([] if hidden else [(0, (100 + t, 100, 40, 100))])
-            boxes.append(tracker.update(*people.frame(placed), FRAME)["red"].box)
+            boxes.append(_update(tracker, *people.frame(placed), FRAME)["red"].box)
         return boxes
 
     assert run() == run()
@@ -192,18 +204,18 @@ def test_same_seed_same_output() -> None:
 def test_regions_of_interest_follow_the_actor_and_widen_while_lost() -> None:
     people = People(1)
     tracker = _enrolled(people, {"red": (0, (300, 100, 20, 60))})
-    tracker.update(*people.frame([(0, (300, 100, 20, 60))]), FRAME)
+    _update(tracker, *people.frame([(0, (300, 100, 20, 60))]), FRAME)
     (roi,) = tracker.regions_of_interest(FRAME)
     assert roi[2] == roi[3] == pytest.approx(90.0)  # 1.5 box heights
     assert roi[0] < 310 < roi[0] + roi[2]
     assert roi[1] < 130 < roi[1] + roi[3]
     sides = []
     for _ in range(3):
-        tracker.update([], np.empty((0, DIM), np.float32), FRAME)
+        _update(tracker, [], np.empty((0, DIM), np.float32), FRAME)
         sides.append(tracker.regions_of_interest(FRAME)[0][2])
     assert sides[0] < sides[1] < sides[2] <= FRAME[1]
     for _ in range(20):
-        tracker.update([], np.empty((0, DIM), np.float32), FRAME)
+        _update(tracker, [], np.empty((0, DIM), np.float32), FRAME)
     assert tracker.regions_of_interest(FRAME)[0][2] == pytest.approx(90.0 * 2.0)  # roi_max_growth
     x, y, w, h = tracker.regions_of_interest(FRAME)[0]
     assert x >= 0
@@ -232,7 +244,7 @@ def test_extended_enrollment_builds_the_frozen_set() -> None:
     tracker = _enrolled(people, {"red": (0, (100, 100, 40, 100))})
     tracker.set_extended_enrollment("red", True)
     for _ in range(10):
-        tracker.update(*people.frame([(0, (100, 100, 40, 100))]), FRAME)
+        _update(tracker, *people.frame([(0, (100, 100, 40, 100))]), FRAME)
     tracker.set_extended_enrollment("red", False)
     assert tracker.gallery("red").enrollment_size > 1
     assert tracker.gallery("red").live_size == 0
@@ -249,30 +261,30 @@ def _iou(a: Box, b: Box) -> float:
 
 def test_coasting_actor_keeps_a_predicted_box_through_missed_detections() -> None:
     people = People(1)
-    tracker = _enrolled(people, {"red": (0, (100, 100, 40, 100))}, TrackerConfig(coast_updates=2))
+    tracker = _enrolled(people, {"red": (0, (100, 100, 40, 100))}, TrackerConfig(coast_s=0.2))
     for t in range(1, 8):
-        tracker.update(*people.frame([(0, (100 + 5 * t, 100, 40, 100))]), FRAME)
-    coasting = [tracker.update(*people.frame([]), FRAME)["red"] for _ in range(2)]
+        _update(tracker, *people.frame([(0, (100 + 5 * t, 100, 40, 100))]), FRAME)
+    coasting = [_update(tracker, *people.frame([]), FRAME)["red"] for _ in range(2)]
     assert not any(o.visible for o in coasting)  # control and cues see only detector boxes
     boxes = [o.estimated_box for o in coasting]
     assert boxes[0] is not None
     assert boxes[1] is not None
     assert boxes[1][0] > boxes[0][0] > 135
-    obs = tracker.update(*people.frame([(0, (150, 100, 40, 100))]), FRAME)["red"]
+    obs = _update(tracker, *people.frame([(0, (150, 100, 40, 100))]), FRAME)["red"]
     assert obs.state == "tracked"
-    assert tracker.status("red").missed == 0
+    assert not tracker.status("red").coasting
     for _ in range(3):
-        obs = tracker.update(*people.frame([]), FRAME)["red"]
+        obs = _update(tracker, *people.frame([]), FRAME)["red"]
     assert obs.state == "lost"
     assert obs.box is None
 
 
 def test_coasting_actor_takes_no_distractor_far_from_its_prediction() -> None:
     people = People(2)
-    tracker = _enrolled(people, {"red": (0, (100, 100, 40, 100))}, TrackerConfig(coast_updates=3))
-    tracker.update(*people.frame([(0, (100, 100, 40, 100))]), FRAME)
+    tracker = _enrolled(people, {"red": (0, (100, 100, 40, 100))}, TrackerConfig(coast_s=0.3))
+    _update(tracker, *people.frame([(0, (100, 100, 40, 100))]), FRAME)
     for _ in range(3):
-        obs = tracker.update(*people.frame([(1, (300, 100, 40, 100))]), FRAME)["red"]
+        obs = _update(tracker, *people.frame([(1, (300, 100, 40, 100))]), FRAME)["red"]
         assert obs.box is not None
         assert _iou(obs.box, (100, 100, 40, 100)) > 0.8
 
@@ -281,20 +293,20 @@ def test_predicted_reference_follows_a_fast_actor_that_last_box_loses() -> None:
     people = People(1)
     runs = {}
     for reference in ("last", "predicted"):
-        config = TrackerConfig(iou_reference=reference, smooth_process_std=4.0)  # type: ignore[arg-type]
+        config = TrackerConfig(iou_reference=reference, smooth_process_noise=16000.0)  # type: ignore[arg-type]
         tracker = _enrolled(people, {"red": (0, (100, 100, 40, 100))}, config)
         states, x = [], 100.0
         for t in range(1, 12):  # speeding up to 28 px per update: IoU with the last box falls below 0.3
             x += min(4.0 * t, 28.0)
-            states.append(tracker.update(*people.frame([(0, (x, 100, 40, 100))]), FRAME)["red"].state)
+            states.append(_update(tracker, *people.frame([(0, (x, 100, 40, 100))]), FRAME)["red"].state)
         runs[reference] = states
     assert "lost" in runs["last"]
     assert runs["predicted"] == ["tracked"] * 11
 
 
-def test_a_found_look_holds_the_actor_for_template_updates() -> None:
+def test_a_found_look_holds_the_actor_for_template_s() -> None:
     people = People(1)
-    config = TrackerConfig(coast_updates=0, template_updates=3)
+    config = TrackerConfig(coast_s=0.0, template_s=0.3)
     tracker = _enrolled(people, {"red": (0, (100, 100, 40, 100))}, config)
     asked: list[str] = []
 
@@ -302,11 +314,11 @@ def test_a_found_look_holds_the_actor_for_template_updates() -> None:
         asked.append(actor)
         return (predicted[0] + 2.0, predicted[1], 40.0, 100.0)
 
-    held = [tracker.update(*people.frame([]), FRAME, locate)["red"] for _ in range(4)]
+    held = [_update(tracker, *people.frame([]), FRAME, locate)["red"] for _ in range(4)]
     assert [o.state for o in held] == ["tracked", "tracked", "tracked", "lost"]
     assert [o.measured for o in held[:3]] == [False] * 3
     assert asked == ["red"] * 4
-    states = [tracker.update(*people.frame([]), FRAME, lambda a, p: None)["red"].state for _ in range(1)]
+    states = [_update(tracker, *people.frame([]), FRAME, lambda a, p: None)["red"].state for _ in range(1)]
     assert states == ["lost"]
 
 
@@ -327,7 +339,7 @@ def _loose(**changes: object) -> TrackerConfig:
         "max_min_appearance_cost": 0.25,
         "max_avg_appearance_cost": 0.3,
         "loose_recovery_margin": 0.05,
-        "loose_recovery_length": 6,
+        "loose_recovery_s": 0.5,
     }
     return TrackerConfig(**{**fields, **changes})
 
@@ -340,13 +352,13 @@ def test_a_drifted_look_is_recovered_slowly_when_alone_and_not_beside_a_look_ali
         tracker = Tracker(cfg)
         tracker.enroll("red", box, people.looks[0])
         for _ in range(6):
-            tracker.update([], np.empty((0, DIM), np.float32), FRAME)
+            _update(tracker, [], np.empty((0, DIM), np.float32), FRAME)
         states = []
         for k in range(8):  # red is back, its look 0.28 from its gallery (between strict and loose)
             dets = [Detection(box, 0.9)] + ([Detection(other, 0.9)] if beside else [])
             looks = [_drifted(people, 0, 0.28, 10 + k)]
             looks += [_drifted(people, 0, 0.29, 100 + k)] if beside else []
-            states.append(tracker.update(dets, np.stack(looks), FRAME)["red"].state)
+            states.append(_update(tracker, dets, np.stack(looks), FRAME)["red"].state)
         if beside:
             assert states == ["lost"] * 8
         else:
@@ -363,7 +375,7 @@ def test_tracked_first_keeps_a_lost_look_alike_off_a_tracked_actor_s_detection()
         tracker.enroll("red", red, looks[0])
         tracker.enroll("twin", twin, looks[0])  # the same look: a look-alike actor, who has left
         seen[tracked_first] = [
-            tracker.update([Detection(red, 0.9)], looks, FRAME)["red"].state for _ in range(6)
+            _update(tracker, [Detection(red, 0.9)], looks, FRAME)["red"].state for _ in range(6)
         ]
     assert "lost" in seen[False]  # one assignment: the lost twin's appearance-only cost takes red's box
     assert seen[True] == ["tracked"] * 6
@@ -380,11 +392,11 @@ def test_a_look_alike_that_a_tracked_actor_took_does_not_block_a_drifted_recover
         if enrolled_twin:  # the look-alike beside red is an enrolled actor, tracked by IoU
             tracker.enroll("twin", twin, _drifted(people, 0, 0.29, 99))
         for _ in range(6):  # red is hidden; the twin stays in view
-            tracker.update([Detection(twin, 0.9)], _drifted(people, 0, 0.29, 99)[None], FRAME)
+            _update(tracker, [Detection(twin, 0.9)], _drifted(people, 0, 0.29, 99)[None], FRAME)
         states = []
         for k in range(8):  # red is back, 0.28 from its gallery; the twin, 0.29 from it, still there
             looks = np.stack([_drifted(people, 0, 0.28, 10 + k), _drifted(people, 0, 0.29, 99)])
-            out = tracker.update([Detection(red, 0.9), Detection(twin, 0.9)], looks, FRAME)
+            out = _update(tracker, [Detection(red, 0.9), Detection(twin, 0.9)], looks, FRAME)
             states.append(out["red"].state)
             if enrolled_twin:
                 assert out["twin"].state == "tracked"

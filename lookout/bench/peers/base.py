@@ -37,13 +37,15 @@ class PeerTracker(Protocol):
     uses_frames: bool
 
     def start(
-        self, frame: Frame, first_box: Box, detections: Sequence[Detection], embeddings: Embeddings
+        self, frame: Frame, first_box: Box, detections: Sequence[Detection], embeddings: Embeddings, t: float
     ) -> None:
-        """Enroll the actor at `first_box` in the first frame (which is not scored)."""
+        """Enroll the actor at `first_box` in the first frame, taken at time `t` (seconds; not scored)."""
         ...
 
-    def step(self, frame: Frame, detections: Sequence[Detection], embeddings: Embeddings) -> Answer | None:
-        """The actor's box in the next frame, or None when the tracker gives none."""
+    def step(
+        self, frame: Frame, detections: Sequence[Detection], embeddings: Embeddings, t: float
+    ) -> Answer | None:
+        """The actor's box in the next frame, taken at time `t`, or None when the tracker gives none."""
         ...
 
 

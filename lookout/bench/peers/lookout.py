@@ -31,7 +31,7 @@ NAMES = {tracker_name(v): v for v in VARIANTS}
 class LookOutTracker:
     """LookOut's tracker following one enrolled actor; it answers only while the actor is tracked.
 
-    Variants that follow looks where the detector misses (template_updates) see the frames."""
+    Variants that follow looks where the detector misses (template_s) see the frames."""
 
     uses_detections = True
     uses_embeddings = True
@@ -46,26 +46,28 @@ class LookOutTracker:
         self.name = tracker_name(variant)
         self.config = config or TrackerConfig.ablated(variant, seed=seed, **appearance_gates(embedder))
         self._tracker = Tracker(self.config)
-        self._locator = TemplateLocator() if self.config.template_updates else None
+        self._locator = TemplateLocator() if self.config.template_s else None
         self.uses_frames = self._locator is not None
 
     def start(
-        self, frame: Frame, first_box: Box, detections: Sequence[Detection], embeddings: Embeddings
+        self, frame: Frame, first_box: Box, detections: Sequence[Detection], embeddings: Embeddings, t: float
     ) -> None:
         """Enroll the actor from the detection best fitting `first_box`, with its one encoding."""
         index = best_fit(detections, first_box)
         if index is None:
             raise DataError(f"no detection overlaps the enrollment box {first_box}")
-        self._tracker.enroll(ACTOR, detections[index].box, embeddings[index : index + 1])
+        self._tracker.enroll(ACTOR, detections[index].box, embeddings[index : index + 1], t=t)
         if self._locator is not None:
             self._locator.remember(frame, ACTOR, detections[index].box)
 
-    def step(self, frame: Frame, detections: Sequence[Detection], embeddings: Embeddings) -> Answer | None:
+    def step(
+        self, frame: Frame, detections: Sequence[Detection], embeddings: Embeddings, t: float
+    ) -> Answer | None:
         """The tracker's smoothed box while the actor is tracked; None while lost or recovering."""
         size = (int(frame.shape[1]), int(frame.shape[0]))
         locator = self._locator
         locate = locator.finder(frame) if locator is not None else None
-        observation = self._tracker.update(detections, embeddings, size, locate)[ACTOR]
+        observation = self._tracker.update(detections, embeddings, size, locate, t=t)[ACTOR]
         if locator is not None:
             follow_looks(locator, self._tracker, frame)
         return Answer(observation.box) if observation.visible and observation.box is not None else None

@@ -49,7 +49,7 @@ class NorfairTracker:
         self._object: Any = None
 
     def start(
-        self, frame: Frame, first_box: Box, detections: Sequence[Detection], embeddings: Embeddings
+        self, frame: Frame, first_box: Box, detections: Sequence[Detection], embeddings: Embeddings, t: float
     ) -> None:
         """Feed the first frame and hold the object created from the detection at `first_box`."""
         self._tracker = self._norfair.Tracker(
@@ -69,7 +69,9 @@ class NorfairTracker:
                 (o for o in self._tracker.tracked_objects if o.last_detection is target), None
             )
 
-    def step(self, frame: Frame, detections: Sequence[Detection], embeddings: Embeddings) -> Answer | None:
+    def step(
+        self, frame: Frame, detections: Sequence[Detection], embeddings: Embeddings, t: float
+    ) -> Answer | None:
         """norfair's estimate of the held object while norfair reports it active."""
         active = self._tracker.update(self._convert(detections, embeddings))
         obj = self._follow(self._object)

@@ -52,7 +52,7 @@ class OpenCvTracker:
         self._tracker: Any = None
 
     def start(
-        self, frame: Frame, first_box: Box, detections: Sequence[Detection], embeddings: Embeddings
+        self, frame: Frame, first_box: Box, detections: Sequence[Detection], embeddings: Embeddings, t: float
     ) -> None:
         """Initialise on `first_box`, rounded to whole pixels inside the frame."""
         h, w = frame.shape[:2]
@@ -63,7 +63,9 @@ class OpenCvTracker:
         self._tracker = self._create()
         self._tracker.init(frame, (x0, y0, max(1, x1 - x0), max(1, y1 - y0)))
 
-    def step(self, frame: Frame, detections: Sequence[Detection], embeddings: Embeddings) -> Answer | None:
+    def step(
+        self, frame: Frame, detections: Sequence[Detection], embeddings: Embeddings, t: float
+    ) -> Answer | None:
         """The tracker's box, or None on a frame where it reports failure."""
         ok, rect = self._tracker.update(frame)
         if not ok:

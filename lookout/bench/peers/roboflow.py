@@ -55,7 +55,7 @@ class RoboflowTracker:
         self._track: Any = None
 
     def start(
-        self, frame: Frame, first_box: Box, detections: Sequence[Detection], embeddings: Embeddings
+        self, frame: Frame, first_box: Box, detections: Sequence[Detection], embeddings: Embeddings, t: float
     ) -> None:
         """Feed the first frame and hold the tracklet spawned from the detection at `first_box`."""
         self._tracker = getattr(self._trackers, _CLASSES[self._kind])()
@@ -68,7 +68,9 @@ class RoboflowTracker:
             overlap, track = max(candidates, key=lambda c: c[0], default=(0.0, None))
             self._track = track if overlap > 0 else None
 
-    def step(self, frame: Frame, detections: Sequence[Detection], embeddings: Embeddings) -> Answer | None:
+    def step(
+        self, frame: Frame, detections: Sequence[Detection], embeddings: Embeddings, t: float
+    ) -> Answer | None:
         """The held track's box when the library reports it this frame under its id."""
         result = self._update(frame, detections)
         track = self._track

@@ -1,0 +1,73 @@
+"""The tracker's time base: frame timestamps in seconds, the same behaviour at any frame rate."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from lookout.annotations import DEFAULT_FPS, fps_from_path
+from lookout.errors import DataError
+from lookout.observations import Box, Detection
+from lookout.tracking.config import TrackerConfig
+from lookout.tracking.smoothing import BoxSmoother
+from lookout.tracking.tracker import Tracker
+
+FRAME = (640, 360)
+LOOK = np.eye(8, dtype=np.float32)[:1]
+
+
+def _walk(k: float) -> Box:
+    return (100.0 + 40.0 * k, 100.0, 40.0, 100.0)  # 40 px per second
+
+
+def test_the_smoothed_box_does_not_depend_on_the_frame_rate() -> None:
+    boxes = {}
+    for fps in (10.0, 30.0, 60.0):
+        smoother = BoxSmoother(_walk(0), 0.0, 1000.0, 1.6)
+        for k in range(1, int(2 * fps) + 1):
+            t = k / fps
+            x, y, w, h = _walk(t)
+            box = smoother.update((x + (4.0 if k % 2 else -4.0), y, w, h), t)  # jittery detector
+        boxes[fps] = (box, smoother.predicted(2.5))
+    for fps in (30.0, 60.0):
+        assert boxes[fps][0] == pytest.approx(boxes[10.0][0], abs=1.5)
+    for _, ahead in boxes.values():
+        assert ahead == pytest.approx(_walk(2.5), abs=4.0)  # the speed in px/s too: 0.5 s ahead
+
+
+@pytest.mark.parametrize("fps", [10.0, 30.0, 60.0])
+def test_coasting_lasts_coast_s_whatever_the_frame_rate(fps: float) -> None:
+    tracker = Tracker(TrackerConfig(coast_s=0.3))
+    tracker.enroll("red", _walk(0), LOOK, t=0.0)
+    tracker.update([Detection(_walk(0.1), 0.9)], LOOK, FRAME, t=1 / fps)
+    states = [tracker.update([], LOOK[:0], FRAME, t=(k + 1) / fps)["red"].state for k in range(1, int(fps))]
+    held = states.index("lost")
+    assert held == round(0.3 * fps)  # unmatched for 0.3 s, then lost
+
+
+def test_frame_times_must_increase() -> None:
+    tracker = Tracker()
+    tracker.enroll("red", _walk(0), LOOK, t=5.0)
+    tracker.update([Detection(_walk(0), 0.9)], LOOK, FRAME, t=5.1)
+    with pytest.raises(DataError, match="not after the previous update"):
+        tracker.update([Detection(_walk(0), 0.9)], LOOK, FRAME, t=5.1)
+    with pytest.raises(DataError, match="finite"):
+        tracker.update([], LOOK[:0], FRAME, t=float("nan"))
+
+
+def test_an_actor_enrolled_on_a_later_frame_than_one_still_being_tracked_waits_for_it() -> None:
+    # The pipelined daemon enrolls on frame n+1 before it associates frame n.
+    tracker = Tracker(TrackerConfig(coast_s=0.3))
+    tracker.update([], LOOK[:0], FRAME, t=0.9)
+    tracker.enroll("red", _walk(0), LOOK, t=1.1)
+    out = tracker.update([Detection(_walk(0), 0.9)], LOOK, FRAME, t=1.0)["red"]
+    assert out.state == "tracked"
+    assert tracker.update([], LOOK[:0], FRAME, t=1.1)["red"].state == "tracked"
+
+
+def test_the_frame_rate_comes_from_the_path(tmp_path: Path) -> None:
+    assert fps_from_path(tmp_path / "uav123_10fps" / "group3_2") == 10.0
+    assert fps_from_path(tmp_path / "clips_12.5fps") == 12.5
+    assert fps_from_path(tmp_path / "otb" / "Woman") == DEFAULT_FPS == 30.0
