@@ -142,8 +142,8 @@ class TrackerConfig:
     history: History = "managed"
     """"last_l" is the "Simple History" ablation: the gallery keeps the last L_k encodings only."""
     smooth_process_noise: float = 1000.0
-    """Kalman process noise: spectral density (px^2/s^3) of white acceleration on box centre and size;
-    1000 adds the tuned 1 px per update of speed noise at TUNED_FPS, and the same per second at any rate."""
+    """Kalman process noise on box centre and size: white-acceleration density (px^2/s^3), the speed
+    variance added per second; 1000 is the tuned 1 px per update at TUNED_FPS (smoothing.py)."""
     smooth_measurement_noise: float = 1.6
     """Kalman measurement noise of a detector box times the frame interval (px^2 s): each box's variance
     is this over the interval, 4 px std at TUNED_FPS, so the smoothing lag in seconds is rate-free."""

@@ -1,14 +1,16 @@
 """Kalman smoothing of an actor's output box (constant velocity on centre and size, filterpy).
 
-Time is in seconds: the process noise is continuous white acceleration (filterpy's
-Q_continuous_white_noise over each frame interval) and a box's measurement variance is a density over
-the interval, so the filter settles in the same time at any frame rate.
+Time is in seconds. The process noise is filterpy's piecewise white acceleration over each frame interval
+dt with variance density / dt: the speed noise added per second, and the position-speed coupling, are the
+same at any frame rate (as with continuous white noise), and at TUNED_FPS it is exactly the noise the
+smoother was tuned with. A box's measurement variance is a density over the interval, so the filter
+settles in the same time at any frame rate.
 """
 
 from __future__ import annotations
 
 import numpy as np
-from filterpy.common import Q_continuous_white_noise
+from filterpy.common import Q_discrete_white_noise
 from filterpy.kalman import KalmanFilter
 
 from lookout.observations import Box
@@ -73,7 +75,7 @@ class BoxSmoother:
         dt = t - self.t
         if dt <= 0:
             return 0.0
-        block = Q_continuous_white_noise(dim=2, dt=dt, spectral_density=self._q)
+        block = Q_discrete_white_noise(dim=2, dt=dt, var=self._q / dt)
         q = np.zeros((8, 8))
         for k in range(4):
             q[np.ix_([k, k + 4], [k, k + 4])] = block

@@ -172,8 +172,10 @@ class Tracker:
             raise DataError(f"frame time must be a finite number of seconds, got {t}")
         if self._now is not None and t <= self._now:
             raise DataError(f"frame time {t} s is not after the previous update's {self._now} s")
-        if self._now is not None:
-            self._interval = t - self._now
+        enrolled = max((k.t for k in self._tracks.values()), default=t)
+        previous = self._now if self._now is not None else enrolled
+        if previous < t:
+            self._interval = t - previous
         self._now = t
         tracks = list(self._tracks.values())
         m = len(detections)
