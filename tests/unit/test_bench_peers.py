@@ -2,11 +2,15 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
+import cv2
 import numpy as np
 import pytest
 
 from lookout.bench import peers
 from lookout.bench.metrics import iou
+from lookout.bench.peers import opencv
 from lookout.bench.peers.base import best_fit
 from lookout.observations import Box, Detection
 
@@ -77,11 +81,13 @@ def test_lookout_recovers_the_actor_by_appearance_after_the_gap() -> None:
     assert sum(1 for a in after if a is not None and iou(a, _target(99)) >= 0.5) >= len(after) - 2
 
 
-def test_opencv_mil_follows_a_textured_target() -> None:
+@pytest.mark.parametrize("name", ["opencv-mil", "opencv-kcf", "opencv-csrt", "opencv-medianflow"])
+def test_the_opencv_peers_follow_a_textured_target(name: str) -> None:
+    _require(name)  # KCF, CSRT, MedianFlow: the contrib build scripts/bootstrap puts in .venv-peers
     rng = np.random.default_rng(1)
     background = rng.integers(0, 60, (SIZE[1], SIZE[0], 3), dtype=np.uint8)
     patch = np.kron(rng.integers(0, 255, (5, 2, 3)), np.ones((8, 8, 1))).astype(np.uint8)
-    tracker = peers.make("opencv-mil")
+    tracker = peers.make(name)
     right = 0
     for i in range(20):
         frame = background.copy()
@@ -95,8 +101,23 @@ def test_opencv_mil_follows_a_textured_target() -> None:
     assert right >= 15
 
 
-def test_unknown_and_missing_trackers_are_reported_not_raised() -> None:
+def test_the_contrib_peers_run_apart_and_leave_this_cv2_alone() -> None:
+    _require("opencv-kcf")
+    before = cv2.__file__
+    tracker = peers.make("opencv-kcf")
+    assert isinstance(tracker, opencv.OpenCvTracker)
+    assert tracker.in_worker or opencv.factory("kcf") is not None
+    assert cv2.__file__ == before
+
+
+def test_a_missing_contrib_build_is_reported_as_unavailable(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    if opencv.factory("kcf") is not None:
+        pytest.skip("this cv2 has KCF itself")
+    monkeypatch.setenv(opencv.CONTRIB_ENV, str(tmp_path))
+    assert "scripts/bootstrap installs it" in (peers.unavailable("opencv-kcf") or "")
+
+
+def test_unknown_trackers_are_reported_not_raised() -> None:
     assert "unknown tracker" in (peers.unavailable("nope") or "")
-    for name in ("opencv-kcf", "opencv-csrt"):
-        why = peers.unavailable(name)
-        assert why is None or "contrib" in why
