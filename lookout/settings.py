@@ -48,6 +48,9 @@ class GimbalSettings(BaseModel):
     )
     telemetry_hz: float = Field(50.0, gt=0, le=500)
     control_loop: Literal["process", "thread", "asyncio"] = "process"
+    accept_v1: bool = Field(
+        False, description="accept SimpleBGC v1 frames (old firmware); off: line noise can fake a v1 checksum"
+    )
     roll_limits_deg: tuple[float, float] | None = (-40.0, 40.0)
     pitch_limits_deg: tuple[float, float] | None = (-85.0, 55.0)
     yaw_limits_deg: tuple[float, float] | None = (-160.0, 160.0)

@@ -91,15 +91,20 @@ class FrameParser:
     """Incremental frame parser: feed any bytes, get every valid frame; bad input is counted, never raised.
 
     After a header or checksum failure it rescans from the byte after the false start, so a
-    truncated or corrupted frame never hides the valid frame that follows it.
+    truncated or corrupted frame never hides the valid frame that follows it. A header whose frame
+    is still incomplete is given up (one byte dropped, then a rescan) as soon as a complete v2 frame
+    starts inside the bytes it claims, or, when `feed` is given the time, once it has waited
+    `stall_s`: noise that looks like a header never holds back the frames behind it.
     """
 
     accept_v1: bool = True
+    stall_s: float = 0.05
     stats: ParserStats = field(default_factory=ParserStats)
     _buf: bytearray = field(default_factory=bytearray)
+    _since: float | None = None  # when the candidate now at the head of the buffer started waiting
 
-    def feed(self, data: bytes) -> list[Frame]:
-        """Append `data` and return the frames completed by it, in order."""
+    def feed(self, data: bytes, now: float | None = None) -> list[Frame]:
+        """Append `data` (arrived at time `now`, if known) and return the frames completed, in order."""
         self._buf += data
         frames: list[Frame] = []
         buf = self._buf
@@ -113,34 +118,65 @@ class FrameParser:
                 break
             self.stats.skipped_bytes += start - pos
             pos = start
-            if len(buf) - pos < _HEADER:
-                break
-            cmd, size, hdr = buf[pos + 1], buf[pos + 2], buf[pos + 3]
-            if (cmd + size) & 0xFF != hdr:
-                self.stats.header_errors += 1
+            verdict, end = self._candidate(buf, pos)
+            if verdict == "frame":
+                frames.append(self._frame(buf, pos, end))
+                self.stats.frames += 1
+                pos = end
+                continue
+            if verdict != "incomplete":
+                if verdict == "header":
+                    self.stats.header_errors += 1
+                else:
+                    self.stats.checksum_errors += 1
                 self.stats.skipped_bytes += 1
                 pos += 1
                 continue
-            version = 2 if buf[pos] == V2_START else 1
-            end = pos + _HEADER + size + (2 if version == 2 else 1)
-            if len(buf) < end:
+            later = self._complete_v2_after(buf, pos + 1)
+            stalled = (
+                pos == 0 and now is not None and self._since is not None and now - self._since > self.stall_s
+            )
+            if later < 0 and not stalled:
                 break
-            payload = bytes(buf[pos + _HEADER : pos + _HEADER + size])
-            if version == 2:
-                crc = crc16(bytes(buf[pos + 1 : pos + _HEADER + size]))
-                ok = buf[end - 2] == crc & 0xFF and buf[end - 1] == crc >> 8
-            else:
-                ok = buf[end - 1] == sum(payload) & 0xFF
-            if not ok:
-                self.stats.checksum_errors += 1
-                self.stats.skipped_bytes += 1
-                pos += 1
-                continue
-            frames.append(Frame(cmd, payload, version))
-            self.stats.frames += 1
-            pos = end
+            self.stats.discarded_partial += 1  # it cannot be a frame: drop its first byte and rescan
+            self.stats.skipped_bytes += 1
+            pos += 1
+        if pos > 0 or self._since is None:
+            self._since = now if buf[pos:] else None
         del buf[:pos]
         return frames
+
+    def _candidate(self, buf: bytearray, pos: int) -> tuple[str, int]:
+        """'frame', 'header' (bad header), 'checksum' or 'incomplete', and the end of the frame."""
+        if len(buf) - pos < _HEADER:
+            return "incomplete", -1
+        cmd, size, hdr = buf[pos + 1], buf[pos + 2], buf[pos + 3]
+        if (cmd + size) & 0xFF != hdr:
+            return "header", -1
+        version = 2 if buf[pos] == V2_START else 1
+        end = pos + _HEADER + size + (2 if version == 2 else 1)
+        if len(buf) < end:
+            return "incomplete", end
+        if version == 2:
+            crc = crc16(bytes(buf[pos + 1 : pos + _HEADER + size]))
+            ok = buf[end - 2] == crc & 0xFF and buf[end - 1] == crc >> 8
+        else:
+            ok = buf[end - 1] == sum(buf[pos + _HEADER : pos + _HEADER + size]) & 0xFF
+        return ("frame" if ok else "checksum"), end
+
+    @staticmethod
+    def _frame(buf: bytearray, pos: int, end: int) -> Frame:
+        version = 2 if buf[pos] == V2_START else 1
+        return Frame(buf[pos + 1], bytes(buf[pos + _HEADER : end - (2 if version == 2 else 1)]), version)
+
+    def _complete_v2_after(self, buf: bytearray, pos: int) -> int:
+        """Where the first complete, CRC-valid v2 frame at or after `pos` starts, or -1 (v1's one-byte
+        checksum is too weak to overrule a pending frame)."""
+        while (pos := buf.find(V2_START, pos)) >= 0:
+            if self._candidate(buf, pos)[0] == "frame":
+                return pos
+            pos += 1
+        return -1
 
     def flush(self) -> list[Frame]:
         """Give up on a pending incomplete frame (the line went idle) and parse what follows it."""
@@ -150,6 +186,7 @@ class FrameParser:
             self.stats.skipped_bytes += 1
             del self._buf[:1]
             frames += self.feed(b"")
+        self._since = None
         return frames
 
     @property

@@ -24,6 +24,7 @@ from lookout.gimbal.commands import Cmd, Vec3
 from lookout.gimbal.interface import SpeedCommand, Telemetry
 from lookout.gimbal.safety import ControlStep, RequestWatchdog
 from lookout.gimbal.ticker import TickStats, run_ticks, set_realtime
+from lookout.gimbal.wire import write_all
 
 if TYPE_CHECKING:
     from lookout.gimbal.driver_config import DriverConfig
@@ -220,20 +221,27 @@ def _child_main(memfd: int, pipe_w: int, parent_pid: int, port: str, config: Dri
     )
     stats = TickStats(1.0 / config.control_hz)
     state = {"fd": -1, "generation": -1, "since_open": 0}
+    said = {"cut": -1e9}  # when a cut-short frame was last reported
     out = os.fdopen(pipe_w, "w", buffering=1)
 
     def send(kind: str, value: Any) -> None:
         out.write(json.dumps([kind, value]) + "\n")
 
     def write(payload: bytes) -> None:
-        if state["fd"] >= 0:
-            try:
-                os.write(state["fd"], encode_v2(Cmd.CONTROL, payload))
-            except BlockingIOError:
-                pass  # the next tick resends
-            except OSError:
-                os.close(state["fd"])
-                state["fd"] = -1
+        if state["fd"] < 0:
+            return
+        frame = encode_v2(Cmd.CONTROL, payload)
+        try:
+            sent = write_all(state["fd"], frame)
+        except OSError:
+            os.close(state["fd"])
+            state["fd"] = -1
+            return
+        if 0 < sent < len(frame):  # nothing sent: the next tick resends; a cut frame must be said
+            now = time.monotonic()
+            if now - said["cut"] >= 5.0:
+                said["cut"] = now
+                send("event", "link_write_failed")
 
     def relink() -> None:
         generation, connected = shared.link()

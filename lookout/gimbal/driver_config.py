@@ -32,6 +32,7 @@ class DriverConfig:
     rt_priority: int | None = 10  # thread loop: SCHED_FIFO priority when allowed; None = never ask
     switch_interval_s: float | None = 0.0005  # thread loop: lower sys.setswitchinterval to this
     high_res_speed: bool = False  # 0.001 deg/s units for slow axes; needs firmware support (unverified)
+    accept_v1: bool = False  # v1 frames from the board (old firmware); off: noise can fake their checksum
     reply_timeout_s: float = 0.5
     retries: int = 3
     reconnect_initial_s: float = 0.1
@@ -67,6 +68,7 @@ def driver_config(settings: GimbalSettings | None = None, **overrides: Any) -> D
         "telemetry_hz": g.telemetry_hz,
         "signs": g.axis_signs,
         "loop": g.control_loop,
+        "accept_v1": g.accept_v1,
     }
     values.update(overrides)
     return DriverConfig(**values)
@@ -87,4 +89,5 @@ _EVENT_TEXT: dict[str, str] = {
     "host_stalled": "gimbal stopped and released: LookOut itself stalled (no heartbeat from it for"
     " {host_ms} ms)",
     "host_recovered": "LookOut's heartbeat is back; gimbal control resumed",
+    "link_write_failed": "gimbal link: a CONTROL frame was cut short (the line would not take it)",
 }

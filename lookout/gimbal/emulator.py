@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 import random
 from collections import deque
+from collections.abc import Callable
 from dataclasses import dataclass
 
 from lookout.errors import GimbalProtocolError
@@ -87,6 +88,7 @@ class Emulator:
         self._stream = _Stream()
         self._last_control_t = 0.0
         self._auto_task_pending = False
+        self.tamper: Callable[[Frame, bytes], bytes] | None = None  # rewrites each reply's bytes (tests)
         self.driven_until = -math.inf  # the last time the board drove any axis at a nonzero speed
         self.turning_until = -math.inf  # the last time any axis turned faster than TURNING_DPS
 
@@ -185,7 +187,11 @@ class Emulator:
         return bytes(out)
 
     def _send(self, cmd: int, payload: bytes, version: int = 2) -> None:
-        self._out += self._faults(encode(Frame(cmd, payload, version)))
+        frame = Frame(cmd, payload, version)
+        data = encode(frame)
+        if self.tamper is not None:
+            data = self.tamper(frame, data)
+        self._out += self._faults(data)
 
     def _reply_error(self, request: Frame, code: c.ErrorCode) -> None:
         self._send(

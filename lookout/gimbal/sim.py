@@ -31,7 +31,7 @@ class SimulatedGimbal:
         self.step = ControlStep(
             cfg.limits, cfg.watchdog_s, cfg.telemetry_timeout_s, cfg.signs, cfg.high_res_speed
         )
-        self.parser = FrameParser()
+        self.parser = FrameParser(accept_v1=cfg.accept_v1)
         self._period = 1.0 / cfg.control_hz
         self._next_tick = self.emulator.t
         self._latest: Telemetry | None = None

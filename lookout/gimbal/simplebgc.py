@@ -5,9 +5,9 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import logging
-import os
 import termios
 import threading
+import time
 from collections.abc import AsyncIterator
 
 import serial
@@ -16,13 +16,14 @@ import serial_asyncio
 from lookout.errors import GimbalConnectionError, GimbalError, GimbalProtocolError, GimbalTimeoutError
 from lookout.gimbal import commands as c
 from lookout.gimbal import realtime as rt
-from lookout.gimbal.codec import Frame, FrameParser, encode_v2
+from lookout.gimbal.codec import MAX_PAYLOAD, Frame, FrameParser, encode_v2
 from lookout.gimbal.commands import Cmd, Vec3
 from lookout.gimbal.control_runner import ControlRunner
 from lookout.gimbal.driver_config import DriverConfig
 from lookout.gimbal.interface import GimbalEvent, SpeedCommand, Telemetry
 from lookout.gimbal.streams import Fanout
 from lookout.gimbal.ticker import TickStats
+from lookout.gimbal.wire import write_all
 from lookout.runtime.clock import Clock, MonotonicClock
 
 log = logging.getLogger(__name__)
@@ -48,7 +49,9 @@ class SimpleBGCGimbal:
         self.config = config or DriverConfig()
         self.clock: Clock = clock or MonotonicClock()
         self.board: c.BoardInfo | None = None
-        self.parser = FrameParser()
+        # Long enough for the longest frame at this baud rate, twice over, plus scheduling slack.
+        stall_s = 0.02 + 2.0 * (MAX_PAYLOAD + 6) * 10.0 / self.config.baud
+        self.parser = FrameParser(accept_v1=self.config.accept_v1, stall_s=stall_s)
         self.control = ControlRunner(port, self.config, self.clock, self._write, self._emit, self.latest)
         self._control_started = False
         self._poller: asyncio.Task[None] | None = None
@@ -200,6 +203,7 @@ class SimpleBGCGimbal:
         self._transport, self._link = transport, link
         with self._write_lock:
             self._fd = transport.serial.fd
+        self._resync()  # whatever the line held before we asked for anything is not an answer
         self.control.link(True)
         try:
             self.board = await self.board_info()
@@ -272,19 +276,30 @@ class SimpleBGCGimbal:
 
     # ------------------------------------------------------------ wire
 
+    def _resync(self) -> None:
+        """Drop what the line and the parser hold (unread input, a pending partial frame) before asking."""
+        with self._write_lock:
+            if self._fd is not None:
+                with contextlib.suppress(OSError):
+                    termios.tcflush(self._fd, termios.TCIFLUSH)
+        before = self.parser.stats.errors
+        self._handle(self.parser.flush(), before)
+
     def _write(self, cmd: int, payload: bytes) -> bool:
         data = encode_v2(cmd, payload)
         with self._write_lock:
             if self._fd is None:
                 return False
             try:
-                written = os.write(self._fd, data)
-            except BlockingIOError:
-                written = 0
+                written = write_all(self._fd, data)
             except OSError:
                 return False  # the reader side reports the lost link
         if written < len(data):
-            self.write_drops += 1  # never block the control loop; the next tick resends
+            self.write_drops += 1  # the next tick resends; a frame cut short is said as well
+            if written > 0:
+                text = f"gimbal link: {Cmd(cmd).name} cut short at {written} of {len(data)} bytes"
+                if self._loop is not None and not self._loop.is_closed():
+                    self._loop.call_soon_threadsafe(self._emit_rate_limited, "link_write_failed", text)
             return False
         return True
 
@@ -298,6 +313,7 @@ class SimpleBGCGimbal:
             try:
                 return await asyncio.wait_for(fut, self.config.reply_timeout_s)
             except TimeoutError:
+                self._resync()
                 continue
             finally:
                 if self._waiters.get(key) is fut:
@@ -318,13 +334,16 @@ class SimpleBGCGimbal:
 
     def _on_bytes(self, data: bytes) -> None:
         before = self.parser.stats.errors
-        for frame in self.parser.feed(data):
+        self._handle(self.parser.feed(data, time.monotonic()), before)
+
+    def _handle(self, frames: list[Frame], errors_before: int) -> None:
+        for frame in frames:
             try:
                 self._on_frame(frame)
             except GimbalProtocolError as exc:
                 log.debug("bad frame from %s: %s", self.port, exc)
                 self._emit_rate_limited("link_errors", f"gimbal sent a malformed reply: {exc}")
-        if self.parser.stats.errors - before > 0:
+        if self.parser.stats.errors > errors_before:
             self._emit_rate_limited("link_errors", f"gimbal link errors: {self.parser.stats.errors} so far")
 
     def _on_frame(self, frame: Frame) -> None:

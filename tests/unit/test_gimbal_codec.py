@@ -293,3 +293,80 @@ def test_parser_counts_errors() -> None:
     assert parser.feed(bytes(bad) + encode_v2(Cmd.MOTORS_ON)) == [Frame(Cmd.MOTORS_ON, b"", 2)]
     assert parser.stats.checksum_errors == 1
     assert parser.stats.frames == 1
+
+
+# ------------------------------------------------------------------ resynchronising after noise
+
+FALSE_HEADER = bytes((0x24, 0x00, 0xFF, 0xFF))  # '$', command 0, size 255, a matching header checksum
+
+
+def test_a_false_header_does_not_hold_back_the_frame_behind_it() -> None:
+    reply = encode_v2(Cmd.BOARD_INFO, bytes(18))
+    parser = FrameParser()
+    assert parser.feed(FALSE_HEADER + reply) == [Frame(Cmd.BOARD_INFO, bytes(18), 2)]
+    assert parser.pending == 0
+    assert parser.stats.discarded_partial == 1
+    bytewise = FrameParser()
+    got = [f for b in FALSE_HEADER + reply for f in bytewise.feed(bytes((b,)))]
+    assert got == [Frame(Cmd.BOARD_INFO, bytes(18), 2)]
+
+
+def test_a_pending_header_is_given_up_after_stall_s() -> None:
+    parser = FrameParser(stall_s=0.05)
+    assert parser.feed(FALSE_HEADER + b"\x01\x02", now=0.0) == []
+    assert parser.feed(b"", now=0.04) == []
+    assert parser.pending == 6  # not yet: the rest of a real frame could still be on its way
+    assert parser.feed(b"", now=0.06) == []
+    assert parser.pending == 0  # one byte dropped, the rest rescanned: no start byte left
+    assert parser.feed(encode_v2(Cmd.MOTORS_ON), now=0.07) == [Frame(Cmd.MOTORS_ON, b"", 2)]
+
+
+def test_without_the_time_a_pending_header_waits() -> None:
+    parser = FrameParser()
+    parser.feed(FALSE_HEADER + b"\x01\x02")
+    assert parser.pending == 6
+
+
+def test_v1_frames_refused_cannot_be_faked_by_noise() -> None:
+    fake = encode_v1(Cmd.REALTIME_DATA_CUSTOM, bytes(26))
+    assert FrameParser(accept_v1=False).feed(fake + encode_v2(Cmd.MOTORS_ON)) == [Frame(Cmd.MOTORS_ON)]
+
+
+def _noise(rng: random.Random) -> bytes:
+    """Line noise: false headers claiming long frames, random bytes with start bytes in them, cut frames."""
+    kind = rng.random()
+    if kind < 0.4:
+        cmd, size = rng.randrange(256), rng.randrange(20, 256)
+        return bytes((0x24, cmd, size, (cmd + size) & 0xFF)) + bytes(
+            rng.randrange(256) for _ in range(rng.randrange(8))
+        )
+    if kind < 0.7:
+        out = bytearray(rng.randrange(256) for _ in range(rng.randrange(1, 30)))
+        out[rng.randrange(len(out))] = 0x24
+        return bytes(out)
+    frame = encode_v2(rng.randrange(256), bytes(rng.randrange(256) for _ in range(rng.randrange(1, 60))))
+    return frame[: rng.randrange(1, len(frame))]
+
+
+def test_fuzz_every_frame_is_delivered_as_soon_as_its_last_byte_arrives() -> None:
+    rng = random.Random(2026)
+    for _ in range(30):
+        data = bytearray()
+        ends: list[tuple[int, Frame]] = []
+        for _ in range(60):
+            if rng.random() < 0.5:
+                data += _noise(rng)
+            frame = Frame(
+                rng.randrange(256), bytes(rng.randrange(256) for _ in range(rng.choice((0, 5, 26, 124))))
+            )
+            data += encode_v2(frame.cmd, frame.payload)
+            ends.append((len(data), frame))
+        parser = FrameParser(accept_v1=False)
+        got: list[Frame] = []
+        pos = 0
+        while pos < len(data):
+            step = rng.randrange(1, 64)
+            got += parser.feed(bytes(data[pos : pos + step]))
+            pos = min(len(data), pos + step)
+            due = [f for end, f in ends if end <= pos]
+            assert _is_subsequence(due, got), f"a frame ending by byte {pos} was held back"

@@ -68,3 +68,11 @@ def test_the_board_timeout_default_and_its_bounds_are_accepted(monkeypatch: pyte
     for value in ("50", "250"):
         monkeypatch.setenv("LOOKOUT_GIMBAL__BOARD_TIMEOUT_MS", value)
         assert load_settings().gimbal.board_timeout_ms == int(value)
+
+
+def test_v1_frames_are_refused_unless_the_setting_allows_them(monkeypatch: pytest.MonkeyPatch) -> None:
+    from lookout.gimbal.driver_config import driver_config
+
+    assert driver_config(load_settings().gimbal).accept_v1 is False
+    monkeypatch.setenv("LOOKOUT_GIMBAL__ACCEPT_V1", "true")
+    assert driver_config(load_settings().gimbal).accept_v1 is True
