@@ -124,6 +124,18 @@ class CameraSettings(BaseModel):
     height: int | None = Field(None, gt=0)
 
 
+def _data_home() -> Path:
+    return Path(os.environ.get("XDG_DATA_HOME") or Path.home() / ".local" / "share") / "lookout"
+
+
+class TakeSettings(BaseModel):
+    """Where `lookout run` keeps each take's log and what it records."""
+
+    folder: Path = Field(default_factory=lambda: _data_home() / "takes", description="takes go under here")
+    guide_video: bool = Field(True, description="record the guide camera (guide.mjpeg) for --retrack")
+    guide_quality: int = Field(85, ge=10, le=100, description="JPEG quality of the recorded guide video")
+
+
 class Settings(BaseSettings):
     """Every setting of LookOut; precedence: flags > LOOKOUT_* environment > TOML file > defaults."""
 
@@ -139,6 +151,7 @@ class Settings(BaseSettings):
     vision: VisionSettings = VisionSettings()
     audio: AudioSettings = AudioSettings()
     camera: CameraSettings = CameraSettings()
+    take: TakeSettings = TakeSettings()
 
     @classmethod
     def settings_customise_sources(

@@ -15,7 +15,7 @@ from lookout.runtime.clock import Clock, MonotonicClock
 from lookout.vision.base import Frame
 
 IMAGE_SUFFIXES = frozenset({".jpg", ".jpeg", ".png", ".bmp"})
-VIDEO_SUFFIXES = frozenset({".mp4", ".avi", ".mov", ".mkv", ".webm", ".m4v"})
+VIDEO_SUFFIXES = frozenset({".mp4", ".avi", ".mov", ".mkv", ".webm", ".m4v", ".mjpeg", ".mjpg"})
 
 
 async def paced(images: Iterable[Frame], clock: Clock, fps: float) -> AsyncIterator[CameraFrame]:

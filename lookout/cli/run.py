@@ -23,6 +23,7 @@ from lookout.runtime.daemon import LookOut
 from lookout.runtime.debug_video import DebugVideo
 from lookout.runtime.lookout_state import DaemonOptions
 from lookout.runtime.startup import StartupPlan, guided_startup, parse_enroll
+from lookout.runtime.take import TakeRecorder, default_take_folder
 from lookout.script.loader import load_script
 from lookout.settings import Settings
 
@@ -64,6 +65,15 @@ def _camera(args: argparse.Namespace, settings: Settings, clock: MonotonicClock)
     return open_camera(args.camera if args.camera is not None else settings.camera.source, clock, fps)
 
 
+def _take(args: argparse.Namespace, settings: Settings) -> TakeRecorder | None:
+    if args.no_take:
+        return None
+    folder = Path(args.take) if args.take else default_take_folder(settings.take.folder)
+    take = TakeRecorder(folder, settings.take.guide_video, settings.take.guide_quality)
+    print(f"take: {folder}", flush=True)
+    return take
+
+
 def _device(value: str | None) -> int | str | None:
     return int(value) if value is not None and value.isdigit() else value
 
@@ -96,8 +106,18 @@ async def _run(args: argparse.Namespace, settings: Settings) -> int:
     )
     options = DaemonOptions(end_of_footage="stop" if replay else "lost", camera_restarts=0 if replay else 3)
     gimbal = SimpleBGCGimbal(port, driver_config(settings.gimbal), clock)
+    take = _take(args, settings)
     lo = LookOut(
-        settings, script, camera, gimbal, microphone, speaker, clock, options=options, on_frame=video
+        settings,
+        script,
+        camera,
+        gimbal,
+        microphone,
+        speaker,
+        clock,
+        options=options,
+        on_frame=video,
+        take=take,
     )
     printer = asyncio.ensure_future(_print_events(lo))
     typed: asyncio.Future[None] | None = None
@@ -172,5 +192,9 @@ def register(subparsers: Any) -> None:
     p.add_argument("--rehearse", action="store_true", help="say each trigger once at startup to check it")
     p.add_argument("--automatic", action="store_true", help="go automatic right after startup")
     p.add_argument("--duration", type=float, help="stop after this many seconds")
-    p.add_argument("--debug-video", metavar="OUT", help="write the annotated debug video (.avi) here")
+    p.add_argument("--debug-video", metavar="OUT", help="write the annotated debug video (MJPEG) here")
+    take = p.add_mutually_exclusive_group()
+    take.add_argument("--take", metavar="DIR", help="write the take log here (default: a new folder under"
+                      " the settings' take.folder)")  # fmt: skip
+    take.add_argument("--no-take", action="store_true", help="write no take log")
     p.set_defaults(func=_run_cmd)

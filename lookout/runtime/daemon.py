@@ -9,6 +9,7 @@ events, speech listening, speech feedback and a watchdog. Any hardware failure l
 from __future__ import annotations
 
 import asyncio
+import functools
 import logging
 from collections.abc import AsyncIterator, Callable
 from concurrent.futures import ThreadPoolExecutor
@@ -30,6 +31,7 @@ from lookout.runtime.perception import Perception, build_perception, check_enrol
 from lookout.runtime.queues import FifoChannel, LatestChannel
 from lookout.runtime.state import SharedState
 from lookout.runtime.supervisor import RestartPolicy, Supervisor
+from lookout.runtime.take import TakeRecorder
 from lookout.script.loader import load_script
 from lookout.script.model import CommandName, ScriptFile
 from lookout.script.runner import RunnerOutput, ScriptRunner
@@ -74,6 +76,7 @@ class LookOut:
         tracker: Tracker | None = None,
         options: DaemonOptions | None = None,
         on_frame: FrameHook | None = None,
+        take: TakeRecorder | None = None,
     ) -> None:
         self.settings = settings
         self.script = script_file if isinstance(script_file, ScriptFile) else load_script(script_file)
@@ -84,6 +87,7 @@ class LookOut:
         self.controller = controller or Controller()
         self._detector, self._embedder, self._tracker = detector, embedder, tracker
         self._on_frame = on_frame
+        self.take = take
         self.shared = SharedState()
         # Shutdown and restart deadlines are real-world safety limits: always on the real clock.
         self.supervisor = Supervisor(MonotonicClock(), safe_stop=self._safe_stop, on_event=self.shared.emit)
@@ -121,9 +125,15 @@ class LookOut:
             self._embedder,
             self._tracker,
         )
+        if self.take is not None:
+            take = self.take
+            self.shared.add_listener(lambda event: self._log_take(lambda: take.event(event)))
+            self._log_take(lambda: take.begin(self._take_info()))
         await self.gimbal.open()
         self._send(ZERO, release=True)
-        self._apply(self.runner.start(self.clock.now()))
+        t = self.clock.now()
+        self._record_input("start", t)
+        self._apply(self.runner.start(t))
         sup, opts = self.supervisor, self.options
         events = self.shared.subscribe()
         speaker = self.speaker
@@ -163,6 +173,9 @@ class LookOut:
             self._perception.fail_pending(LookOutError("LookOut stopped"))
         self._executor.shutdown(wait=False, cancel_futures=True)
         self.shared.close()
+        if self.take is not None:
+            take, reason = self.take, self.supervisor.shutdown_reason
+            self._log_take(lambda: take.close(reason))
 
     async def wait(self) -> str:
         """Wait until shutdown is requested (signal, footage end, critical failure); returns why."""
@@ -195,19 +208,26 @@ class LookOut:
             done.cancel()
             raise CameraError(f"enroll {actor}: no camera frame within {timeout_s} s") from exc
         x, y, w, h = enrolled
+        if self.take is not None:
+            take, latest = self.take, self._perception.latest
+            self._log_take(lambda: take.enroll(actor, enrolled, latest.t if latest is not None else None))
         self.say("info", f"{actor} enrolled", "daemon")
         log.info("enrolled %s at (%.0f, %.0f, %.0f, %.0f)", actor, x, y, w, h)
         return enrolled
 
     def command(self, name: CommandName) -> RunnerOutput:
         """Carry out a command (automatic, manual, next, restart); ScriptError for an unknown one."""
-        out = self.runner.command(self.clock.now(), name)
+        t = self.clock.now()
+        self._record_input("command", t, name)
+        out = self.runner.command(t, name)
         self._apply(out)
         return out
 
     def hear(self, phrase: str) -> RunnerOutput:
         """Feed a recognised phrase (a command, a call phrase or a speech cue)."""
-        out = self.runner.hear(self.clock.now(), phrase)
+        t = self.clock.now()
+        self._record_input("hear", t, phrase)
+        out = self.runner.hear(t, phrase)
         self._apply(out)
         return out
 
@@ -271,6 +291,34 @@ class LookOut:
         """Every phrase the script file listens for (commands, call phrases, speech cues)."""
         return script_phrases(self.script)
 
+    # ------------------------------------------------------------ take log
+
+    def _take_info(self) -> dict[str, object]:
+        return {
+            "script": self.script.model_dump(mode="json", by_alias=True, exclude_unset=True),
+            "settings": self.settings.model_dump(mode="json"),
+            "controller": self.controller.config.model_dump(mode="json"),
+            "options": self.options.model_dump(mode="json"),
+            "camera": getattr(self.camera, "name", type(self.camera).__name__),
+            "gimbal": type(self.gimbal).__name__,
+        }
+
+    def _record_input(self, kind: str, t: float, value: str | None = None) -> None:
+        if self.take is not None:
+            take = self.take
+            self._log_take(lambda: take.input(kind, t, value))
+
+    def _log_take(self, write: Callable[[], None]) -> None:
+        """Write to the take log; a failure (disk full...) stops the log, never the daemon."""
+        if self.take is None:
+            return
+        try:
+            write()
+        except Exception as exc:
+            log.error("take log failed", exc_info=exc)
+            self.take = None
+            self.say("warning", f"take log stopped: {exc}", "take")
+
     # ------------------------------------------------------------ runner and gimbal
 
     def _apply(self, out: RunnerOutput) -> None:
@@ -304,6 +352,8 @@ class LookOut:
             if set_released is not None:
                 set_released(release)
         self.gimbal.set_speed(speed)
+        if self.take is not None:
+            self.take.sent(speed)  # only stores it
 
     def _hold(self, reason: str, text: str, severity: Severity, release: bool) -> None:
         if reason not in self._holds:
@@ -318,7 +368,7 @@ class LookOut:
     def _go_manual(self, why: str) -> None:
         if self._out is not None and self._out.mode == "automatic":
             log.info("manual mode: %s", why)
-            self._apply(self.runner.command(self.clock.now(), "manual"))
+            self.command("manual")
 
     async def _safe_stop(self) -> None:
         """The supervisor's safe-stop path: zero speed, then NO_CONTROL, then disconnect."""
@@ -348,6 +398,8 @@ class LookOut:
     async def _telemetry_loop(self) -> None:
         async for sample in self.gimbal.telemetry():
             self.shared.set_telemetry(sample)
+            if self.take is not None:
+                self._log_take(functools.partial(self.take.telemetry, sample))
 
     async def _gimbal_events(self) -> None:
         async for event in self.gimbal.events():
@@ -396,15 +448,20 @@ class LookOut:
         self.shared.set_observation(observation)
         out = self.runner.observe(observation)
         self._apply(out)
+        telemetry = self.gimbal.latest()
         output = self.controller.update(
-            observation.t,
-            out.request,
-            observation,
-            self.gimbal.latest(),
-            behavior_changed=bool(out.transitions),
+            observation.t, out.request, observation, telemetry, behavior_changed=bool(out.transitions)
         )
         if out.mode == "automatic":
             self._command = (self.clock.now(), output)
+        if self.take is not None:
+            take, clock_t, holds = self.take, self.clock.now(), tuple(sorted(self._holds))
+            sent = out.mode == "automatic" and not self._holds and not self._safe
+            self._log_take(
+                lambda: take.frame(
+                    frame, observation, telemetry, out, output, clock_t=clock_t, sent=sent, holds=holds
+                )
+            )
         if self._on_frame is not None:
             try:
                 self._on_frame(frame, observation, out, output)

@@ -20,7 +20,7 @@ _NO_TELEMETRY = Telemetry(0.0, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
 
 
 class DebugVideo:
-    """A LookOut frame hook writing an annotated MJPG .avi at `fps` (opened on the first frame)."""
+    """A LookOut frame hook writing an annotated MJPEG stream (opened on the first frame)."""
 
     def __init__(self, path: Path, script: ScriptFile, fps: float) -> None:
         self.path = path

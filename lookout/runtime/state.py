@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import asyncio
 from collections import deque
+from collections.abc import Callable
 from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
@@ -39,6 +40,7 @@ class SharedState:
         self._events: deque[OperatorEvent] = deque(maxlen=event_history)
         self._subscribers: list[LatestChannel[OperatorEvent]] = []
         self._subscriber_queue = subscriber_queue
+        self._listeners: list[Callable[[OperatorEvent], None]] = []
         self._version = 0
         self._changed = asyncio.Event()
 
@@ -97,10 +99,16 @@ class SharedState:
     def emit(self, event: OperatorEvent) -> None:
         """Record an operator event and hand it to every open subscription (a full one drops its oldest)."""
         self._events.append(event)
+        for listener in self._listeners:
+            listener(event)
         self._subscribers = [s for s in self._subscribers if not s.closed]
         for channel in self._subscribers:
             channel.put(event)
         self._bump()
+
+    def add_listener(self, listener: Callable[[OperatorEvent], None]) -> None:
+        """Call `listener` synchronously with every event emitted from now on (the take log)."""
+        self._listeners.append(listener)
 
     def subscribe(self) -> LatestChannel[OperatorEvent]:
         """A channel receiving every event emitted from now on, holding at most `subscriber_queue` of them

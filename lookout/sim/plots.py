@@ -69,3 +69,22 @@ def plot_leniency_curves(
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return path
+
+
+def plot_framing(
+    traces: Mapping[str, tuple[Sequence[float], Sequence[float | None]]], path: Path, title: str = ""
+) -> Path:
+    """The controller's framing error (|augmented - required|, screen fractions) of each run over time."""
+    fig, ax = plt.subplots(figsize=(9, 3.5))
+    for label, (t, error) in traces.items():
+        ax.plot(t, [np.nan if e is None else e for e in error], label=label, linewidth=1.0)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("framing error (frame fraction)")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="upper right", fontsize=8)
+    if title:
+        ax.set_title(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path

@@ -10,6 +10,7 @@ import cv2
 
 from lookout.errors import DataError
 from lookout.observations import Box, tracked_point
+from lookout.recording import MjpegWriter
 from lookout.sim.loop import FrameContext
 from lookout.vision.base import Frame
 
@@ -32,13 +33,16 @@ class ActorDebug:
 
 
 class VideoRenderer:
-    """Writes one annotated frame per simulated frame to an MJPG .avi file."""
+    """Writes one annotated frame per simulated frame to an MJPEG stream, flushed per frame (a crash leaves
+    a file that plays up to the last frame; players assume 25 fps: `ffplay -framerate FPS FILE`)."""
 
     def __init__(self, path: Path, size: tuple[int, int], fps: float) -> None:
-        self._writer = cv2.VideoWriter(str(path), cv2.VideoWriter.fourcc(*"MJPG"), fps, size)
-        if not self._writer.isOpened():
-            raise DataError(f"{path}: cannot open a video writer")
+        try:
+            self._writer = MjpegWriter(path)
+        except OSError as exc:
+            raise DataError(f"{path}: cannot open the video file: {exc}") from exc
         self.path = path
+        self.fps = fps
         self._size = size
 
     def __enter__(self) -> VideoRenderer:
@@ -55,7 +59,7 @@ class VideoRenderer:
 
     def close(self) -> None:
         """Finish the video file."""
-        self._writer.release()
+        self._writer.close()
 
 
 def annotate(context: FrameContext, actors: dict[str, ActorDebug]) -> Frame:

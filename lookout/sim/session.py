@@ -110,7 +110,7 @@ async def _run_variant(
     files: dict[str, Path] = {}
     log = FrameLog(out_dir / "frames.jsonl")
     files["frames"] = log.path
-    renderer = VideoRenderer(out_dir / "annotated.avi", camera.crop_size, footage.fps) if render else None
+    renderer = VideoRenderer(out_dir / "annotated.mjpeg", camera.crop_size, footage.fps) if render else None
 
     def on_frame(context: FrameContext) -> None:
         log.write(context)

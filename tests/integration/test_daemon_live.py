@@ -200,7 +200,7 @@ def test_lookout_run_cli_with_emulator_and_footage(
 ) -> None:
     script = tmp_path / "script.json"
     script.write_text(json.dumps(RIGHT_OF_THE_WALKER))
-    video = tmp_path / "debug.avi"
+    video = tmp_path / "debug.mjpeg"
     code = main([
         "run", "--script", str(script), "--frames", str(tracking_root / "otb" / "Skating1" / "img"),
         "--fps", "20", "--emulate", "--enroll", "walker=368.6,192.1,26,62.5", "--automatic", "--no-speech",

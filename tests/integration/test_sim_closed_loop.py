@@ -68,5 +68,5 @@ def test_camera_turns_to_put_the_person_left(tracking_root: Path, tmp_path: Path
     xs = [(f["truth"][0] + f["truth"][2] / 2) / 640 for f in late]
     assert abs(sum(xs) / len(xs) - 0.3) < 0.1
     assert len((out / "telemetry.jsonl").read_text().splitlines()) == 80 * 8
-    for name in ("annotated.avi", "speed_traces.png", "leniency_curves.png"):
+    for name in ("annotated.mjpeg", "speed_traces.png", "leniency_curves.png"):
         assert (out / name).stat().st_size > 0

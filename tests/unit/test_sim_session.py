@@ -12,6 +12,7 @@ import pytest
 
 from lookout.control.controller import Controller
 from lookout.observations import ActorObservation, Box, Detection, FrameObservation
+from lookout.recording import read_mjpeg
 from lookout.script.loader import load_script
 from lookout.settings import REPO_ROOT
 from lookout.sim.camera import VirtualCamera
@@ -101,9 +102,7 @@ async def test_session_writes_every_output_and_keeps_the_actor_framed(tmp_path: 
     ticks = (out / "telemetry.jsonl").read_text().splitlines()
     assert len(ticks) == 40 * 8
     assert len((out / "frames.jsonl").read_text().splitlines()) == 40
-    capture = cv2.VideoCapture(str(out / "annotated.avi"))
-    assert int(capture.get(cv2.CAP_PROP_FRAME_COUNT)) == 40
-    capture.release()
+    assert sum(1 for _ in read_mjpeg(out / "annotated.mjpeg")) == 40
     assert (out / "speed_traces.png").stat().st_size > 0
     if compare:
         assert (out / "standard" / "metrics.json").is_file()
