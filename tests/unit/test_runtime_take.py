@@ -1,0 +1,135 @@
+"""The take folder written by LookOut on fakes, read back, and replayed: with no change the commands
+come back exactly, with a change they differ."""
+
+from __future__ import annotations
+
+import asyncio
+import json
+from pathlib import Path
+
+import pytest
+
+from lookout.audio.speaker import FakeSpeaker
+from lookout.camera.replay import FakeCamera
+from lookout.errors import ConfigError, DataError
+from lookout.gimbal.fake import FakeGimbal
+from lookout.runtime.clock import FakeClock
+from lookout.runtime.daemon import LookOut
+from lookout.runtime.lookout_state import DaemonOptions
+from lookout.runtime.replay import apply_sets, controller_config, load_take, replay, replay_metrics
+from lookout.runtime.take import TAKE_FILES, TakeRecorder, default_take_folder
+from lookout.script.loader import parse_script
+from lookout.settings import Settings
+from lookout.vision.embedders import HistogramEmbedder
+from tests.unit.test_daemon_loop import PERSON, SCRIPT, StandingPerson, _enroll, _images, run_for
+
+
+async def _moving(clock: FakeClock, gimbal: FakeGimbal, seconds: float, step: float = 0.02) -> None:
+    """Advance the clock, the fake gimbal turning at the speed last sent (telemetry every step)."""
+    for _ in range(round(seconds / step)):
+        await run_for(clock, step, step)
+        gimbal.advance(step)
+
+
+async def _record_take(folder: Path) -> None:
+    clock = FakeClock()
+    gimbal = FakeGimbal(clock)
+    lo = LookOut(
+        Settings(), parse_script(SCRIPT), FakeCamera(_images(200), clock, fps=20.0), gimbal,
+        None, FakeSpeaker(), clock, StandingPerson(), embedder=HistogramEmbedder(),
+        options=DaemonOptions(camera_restarts=0), take=TakeRecorder(folder),
+    )  # fmt: skip
+    async with lo:
+        await run_for(clock, 0.2)
+        await asyncio.wait_for(_enroll(lo, clock, PERSON), 5.0)
+        await _moving(clock, gimbal, 0.3)
+        lo.command("automatic")
+        await _moving(clock, gimbal, 1.5)
+        lo.hear("cut to blue")  # the cue: on to the hold step
+        await _moving(clock, gimbal, 0.5)
+
+
+@pytest.fixture(scope="module")
+def take_folder(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    folder = tmp_path_factory.mktemp("takes") / "take"
+    asyncio.run(_record_take(folder))
+    return folder
+
+
+def test_the_take_has_every_file_and_every_line_parses(take_folder: Path) -> None:
+    for name in TAKE_FILES:
+        assert (take_folder / name).stat().st_size > 0, name
+    info = json.loads((take_folder / "take.json").read_text())
+    assert info["script"]["name"] == "unit"
+    assert {"settings", "controller", "options", "versions", "started", "ended"} <= set(info)
+    lines = {
+        name: [json.loads(line) for line in (take_folder / name).read_text().splitlines()]
+        for name in ("frames.jsonl", "telemetry.jsonl", "events.jsonl")
+    }
+    records = lines["frames.jsonl"]
+    inputs = [(r["kind"], r["value"]) for r in records if r["type"] == "input"]
+    assert inputs == [("start", None), ("command", "automatic"), ("hear", "cut to blue")]
+    assert [r["actor"] for r in records if r["type"] == "enroll"] == ["person"]
+    frames = [r for r in records if r["type"] == "frame"]
+    assert info["frames"] == len(frames) > 20
+    assert {f["runner"]["step"] for f in frames} == {0, 1}
+    assert any(f["sent"] and abs(f["command"][0]) > 0.5 for f in frames)
+    assert all(f["telemetry"] is not None and "weights" in f["controller"] for f in frames)
+    assert [f["video_frame"] for f in frames] == list(range(len(frames)))
+    assert any("enrolled" in e["text"] for e in lines["events.jsonl"])
+    assert all(len(s["sent"]) == 3 for s in lines["telemetry.jsonl"])
+
+
+def test_replaying_with_nothing_changed_reproduces_every_command(take_folder: Path) -> None:
+    take = load_take(take_folder)
+    frames = replay(take, controller_config(take.info["controller"], None))
+    metrics = replay_metrics(frames)
+    assert metrics["frames"] == len(take.frames)
+    assert metrics["max_command_diff_dps"] < 1e-6
+    assert metrics["automatic_frames"] > 10
+
+
+def test_a_changed_leniency_cap_changes_the_commands(take_folder: Path) -> None:
+    take = load_take(take_folder)
+    changed, _ = apply_sets(take.info["controller"], take.info["settings"], ["control.eta_x=0.2"])
+    assert changed["eta"][0] == 0.2
+    assert changed["eta"][1] == take.info["controller"]["eta"][1]
+    metrics = replay_metrics(replay(take, controller_config(changed, None)))
+    assert metrics["max_command_diff_dps"] > 1e-3
+    standard = replay_metrics(replay(take, controller_config(take.info["controller"], "standard")))
+    assert standard["max_command_diff_dps"] > 1e-3
+
+
+def test_bad_sets_name_what_is_wrong() -> None:
+    controller = {"eta": [0.05, 0.01], "pid_yaw": {"kp": 2.5}}
+    with pytest.raises(ConfigError, match=r"SECTION\.KEY=VALUE"):
+        apply_sets(controller, {}, ["eta_x=0.1"])
+    with pytest.raises(ConfigError, match="no setting 'etta'"):
+        apply_sets(controller, {}, ["control.etta=0.1"])
+    assert apply_sets(controller, {}, ["control.pid_yaw.kp=3"])[0]["pid_yaw"]["kp"] == 3
+    with pytest.raises(ConfigError, match="controller settings"):
+        controller_config({"eta": [-1.0, 0.01]}, None)
+
+
+def test_a_take_cut_off_mid_line_still_loads(take_folder: Path, tmp_path: Path) -> None:
+    cut = tmp_path / "cut"
+    cut.mkdir()
+    (cut / "take.json").write_text((take_folder / "take.json").read_text())
+    text = (take_folder / "frames.jsonl").read_text()
+    (cut / "frames.jsonl").write_text(text[: len(text) // 2])  # a crash mid-write
+    take = load_take(cut)
+    assert 0 < len(take.frames) < len(load_take(take_folder).frames)
+    assert (
+        replay_metrics(replay(take, controller_config(take.info["controller"], None)))["max_command_diff_dps"]
+        < 1e-6
+    )
+    with pytest.raises(DataError, match="not a take folder"):
+        load_take(tmp_path)
+
+
+def test_a_take_folder_is_never_reused(take_folder: Path, tmp_path: Path) -> None:
+    with pytest.raises(ConfigError, match="already holds a take"):
+        TakeRecorder(take_folder)
+    first = default_take_folder(tmp_path)
+    first.mkdir()
+    assert default_take_folder(tmp_path) != first
