@@ -73,6 +73,7 @@ class SteppedGimbal:
 
     async def advance(self, seconds: float) -> list[Telemetry]:
         """Run round(seconds * hz) control ticks; one telemetry sample per tick."""
+        await asyncio.sleep(0)  # yield once a frame: Ctrl-C (the task's cancellation) lands here
         samples: list[Telemetry] = []
         for _ in range(max(1, round(seconds / self.period))):
             decision = self.core.tick(self.t, self._latest)

@@ -126,9 +126,13 @@ async def run_loop(
     enroller: Enroller,
     truth_actor: str | None = None,
     on_frame: Callable[[FrameContext], None] | None = None,
+    result: SimResult | None = None,
 ) -> SimResult:
-    """Run the loop once per world frame, 1/fps of sim time apart; the truth box is `truth_actor`'s."""
-    result = SimResult()
+    """Run the loop once per world frame, 1/fps of sim time apart; the truth box is `truth_actor`'s.
+
+    `result`, when given, is filled in as the loop goes, so the caller keeps it when the loop is cancelled.
+    """
+    result = result if result is not None else SimResult()
     enrolled: list[str] = []
     previous_behavior: str | None = None
     period = 1.0 / fps

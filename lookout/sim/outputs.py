@@ -1,14 +1,15 @@
-"""What a simulator run writes: metrics.json, telemetry.jsonl, frames.jsonl."""
+"""What a simulator run writes: metrics.json (atomically), telemetry.jsonl and frames.jsonl (a line at a
+time, flushed), so a killed run keeps what it had done."""
 
 from __future__ import annotations
 
-import json
 from collections.abc import Sequence
 from dataclasses import asdict
 from pathlib import Path
-from typing import IO, Any
+from typing import Any
 
 from lookout.gimbal.interface import SpeedCommand, Telemetry
+from lookout.recording import JsonlWriter, write_json_atomic
 from lookout.sim.loop import FrameContext, SimResult
 from lookout.sim.metrics import actor_metrics, camera_metrics, transition_windows
 
@@ -39,52 +40,72 @@ def metrics_document(
 
 
 def write_json(path: Path, document: dict[str, Any]) -> Path:
-    """Write `document` as indented JSON."""
-    path.write_text(json.dumps(document, indent=2, sort_keys=False) + "\n")
-    return path
+    """Write `document` as indented JSON, atomically (a temporary file renamed over `path`)."""
+    return write_json_atomic(path, document)
 
 
-def write_telemetry(path: Path, ticks: Sequence[tuple[Telemetry, SpeedCommand]]) -> Path:
-    """One JSON line per gimbal tick: time, IMU and joint angles, gyro, and the speed held."""
-    with path.open("w") as handle:
-        for sample, command in ticks:
-            line = {
-                "t": round(sample.t, 6),
-                "imu_angles": sample.imu_angles,
-                "joint_angles": sample.joint_angles,
-                "gyro": sample.gyro,
-                "command": [command.yaw_dps, command.pitch_dps, command.roll_dps],
-            }
-            handle.write(json.dumps(line) + "\n")
-    return path
-
-
-class FrameLog:
-    """frames.jsonl: one JSON line per simulated frame with the observation, request and command."""
+class TelemetryLog:
+    """telemetry.jsonl: one line per gimbal tick (time, IMU and joint angles, gyro, the speed held),
+    flushed as written; `write_new` appends the ticks not written yet."""
 
     def __init__(self, path: Path) -> None:
         self.path = path
-        self._handle: IO[str] = path.open("w")
+        self._writer = JsonlWriter(path)
+
+    @property
+    def written(self) -> int:
+        """Ticks written so far."""
+        return self._writer.lines
+
+    def write_new(self, ticks: Sequence[tuple[Telemetry, SpeedCommand]]) -> None:
+        """Append ticks[written:]."""
+        for sample, command in ticks[self._writer.lines :]:
+            self._writer.write(
+                {
+                    "t": round(sample.t, 6),
+                    "imu_angles": sample.imu_angles,
+                    "joint_angles": sample.joint_angles,
+                    "gyro": sample.gyro,
+                    "command": [command.yaw_dps, command.pitch_dps, command.roll_dps],
+                }
+            )
+
+    def close(self) -> None:
+        """Close the file."""
+        self._writer.close()
+
+
+class FrameLog:
+    """frames.jsonl: one JSON line per simulated frame with the observation, request and command, flushed
+    as written."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        self._writer = JsonlWriter(path)
 
     def write(self, context: FrameContext) -> None:
         """Append this frame's line."""
-        line = {
-            "frame": context.index,
-            "t": round(context.t, 6),
-            "crop": [context.view.x0, context.view.y0],
-            "clamped": context.view.clamped,
-            "behavior": context.behavior,
-            "cue": context.cue,
-            "request": context.request.kind,
-            "targets": [
-                {"actor": tg.actor, "at": tg.at, "leniency": tg.leniency} for tg in context.request.targets
-            ],
-            "actors": {a: {"box": o.box, "state": o.state} for a, o in context.observation.actors.items()},
-            "truth": context.truth,
-            "command": [context.command.yaw_dps, context.command.pitch_dps, context.command.roll_dps],
-        }
-        self._handle.write(json.dumps(line) + "\n")
+        self._writer.write(
+            {
+                "frame": context.index,
+                "t": round(context.t, 6),
+                "crop": [context.view.x0, context.view.y0],
+                "clamped": context.view.clamped,
+                "behavior": context.behavior,
+                "cue": context.cue,
+                "request": context.request.kind,
+                "targets": [
+                    {"actor": tg.actor, "at": tg.at, "leniency": tg.leniency}
+                    for tg in context.request.targets
+                ],
+                "actors": {
+                    a: {"box": o.box, "state": o.state} for a, o in context.observation.actors.items()
+                },
+                "truth": context.truth,
+                "command": [context.command.yaw_dps, context.command.pitch_dps, context.command.roll_dps],
+            }
+        )
 
     def close(self) -> None:
-        """Flush and close the file."""
-        self._handle.close()
+        """Close the file."""
+        self._writer.close()

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import asyncio
 from collections.abc import Awaitable, Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -20,12 +21,14 @@ from lookout.sim.loop import (
     SimResult,
     run_loop,
 )
-from lookout.sim.outputs import FrameLog, metrics_document, write_json, write_telemetry
+from lookout.sim.outputs import FrameLog, TelemetryLog, metrics_document, write_json
 from lookout.sim.plots import SpeedTrace, plot_leniency_curves, plot_speed_traces
 from lookout.sim.render import ActorDebug, VideoRenderer
 from lookout.vision.base import Detector, Frame
 
 Ablation = Literal["full", "standard", "binary-weights"]
+METRICS_EVERY = 50
+"""metrics.json is rewritten (atomically) every this many frames while a run goes, and at its end."""
 ENROLL_MIN_SCORE = 0.5
 ENROLL_MIN_HEIGHT = 0.08
 ENROLL_MARGIN = 0.02
@@ -110,12 +113,31 @@ async def _run_variant(
     files: dict[str, Path] = {}
     log = FrameLog(out_dir / "frames.jsonl")
     files["frames"] = log.path
+    ticks = TelemetryLog(out_dir / "telemetry.jsonl")
+    files["telemetry"] = ticks.path
     renderer = VideoRenderer(out_dir / "annotated.mjpeg", camera.crop_size, footage.fps) if render else None
+    result = SimResult()
+    extra = {
+        "footage": footage.name,
+        "controller": ablate,
+        "crop_size": list(camera.crop_size),
+        "world_hfov_deg": options.world_hfov_deg,
+        "fps": footage.fps,
+        "gimbal": "pty" if options.realtime_pty else "in-process",
+    }
+    truth_actors = (actor,) if footage.annotated else ()
+
+    def write_metrics(state: str) -> Path:
+        document = metrics_document(result, truth_actors, {**extra, "state": state})
+        return write_json(out_dir / "metrics.json", document)
 
     def on_frame(context: FrameContext) -> None:
+        ticks.write_new(result.ticks)  # the previous frames' ticks
         log.write(context)
         if renderer is not None:
             renderer.write(context, parts.read_debug(context.debug))
+        if len(result.records) % METRICS_EVERY == 0:
+            write_metrics("running")
 
     limit = None if options.limit is None else start_index + options.limit
     frames: Iterable[WorldFrame] = (f for f in footage.frames(limit) if f.index >= start_index)
@@ -123,7 +145,7 @@ async def _run_variant(
     if elapsed is not None:
         frames = _paced(frames, footage.fps, start_index, elapsed)
     try:
-        result = await run_loop(
+        await run_loop(
             frames,
             footage.fps,
             camera,
@@ -134,25 +156,22 @@ async def _run_variant(
             lambda w, crop, view: enroll(actor, w, crop, view),
             truth_actor=actor if footage.annotated else None,
             on_frame=on_frame,
+            result=result,
         )
+    except (asyncio.CancelledError, KeyboardInterrupt):
+        write_metrics("interrupted")  # what was done so far, then stop
+        raise
     finally:
+        ticks.write_new(result.ticks)
+        ticks.close()
         log.close()
         if renderer is not None:
             renderer.close()
         await _maybe_await(parts.close())
     if renderer is not None:
         files["video"] = renderer.path
-    extra = {
-        "footage": footage.name,
-        "controller": ablate,
-        "crop_size": list(camera.crop_size),
-        "world_hfov_deg": options.world_hfov_deg,
-        "fps": footage.fps,
-        "gimbal": "pty" if options.realtime_pty else "in-process",
-    }
-    metrics = metrics_document(result, (actor,) if footage.annotated else (), extra)
-    files["metrics"] = write_json(out_dir / "metrics.json", metrics)
-    files["telemetry"] = write_telemetry(out_dir / "telemetry.jsonl", result.ticks)
+    files["metrics"] = write_metrics("finished")
+    metrics = metrics_document(result, truth_actors, {**extra, "state": "finished"})
     return RunOutput(ablate, result, metrics, files)
 
 
