@@ -6,8 +6,9 @@ import argparse
 import asyncio
 import contextlib
 import sys
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from lookout.audio.microphone import Microphone, SoundDeviceMicrophone, WavMicrophone
 from lookout.audio.speaker import EspeakSpeaker, Speaker
@@ -19,13 +20,16 @@ from lookout.gimbal.driver_config import driver_config
 from lookout.gimbal.pty_server import PtyServer
 from lookout.gimbal.simplebgc import SimpleBGCGimbal
 from lookout.runtime.clock import MonotonicClock
-from lookout.runtime.daemon import LookOut
+from lookout.runtime.daemon import FrameHook, LookOut
 from lookout.runtime.debug_video import DebugVideo
 from lookout.runtime.lookout_state import DaemonOptions
 from lookout.runtime.startup import StartupPlan, guided_startup, parse_enroll
 from lookout.runtime.take import TakeRecorder, default_take_folder
 from lookout.script.loader import load_script
 from lookout.settings import Settings
+
+if TYPE_CHECKING:
+    from lookout.web.monitor import Monitor
 
 TYPED_COMMANDS = {"go": "automatic", "stop": "manual", "next": "next", "again": "restart"}
 
@@ -74,6 +78,36 @@ def _take(args: argparse.Namespace, settings: Settings) -> TakeRecorder | None:
     return take
 
 
+def _monitor(args: argparse.Namespace) -> Monitor | None:
+    if args.monitor is None:
+        return None
+    from lookout.web.monitor import Monitor, parse_address
+
+    parse_address(args.monitor)  # a bad address fails before anything starts
+    return Monitor()
+
+
+async def _start_monitor(monitor: Monitor, lo: LookOut, address: str) -> None:
+    from lookout.web.guard import AccessPolicy
+    from lookout.web.monitor import parse_address
+
+    host, port = parse_address(address)
+    policy = AccessPolicy.for_address(host)
+    url = await monitor.start(lo, host, port, policy)
+    warning = policy.warning()
+    if warning:
+        print(f"lookout: warning: {warning}", file=sys.stderr, flush=True)
+    print(f"monitor: {url}", flush=True)
+
+
+def _fan_out(hooks: Sequence[FrameHook]) -> FrameHook:
+    def each(*args: Any) -> None:
+        for hook in hooks:
+            hook(*args)
+
+    return each
+
+
 def _device(value: str | None) -> int | str | None:
     return int(value) if value is not None and value.isdigit() else value
 
@@ -107,6 +141,8 @@ async def _run(args: argparse.Namespace, settings: Settings) -> int:
     options = DaemonOptions(end_of_footage="stop" if replay else "lost", camera_restarts=0 if replay else 3)
     gimbal = SimpleBGCGimbal(port, driver_config(settings.gimbal), clock)
     take = _take(args, settings)
+    monitor = _monitor(args)
+    hooks = [hook for hook in (video, monitor) if hook is not None]
     lo = LookOut(
         settings,
         script,
@@ -116,7 +152,7 @@ async def _run(args: argparse.Namespace, settings: Settings) -> int:
         speaker,
         clock,
         options=options,
-        on_frame=video,
+        on_frame=_fan_out(hooks) if hooks else None,
         take=take,
     )
     printer = asyncio.ensure_future(_print_events(lo))
@@ -124,6 +160,8 @@ async def _run(args: argparse.Namespace, settings: Settings) -> int:
     try:
         await lo.start()
         lo.supervisor.install_signal_handlers()
+        if monitor is not None:
+            await _start_monitor(monitor, lo, args.monitor)
         operator = TerminalOperator() if sys.stdin.isatty() else None
         plan = StartupPlan(boxes, rehearse=args.rehearse, automatic=args.automatic)
         startup = guided_startup(lo, plan, operator, lambda text: print(text, flush=True))
@@ -139,6 +177,8 @@ async def _run(args: argparse.Namespace, settings: Settings) -> int:
     finally:
         if typed is not None:
             typed.cancel()
+        if monitor is not None:
+            await monitor.stop()
         await lo.stop()
         if video is not None:
             video.close()
@@ -197,4 +237,6 @@ def register(subparsers: Any) -> None:
     take.add_argument("--take", metavar="DIR", help="write the take log here (default: a new folder under"
                       " the settings' take.folder)")  # fmt: skip
     take.add_argument("--no-take", action="store_true", help="write no take log")
+    p.add_argument("--monitor", metavar="[HOST:]PORT", help="serve the live monitor page here (default host"
+                   " 127.0.0.1; any other host needs the token printed at start)")  # fmt: skip
     p.set_defaults(func=_run_cmd)

@@ -111,7 +111,8 @@ def _token_from(request: web.Request, policy: AccessPolicy, port: int | None) ->
 
 
 def check_request(request: web.Request, policy: AccessPolicy) -> tuple[int | None, bool]:
-    """Raise HTTPForbidden unless Host, Origin and token pass; (port, set the token cookie) otherwise."""
+    """Raise HTTPForbidden (bad Host or Origin) or HTTPUnauthorized (no or wrong token) unless the request
+    passes; (port, set the token cookie) otherwise."""
     host = request.headers.get(hdrs.HOST, "")
     own = _request_origin(request, host) if host else None
     if own is None or own.host is None:
@@ -130,7 +131,9 @@ def check_request(request: web.Request, policy: AccessPolicy) -> tuple[int | Non
     if policy.token_required:
         given, set_cookie = _token_from(request, policy, own.port)
         if given is None or not hmac.compare_digest(given.encode(), policy.token.encode()):
-            raise _refuse("the token is missing or wrong; open the link printed at start")
+            # 401, not 403: the request may be fine, it lacks the credential
+            text = "refused: the token is missing or wrong; open the link printed at start\n"
+            raise web.HTTPUnauthorized(text=text)
     return own.port, set_cookie
 
 

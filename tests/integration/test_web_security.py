@@ -148,10 +148,10 @@ async def test_bound_to_all_interfaces_every_request_needs_the_token(blockly_dir
         # unsafe: accept cookies from an IP address, as browsers do.
         async with aiohttp.ClientSession(cookie_jar=aiohttp.CookieJar(unsafe=True)) as session:
             async with session.get(base + "api/examples") as response:
-                assert response.status == 403
+                assert response.status == 401
                 assert "token" in await response.text()
             async with session.get(base + "api/examples?token=wrong") as response:
-                assert response.status == 403
+                assert response.status == 401
             headers = {TOKEN_HEADER: policy.token}
             async with session.get(base + "api/examples", headers=headers) as response:
                 assert response.status == 200
@@ -183,7 +183,7 @@ async def test_cli_on_all_interfaces_warns_and_prints_the_token(blockly_dir: Pat
         url = line.split()[3].replace("0.0.0.0", "127.0.0.1")
         async with aiohttp.ClientSession() as session:
             async with session.get(url.split("?")[0] + "api/schema") as response:
-                assert response.status == 403
+                assert response.status == 401
             async with session.get(url) as response:
                 assert response.status == 200
     finally:
