@@ -46,7 +46,7 @@ def parse_address(text: str) -> tuple[str, int]:
 class Monitor:
     """A LookOut frame hook keeping the latest frame, and the web app that shows it and the state."""
 
-    def __init__(self, fps: float = 12.0, quality: int = 70) -> None:
+    def __init__(self, fps: float = 15.0, quality: int = 70) -> None:
         self.fps = fps
         self.quality = quality
         self.lookout: LookOut | None = None
@@ -203,6 +203,8 @@ class Monitor:
     async def _send_loop(self, ws: web.WebSocketResponse) -> None:
         sent_frame, sent_state = 0, None
         period = 1.0 / self.fps
+        loop = asyncio.get_running_loop()
+        due = loop.time()
         while not ws.closed:
             state = self.state()
             if state != sent_state:
@@ -212,7 +214,8 @@ class Monitor:
             if latest is not None and latest[0] != sent_frame:
                 await ws.send_bytes(await asyncio.to_thread(self.jpeg, latest))
                 sent_frame = latest[0]
-            await asyncio.sleep(period)
+            due = max(due + period, loop.time())  # a fixed rate, the encoding time included
+            await asyncio.sleep(due - loop.time())
 
 
 async def _json_body(request: web.Request) -> dict[str, Any]:
