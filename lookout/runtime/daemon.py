@@ -202,10 +202,14 @@ class LookOut:
         if self._perception is None:
             raise RuntimeError("LookOut.enroll before start()")
         done = self._perception.request_enroll(actor, box, point, self._actors[actor].kind)
+        done.add_done_callback(lambda f: f.cancelled() or f.exception())  # no "never retrieved" if abandoned
         try:
             enrolled = await asyncio.wait_for(asyncio.shield(done), timeout_s)
         except TimeoutError as exc:
             done.cancel()
+            failed = self._camera_failure()
+            if failed is not None:  # what went wrong first, then what it stopped
+                raise CameraError(f"{failed}; so {actor} could not be enrolled") from exc
             raise CameraError(f"enroll {actor}: no camera frame within {timeout_s} s") from exc
         x, y, w, h = enrolled
         if self.take is not None:
@@ -214,6 +218,16 @@ class LookOut:
         self.say("info", f"{actor} enrolled", "daemon")
         log.info("enrolled %s at (%.0f, %.0f, %.0f, %.0f)", actor, x, y, w, h)
         return enrolled
+
+    def _camera_failure(self) -> str | None:
+        """The capture task's last error when no frame has come, else None."""
+        if self.frames_seen:
+            return None
+        try:
+            error = self.supervisor.info("capture").error
+        except KeyError:
+            return None
+        return None if error is None else str(error)
 
     def command(self, name: CommandName) -> RunnerOutput:
         """Carry out a command (automatic, manual, next, restart); ScriptError for an unknown one."""

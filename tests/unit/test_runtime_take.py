@@ -11,7 +11,7 @@ import pytest
 
 from lookout.audio.speaker import FakeSpeaker
 from lookout.camera.replay import FakeCamera
-from lookout.errors import ConfigError, DataError
+from lookout.errors import CameraError, ConfigError, DataError
 from lookout.gimbal.fake import FakeGimbal
 from lookout.runtime.clock import FakeClock
 from lookout.runtime.daemon import LookOut
@@ -133,3 +133,15 @@ def test_a_take_folder_is_never_reused(take_folder: Path, tmp_path: Path) -> Non
     first = default_take_folder(tmp_path)
     first.mkdir()
     assert default_take_folder(tmp_path) != first
+
+
+async def test_an_unopenable_camera_is_named_first_when_enrolment_times_out() -> None:
+    clock = FakeClock()
+    broken = FakeCamera([], clock, error=CameraError("cannot open camera 0: no such device, file or stream"))
+    lo = LookOut(
+        Settings(), parse_script(SCRIPT), broken, FakeGimbal(clock), None, FakeSpeaker(), clock,
+        StandingPerson(), embedder=HistogramEmbedder(), options=DaemonOptions(camera_restarts=0),
+    )  # fmt: skip
+    async with lo:
+        with pytest.raises(CameraError, match=r"^cannot open camera 0: .*; so person could not be enrolled"):
+            await lo.enroll("person", timeout_s=0.3)
