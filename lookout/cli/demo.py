@@ -39,8 +39,7 @@ def _demo(args: argparse.Namespace) -> int:
         f"[bold]LookOut demo[/]: {footage.name} ({footage.size[0]}x{footage.size[1]}, {footage.fps:g} fps, "
         f"{footage.count} frames), script {script.name}, {mode}"
     )
-    with console.status("running the closed loop"):
-        runs = run_simulation(args, script, footage, out)
+    runs = run_simulation(args, script, footage, out, console)
     console.print(summary_table(runs))
     cam = runs[0].metrics["camera"]
     console.print(

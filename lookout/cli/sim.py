@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from rich.console import Console
+from rich.progress import Progress, TextColumn
 from rich.table import Table
 
 from lookout.cli.config import settings_from_args
@@ -16,6 +17,7 @@ from lookout.cli.script import EXIT_INVALID
 from lookout.errors import ConfigError, ScriptError
 from lookout.script.loader import load_script
 from lookout.sim.footage import Footage, SequenceFootage, VideoFootage
+from lookout.sim.report import ProgressLog, RunReport
 from lookout.sim.session import Ablation, RunOutput, SimOptions, simulate
 
 
@@ -54,8 +56,11 @@ def open_footage(sequence: Path | None, video: Path | None, fps: float | None) -
     raise ConfigError("give --sequence DIR or --video FILE")
 
 
-def run_simulation(args: argparse.Namespace, script: Path, footage: Footage, out: Path) -> list[RunOutput]:
-    """Build the real parts and run the simulation the arguments describe."""
+def run_simulation(
+    args: argparse.Namespace, script: Path, footage: Footage, out: Path, console: Console | None = None
+) -> list[RunOutput]:
+    """Build the real parts and run the simulation the arguments describe, showing its progress (a bar
+    on a terminal, a log line every few seconds)."""
     from lookout.sim.parts import RealPartsFactory
 
     settings = settings_from_args(args)
@@ -70,39 +75,61 @@ def run_simulation(args: argparse.Namespace, script: Path, footage: Footage, out
         video=not args.no_video,
     )
     factory = RealPartsFactory(settings, script)
-    return asyncio.run(simulate(footage, out, options, factory))
+    console = console or Console()
+    if not console.is_terminal:
+        return asyncio.run(simulate(footage, out, options, factory, ProgressLog()))
+    columns = (*Progress.get_default_columns()[:3], TextColumn("{task.fields[info]}"))
+    with Progress(*columns, console=console, transient=False) as bar:
+        task = bar.add_task("closed loop", total=None, info="starting")
+
+        def show(report: RunReport, left: float | None) -> None:
+            info = f"{report.frames} frames" + (f", {report.dropped} dropped" if report.dropped else "")
+            info += f", about {left:.0f} s left" if left is not None else ""
+            bar.update(task, description=report.label, total=report.total, completed=report.frames
+                       + report.dropped, info=info)  # fmt: skip
+
+        return asyncio.run(simulate(footage, out, options, factory, ProgressLog(show)))
 
 
 def summary_table(runs: list[RunOutput]) -> Table:
-    """One row per run: framing and camera-motion figures."""
+    """One row per run and actor: the tracker's own account, framing against ground truth when the footage
+    has it, and camera motion."""
+    truth = any(run.metrics["actors"] for run in runs)
     table = Table(title="closed-loop rehearsal")
-    for column in ("run", "actor", "in frame", "in leniency", "err mean", "err p95", "jerk rms", "peak acc"):
+    columns = ["run", "actor", "tracked", "in ellipse"]
+    columns += ["in frame*", "in leniency*", "err mean*", "err p95*"] if truth else []
+    for column in (*columns, "jerk rms", "peak acc"):
         table.add_column(column, justify="right")
     for run in runs:
         cam = run.metrics["camera"]
-        actors: dict[str, Any] = run.metrics["actors"] or {"-": None}
-        for actor, m in actors.items():
-            table.add_row(
-                run.label,
-                actor,
-                *(
-                    (
-                        f"{m['in_frame_ratio']:.3f}",
-                        f"{m['in_leniency_ratio']:.3f}",
-                        f"{m['framing_error_mean']:.3f}",
-                        f"{m['framing_error_p95']:.3f}",
-                    )
-                    if m
-                    else ("-", "-", "-", "-")
-                ),
-                f"{cam['jerk_rms_dps3']:.1f}",
-                f"{cam['transition_peak_accel_dps2']:.1f}",
-            )
+        account = run.metrics.get("summary", {}).get("actors", {})
+        for actor in account or {"nobody enrolled": {}}:
+            own = account.get(actor, {})
+            row = [run.label, actor, _share(own.get("tracked_ratio")), _share(own.get("in_ellipse_ratio"))]
+            if truth:
+                m = run.metrics["actors"].get(actor)
+                row += (
+                    [f"{m['in_frame_ratio']:.3f}", f"{m['in_leniency_ratio']:.3f}",
+                     f"{m['framing_error_mean']:.3f}", f"{m['framing_error_p95']:.3f}"]
+                    if m else ["no truth"] * 4
+                )  # fmt: skip
+            row += [f"{cam['jerk_rms_dps3']:.1f}", f"{cam['transition_peak_accel_dps2']:.1f}"]
+            table.add_row(*row)
+    if truth:
+        table.caption = "* against the footage's ground truth"
     return table
 
 
+def _share(value: float | None) -> str:
+    return "none" if value is None else f"{100.0 * value:.0f} %"
+
+
 def print_outputs(console: Console, runs: list[RunOutput]) -> None:
-    """Where each output file is."""
+    """The runs in words, then where each output file is."""
+    for run in runs:
+        if run.report is not None:
+            for line in run.report.lines():
+                console.print(line, highlight=False)
     for run in runs:
         for name, path in run.files.items():
             console.print(f"  {run.label:>14} {name:<14} {path}")

@@ -103,11 +103,20 @@ def annotate(context: FrameContext, actors: dict[str, ActorDebug]) -> Frame:
         lines.append("  ".join(parts))
     if context.view.clamped:
         lines.append("world edge reached")
-    for i, line in enumerate(lines):
-        org = (6, 16 + 16 * i)
-        cv2.putText(image, line, org, cv2.FONT_HERSHEY_SIMPLEX, 0.45, (0, 0, 0), 3)
-        cv2.putText(image, line, org, cv2.FONT_HERSHEY_SIMPLEX, 0.45, _TEXT, 1)
+    _text_block(image, lines)
     return image
+
+
+def _text_block(image: Frame, lines: list[str]) -> None:
+    """The lines once each, in white on a darkened panel (no outline: a second pass reads as a ghost)."""
+    font, scale = cv2.FONT_HERSHEY_SIMPLEX, 0.45
+    width = max((cv2.getTextSize(line, font, scale, 1)[0][0] for line in lines), default=0)
+    h, w = image.shape[:2]
+    bottom, right = min(h, 8 + 16 * len(lines)), min(w, 12 + width)
+    panel = image[0:bottom, 0:right]
+    panel[:] = (panel * 0.35).astype(image.dtype)
+    for i, line in enumerate(lines):
+        cv2.putText(image, line, (6, 16 + 16 * i), font, scale, _TEXT, 1, cv2.LINE_AA)
 
 
 def _box(image: Frame, box: Box, colour: tuple[int, int, int], thickness: int) -> None:

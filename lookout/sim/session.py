@@ -24,6 +24,7 @@ from lookout.sim.loop import (
 from lookout.sim.outputs import FrameLog, TelemetryLog, metrics_document, write_json
 from lookout.sim.plots import SpeedTrace, plot_leniency_curves, plot_speed_traces
 from lookout.sim.render import ActorDebug, VideoRenderer
+from lookout.sim.report import ProgressLog, RunReport
 from lookout.vision.base import Detector, Frame
 
 Ablation = Literal["full", "standard", "binary-weights"]
@@ -74,18 +75,28 @@ class RunOutput:
     result: SimResult
     metrics: dict[str, Any]
     files: dict[str, Path]
+    report: RunReport | None = None
 
 
 async def simulate(
-    footage: Footage, out_dir: Path, options: SimOptions, factory: PartsFactory
+    footage: Footage,
+    out_dir: Path,
+    options: SimOptions,
+    factory: PartsFactory,
+    progress: ProgressLog | None = None,
 ) -> list[RunOutput]:
-    """Run the requested variant (and with `compare` the other one of full/standard) and write outputs."""
+    """Run the requested variant (and with `compare` the other one of full/standard) and write outputs;
+    `progress` is shown after every frame."""
     camera = VirtualCamera(footage.size, options.world_hfov_deg, options.crop_size)
-    first = await _run_variant(footage, camera, options.ablate, out_dir, options, factory, options.video)
+    first = await _run_variant(
+        footage, camera, options.ablate, out_dir, options, factory, options.video, progress
+    )
     runs = [first]
     if options.compare:
         other: Ablation = "standard" if options.ablate != "standard" else "full"
-        runs.append(await _run_variant(footage, camera, other, out_dir / other, options, factory, False))
+        runs.append(
+            await _run_variant(footage, camera, other, out_dir / other, options, factory, False, progress)
+        )
     if options.plots:
         traces = {run.label: _speed_trace(run.result) for run in runs}
         plot = plot_speed_traces(traces, out_dir / "speed_traces.png", f"{footage.name}: commanded speeds")
@@ -102,6 +113,7 @@ async def _run_variant(
     options: SimOptions,
     factory: PartsFactory,
     render: bool,
+    progress: ProgressLog | None = None,
 ) -> RunOutput:
     _make_folder(out_dir)
     start_index, start_angles, enroller = _start(footage, camera)
@@ -126,12 +138,19 @@ async def _run_variant(
         "gimbal": "pty" if options.realtime_pty else "in-process",
     }
     truth_actors = (actor,) if footage.annotated else ()
+    total = footage.count - start_index if options.limit is None else min(options.limit, footage.count)
+    report = RunReport(ablate, max(0, total) or None, footage.fps)
 
-    def write_metrics(state: str) -> Path:
-        document = metrics_document(result, truth_actors, {**extra, "state": state})
-        return write_json(out_dir / "metrics.json", document)
+    def write_metrics(state: str) -> dict[str, Any]:
+        summary = {"state": state, "summary": report.as_dict()}
+        document = metrics_document(result, truth_actors, {**extra, **summary})
+        write_json(out_dir / "metrics.json", document)
+        return document
 
     def on_frame(context: FrameContext) -> None:
+        report.frame(context)
+        if progress is not None:
+            progress.show(report)
         ticks.write_new(result.ticks)  # the previous frames' ticks
         log.write(context)
         if renderer is not None:
@@ -143,7 +162,7 @@ async def _run_variant(
     frames: Iterable[WorldFrame] = (f for f in footage.frames(limit) if f.index >= start_index)
     elapsed = getattr(parts.gimbal, "elapsed", None)
     if elapsed is not None:
-        frames = _paced(frames, footage.fps, start_index, elapsed)
+        frames = _paced(frames, footage.fps, start_index, elapsed, report.drop)
     try:
         await run_loop(
             frames,
@@ -170,9 +189,9 @@ async def _run_variant(
         await _maybe_await(parts.close())
     if renderer is not None:
         files["video"] = renderer.path
-    files["metrics"] = write_metrics("finished")
-    metrics = metrics_document(result, truth_actors, {**extra, "state": "finished"})
-    return RunOutput(ablate, result, metrics, files)
+    metrics = write_metrics("finished")
+    files["metrics"] = out_dir / "metrics.json"
+    return RunOutput(ablate, result, metrics, files, report)
 
 
 EnrollRule = Callable[[str, WorldFrame, Frame, CropView], Mapping[str, Box]]
@@ -223,12 +242,18 @@ def _walk_in_enroller(detector: Detector) -> EnrollRule:
 
 
 def _paced(
-    frames: Iterable[WorldFrame], fps: float, first: int, elapsed: Callable[[], float]
+    frames: Iterable[WorldFrame],
+    fps: float,
+    first: int,
+    elapsed: Callable[[], float],
+    dropped: Callable[[], None],
 ) -> Iterator[WorldFrame]:
     """In real time, skip the frames whose moment passed while the previous one was processed."""
     for frame in frames:
         if (frame.index - first + 1) / fps > elapsed():
             yield frame
+        else:
+            dropped()
 
 
 def _make_folder(path: Path) -> None:

@@ -207,7 +207,7 @@ async def test_enroll_without_frames_times_out_as_a_camera_error() -> None:
     lo, _, _, _ = _lookout(clock, frames=0)
     async with lo:
         # the camera's own failure is named first
-        with pytest.raises(CameraError, match="^camera lost: .*; so person could not be enrolled"):
+        with pytest.raises(CameraError, match=r"^camera lost: .*; so person could not be enrolled"):
             await lo.enroll("person", box=PERSON, timeout_s=0.05)
 
 
