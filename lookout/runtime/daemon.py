@@ -175,7 +175,8 @@ class LookOut:
         self.shared.close()
         if self.take is not None:
             take, reason = self.take, self.supervisor.shutdown_reason
-            self._log_take(lambda: take.close(reason))
+            seen, dropped = self.frames_seen, self._frames.dropped
+            self._log_take(lambda: take.close(reason, camera_frames=seen, dropped_frames=dropped))
 
     async def wait(self) -> str:
         """Wait until shutdown is requested (signal, footage end, critical failure); returns why."""

@@ -189,8 +189,8 @@ class TakeRecorder:
         if not self._closed:
             self._events.write(event.model_dump(mode="json"))
 
-    def close(self, reason: str | None = None) -> None:
-        """Finish every file and note the end in take.json; idempotent."""
+    def close(self, reason: str | None = None, **counts: int) -> None:
+        """Finish every file and note the end (and `counts`, e.g. camera frames dropped) in take.json."""
         if self._closed:
             return
         self._closed = True
@@ -204,5 +204,6 @@ class TakeRecorder:
                 frames=self.frames,
                 telemetry_samples=self._telemetry.lines,
                 events=self._events.lines,
+                **counts,
             )
             write_json_atomic(self.folder / "take.json", self._info)

@@ -33,8 +33,8 @@ def take(tracking_root: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
     folder = work / "take"
     code = main([
         "run", "--script", str(script), "--frames", str(tracking_root / "otb" / "Skating1" / "img"),
-        "--fps", "20", "--emulate", "--enroll", "walker=368.6,192.1,26,62.5", "--automatic", "--no-speech",
-        "--duration", "6", "--take", str(folder),
+        "--fps", "8", "--emulate", "--enroll", "walker=368.6,192.1,26,62.5", "--automatic", "--no-speech",
+        "--duration", "10", "--take", str(folder),
     ])  # fmt: skip
     assert code == 0
     return folder

@@ -61,7 +61,10 @@ def test_the_take_has_every_file_and_every_line_parses(take_folder: Path) -> Non
         assert (take_folder / name).stat().st_size > 0, name
     info = json.loads((take_folder / "take.json").read_text())
     assert info["script"]["name"] == "unit"
-    assert {"settings", "controller", "options", "versions", "started", "ended"} <= set(info)
+    assert {"settings", "controller", "options", "versions", "started", "ended", "dropped_frames"} <= set(
+        info
+    )
+    assert info["camera_frames"] >= info["frames"]
     lines = {
         name: [json.loads(line) for line in (take_folder / name).read_text().splitlines()]
         for name in ("frames.jsonl", "telemetry.jsonl", "events.jsonl")
