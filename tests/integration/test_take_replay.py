@@ -33,8 +33,8 @@ def take(tracking_root: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
     folder = work / "take"
     code = main([
         "run", "--script", str(script), "--frames", str(tracking_root / "otb" / "Skating1" / "img"),
-        "--fps", "8", "--emulate", "--enroll", "walker=368.6,192.1,26,62.5", "--automatic", "--no-speech",
-        "--duration", "10", "--take", str(folder),
+        "--fps", "4", "--emulate", "--enroll", "walker=368.6,192.1,26,62.5", "--automatic", "--no-speech",
+        "--duration", "12", "--take", str(folder),
     ])  # fmt: skip
     assert code == 0
     return folder
@@ -61,6 +61,11 @@ def test_replay_reproduces_the_commands_and_a_change_shows(take: Path, tmp_path:
     metrics = json.loads((same / "metrics.json").read_text())
     assert metrics["frames"] > 5
     assert metrics["max_command_diff_dps"] < 1e-6
+    frames = [json.loads(x) for x in (take / "frames.jsonl").read_text().splitlines()]
+    framed = [
+        f for f in frames if f.get("type") == "frame" and f["controller"]["weights"].get("walker", 0) > 0
+    ]
+    assert len(framed) > 1, "the walker was hardly framed (the tracker lost it: machine overloaded?)"
     changed = tmp_path / "changed"
     assert main(["replay", str(take), "--set", "control.eta_x=0.1", "--out", str(changed)]) == 0
     metrics = json.loads((changed / "metrics.json").read_text())
