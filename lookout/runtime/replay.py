@@ -280,7 +280,7 @@ async def retracked(take: Take, settings: Any) -> list[dict[str, Any]]:
 
     async with AsyncTrackingPipeline(pipeline) as tracking:
 
-        async def images() -> AsyncIterator[Frame]:
+        async def images() -> AsyncIterator[tuple[float, Frame]]:
             stream = read_mjpeg(take.folder / str(video))
             index = 0
             for record in frames:
@@ -296,9 +296,10 @@ async def retracked(take: Take, settings: Any) -> list[dict[str, Any]]:
                 assert image is not None
                 for enroll in [e for e in enrolls if e.get("frame_t") is None or e["frame_t"] <= record["t"]]:
                     kind = kinds.get(enroll["actor"], "person")
-                    await tracking.enroll(image, enroll["actor"], box=_tuple(enroll["box"]), kind=kind)
+                    box = _tuple(enroll["box"])
+                    await tracking.enroll(image, enroll["actor"], box=box, kind=kind, t=record["t"])
                     enrolls.remove(enroll)
-                yield image
+                yield record["t"], image
 
         tracked = [actors async for actors in tracking.track(images())]
     again = iter(tracked)

@@ -74,3 +74,12 @@ def test_replay_reproduces_the_commands_and_a_change_shows(take: Path, tmp_path:
         assert (changed / name).stat().st_size > 10_000
     rows = [json.loads(x) for x in (changed / "replay.jsonl").read_text().splitlines()]
     assert len(rows) == metrics["frames"]
+
+
+def test_retrack_runs_the_tracker_over_the_guide_video(take: Path, tmp_path: Path) -> None:
+    assert main(["replay", str(take), "--retrack", "--out", str(tmp_path)]) == 0
+    metrics = json.loads((tmp_path / "metrics.json").read_text())
+    frames = [json.loads(x) for x in (take / "frames.jsonl").read_text().splitlines()]
+    assert metrics["frames"] == sum(f["type"] == "frame" for f in frames)
+    assert metrics["retrack"] is True
+    assert (tmp_path / "commands.png").stat().st_size > 10_000
