@@ -17,6 +17,7 @@ import os
 import sys
 import tempfile
 import time
+from array import array
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -117,7 +118,7 @@ class _Run:
     detector: StallingDetector
     gimbal: SimpleBGCGimbal
     folder: Path
-    results: list[float] = field(default_factory=list)
+    results: array[float] = field(default_factory=lambda: array("d"))  # compact: RSS is measured
     heard_go: int = 0
     errors: list[str] = field(default_factory=list)
     events: int = 0
@@ -145,7 +146,7 @@ async def _sample_rss(run: _Run, t0: float, into: list[tuple[float, float | None
         await asyncio.sleep(5.0)
 
 
-async def _sample_lag(into: list[float], period_s: float = 0.05) -> None:
+async def _sample_lag(into: array[float], period_s: float = 0.05) -> None:
     while True:
         start = time.perf_counter()
         await asyncio.sleep(period_s)
@@ -261,7 +262,7 @@ async def _fault(run: _Run, kind: str, index: int, t0: float) -> FaultRecord:
 async def _soak_loop(run: _Run, progress: Callable[[str], None]) -> dict[str, Any]:
     cfg, lo = run.cfg, run.lo
     rss: list[tuple[float, float | None, float | None]] = []
-    lags: list[float] = []
+    lags: array[float] = array("d")
     faults: list[FaultRecord] = []
     async with lo:
         reader = asyncio.ensure_future(_read_events(run))
@@ -348,7 +349,7 @@ async def soak(cfg: SoakConfig, settings: Settings, progress: Callable[[str], No
                 await asyncio.to_thread(_speech, folder), clock, realtime=True, loop=True
             )
             gimbal = SimpleBGCGimbal(board.path, driver_config(settings.gimbal), clock)
-            results: list[float] = []
+            results: array[float] = array("d")
             lo = LookOut(
                 settings, parse_script(soak_script()), camera, gimbal, microphone, FakeSpeaker(), clock,
                 detector, options=DaemonOptions(**cfg.options),

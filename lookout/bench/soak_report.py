@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
@@ -76,8 +77,8 @@ def summarise(
     safe_stop: str | None,
     errors: list[str],
     rss: list[Rss],
-    lags: list[float],
-    results: list[float],
+    lags: Sequence[float],
+    results: Sequence[float],
     control: dict[str, Any],
     elapsed_s: float,
     heard_go: int,
