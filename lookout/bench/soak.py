@@ -274,10 +274,11 @@ async def _soak_loop(run: _Run, progress: Callable[[str], None]) -> dict[str, An
             asyncio.ensure_future(_sample_lag(lags)),
         ]
         next_at, index = t0 + cfg.first_fault_s, 0
+        end = t0 + cfg.minutes * 60.0 if cfg.faults is None else float("inf")
         while cfg.faults is None or index < cfg.faults:
-            if cfg.faults is None and time.perf_counter() - t0 >= cfg.minutes * 60.0:
+            await asyncio.sleep(max(0.0, min(next_at, end) - time.perf_counter()))
+            if time.perf_counter() >= end:
                 break
-            await asyncio.sleep(max(0.0, next_at - time.perf_counter()))
             kind = KINDS[index % len(KINDS)]
             record = await _fault(run, kind, index, t0)
             faults.append(record)

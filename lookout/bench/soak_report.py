@@ -120,6 +120,7 @@ def summarise(
         "task_errors": errors,
         "rss_host": host,
         "rss_control_process": _rss(rss, 2),
+        "rss_samples": [[round(t, 1), host_mb, control_mb] for t, host_mb, control_mb in rss],  # every 5 s
         "timing": {
             "control": control,
             "results": len(results),
