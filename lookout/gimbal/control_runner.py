@@ -8,6 +8,7 @@ import logging
 import os
 import signal
 import sys
+import threading
 import time
 from collections.abc import Callable
 
@@ -52,6 +53,7 @@ class ControlRunner:
         self._monitor_task: asyncio.Task[None] | None = None
         self._beat = time.monotonic()  # when the thread or task loop last ticked
         self.halted = False  # the loop failed or stalled: it writes nothing more
+        self._halting = threading.Lock()  # a tick's check of `halted` and its write happen under it
         self.stopping = False
 
     @property
@@ -198,7 +200,10 @@ class ControlRunner:
                 return
 
     def _control_stalled(self, silent_s: float) -> None:
+        got = self._halting.acquire(timeout=0.05)  # a tick stuck in its write must not block the stop
         self.halted = True
+        if got:
+            self._halting.release()
         what = "thread"
         if self.process is not None:
             what = "process"
@@ -213,15 +218,16 @@ class ControlRunner:
         )
 
     def _tick(self) -> bool:
-        if self.halted:
-            return False
         self._beat = time.monotonic()
         try:
             payload, events = self.step.payload(self.clock.now(), self._latest(), self._homing)
             for kind in events:
                 self._emit_threadsafe(kind, event_text(kind, self.config), False)
-            self.wire_stats.record(time.perf_counter())
-            self._write(Cmd.CONTROL, payload)
+            with self._halting:  # a tick that hung and woke up after the stop must not write its speeds
+                if self.halted:
+                    return False
+                self.wire_stats.record(time.perf_counter())
+                self._write(Cmd.CONTROL, payload)
             return True
         except Exception as exc:  # a bug must not leave the gimbal turning
             log.exception("gimbal control loop failed")
