@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import platform
 import sys
+from concurrent.futures import Future, ThreadPoolExecutor
 from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
@@ -98,8 +99,12 @@ class TakeRecorder:
         self._telemetry = JsonlWriter(folder / "telemetry.jsonl")
         self._events = JsonlWriter(folder / "events.jsonl")
         self._video = MjpegWriter(folder / GUIDE_VIDEO, guide_quality) if guide_video else None
+        # JPEG encoding (about 4 ms a 640x360 frame) runs off the event loop, one frame after another
+        self._encoder = ThreadPoolExecutor(max_workers=1, thread_name_prefix="take-video")
+        self._encoding: Future[None] | None = None
         self._sent = SpeedCommand()
         self._inputs = 0
+        self._queued = 0
         self._closed = False
 
     @property
@@ -143,8 +148,11 @@ class TakeRecorder:
         """One tracked frame: what the runner and the controller were given and what they decided."""
         video_index = None
         if self._video is not None:
-            video_index = self._video.frames
-            self._video.write(frame.image)
+            if self._encoding is not None and self._encoding.done():
+                self._encoding.result()  # a failed write stops the log here
+            video_index = self._queued
+            self._queued += 1
+            self._encoding = self._encoder.submit(self._video.write, frame.image)
         self._frames.write(
             {
                 "type": "frame",
@@ -194,13 +202,16 @@ class TakeRecorder:
         if self._closed:
             return
         self._closed = True
+        self._encoder.shutdown(wait=True)
         for writer in (self._frames, self._telemetry, self._events, self._video):
             if writer is not None:
                 writer.close()
+        failed = self._encoding.exception() if self._encoding is not None else None
         if self._info:
             self._info.update(
                 ended=datetime.now(UTC).isoformat(),
                 end_reason=reason,
+                guide_video_error=None if failed is None else str(failed),
                 frames=self.frames,
                 telemetry_samples=self._telemetry.lines,
                 events=self._events.lines,
