@@ -43,7 +43,7 @@ def _lookout(monitor: Monitor) -> LookOut:
 
 @pytest_asyncio.fixture
 async def running() -> AsyncIterator[tuple[LookOut, Monitor, str]]:
-    """A running LookOut with its person enrolled and the monitor on 127.0.0.1."""
+    """A running LookOut (nobody enrolled yet) and its monitor on 127.0.0.1."""
     monitor = Monitor()
     lo = _lookout(monitor)
     gimbal = lo.gimbal
@@ -56,7 +56,6 @@ async def running() -> AsyncIterator[tuple[LookOut, Monitor, str]]:
 
     async with lo:
         ticker = asyncio.create_task(turning())
-        await lo.enroll("person", box=PERSON)
         url = await monitor.start(lo, "127.0.0.1", 0, AccessPolicy.for_address("127.0.0.1"))
         try:
             yield lo, monitor, url
@@ -94,6 +93,17 @@ async def test_the_page_shows_live_frames_follows_a_cue_and_its_button_switches_
         assert width == 640
         assert await page.js("document.getElementById('mode').textContent") == "manual"
         assert await page.js("document.getElementById('step').textContent") == "1"
+
+        view = await page.js(
+            "(() => { const r = document.getElementById('view').getBoundingClientRect();"
+            " return [r.left, r.top, r.width, r.height]; })()"
+        )
+        px, py, pw, ph = PERSON
+        tap = (view[0] + view[2] * (px + pw / 2) / 640, view[1] + view[3] * (py + ph / 3) / 360)
+        assert lo.state.enrolled == ()
+        await page.click(*tap)  # tap the person on the live view: enrolled from that point
+        await page.wait_for("document.getElementById('hint').textContent === 'person enrolled'", 20.0)
+        assert lo.state.enrolled == ("person",)
 
         x, y = await _center(page, "#go")
         await page.click(x, y)  # a real mouse press on "go"
