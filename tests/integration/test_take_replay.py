@@ -33,7 +33,7 @@ def take(tracking_root: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
     folder = work / "take"
     code = main([
         "run", "--script", str(script), "--frames", str(tracking_root / "otb" / "Skating1" / "img"),
-        "--fps", "4", "--emulate", "--enroll", "walker=368.6,192.1,26,62.5", "--automatic", "--no-speech",
+        "--fps", "4", "--emulate", "--enroll", "walker=161,187,34,84", "--automatic", "--no-speech",
         "--duration", "12", "--take", str(folder),
     ])  # fmt: skip
     assert code == 0
