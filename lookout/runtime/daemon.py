@@ -257,7 +257,13 @@ class LookOut:
         self._go_manual("script reloaded")
         self.script, self.runner = script, ScriptRunner(script)
         self._actors = {a.id: a for a in script.actors}
-        self._apply(self.runner.start(self.clock.now()))
+        t = self.clock.now()
+        if self.take is not None:
+            take = self.take
+            self._log_take(
+                lambda: take.reload(t, script.model_dump(mode="json", by_alias=True, exclude_unset=True))
+            )
+        self._apply(self.runner.start(t))
         self.say("info", f"script {script.name} loaded; manual mode", "script")
 
     def rehearse(self) -> FifoChannel[str]:

@@ -167,6 +167,9 @@ def replay(
                 runner.command(t, _command(value))
             elif record["kind"] == "hear":
                 runner.hear(t, str(value))
+            elif record["kind"] == "reload":
+                runner = ScriptRunner(parse_script(record["script"], f"{take.folder}: reloaded script"))
+                runner.start(t)
         elif kind == "frame":
             observation = observation_from(record)
             out = runner.observe(observation)

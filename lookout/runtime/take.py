@@ -128,6 +128,11 @@ class TakeRecorder:
         self._inputs += 1
         self._frames.write({"type": "input", "kind": kind, "t": t, "value": value})
 
+    def reload(self, t: float, script: dict[str, Any]) -> None:
+        """Another script file runs from `t`: a fresh runner on `script`, started at `t`."""
+        self._inputs += 1
+        self._frames.write({"type": "input", "kind": "reload", "t": t, "value": None, "script": script})
+
     def enroll(self, actor: str, box: Box, frame_t: float | None) -> None:
         """An actor enrolled from `box` on the frame taken at `frame_t`."""
         self._inputs += 1

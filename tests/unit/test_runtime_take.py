@@ -148,3 +148,31 @@ async def test_an_unopenable_camera_is_named_first_when_enrolment_times_out() ->
     async with lo:
         with pytest.raises(CameraError, match=r"^cannot open camera 0: .*; so person could not be enrolled"):
             await lo.enroll("person", timeout_s=0.3)
+
+
+async def test_a_reloaded_script_is_in_the_take_and_replays_exactly(tmp_path: Path) -> None:
+    clock = FakeClock()
+    gimbal = FakeGimbal(clock)
+    lo = LookOut(
+        Settings(), parse_script(SCRIPT), FakeCamera(_images(200), clock, fps=20.0), gimbal,
+        None, FakeSpeaker(), clock, StandingPerson(), embedder=HistogramEmbedder(),
+        options=DaemonOptions(camera_restarts=0), take=TakeRecorder(tmp_path / "take"),
+    )  # fmt: skip
+    other = json.loads(json.dumps(SCRIPT))
+    other["name"] = "other"
+    other["scripts"][0]["steps"][0]["behavior"]["targets"][0]["at"] = [0.7, 0.45]
+    async with lo:
+        await run_for(clock, 0.2)
+        await asyncio.wait_for(_enroll(lo, clock, PERSON), 5.0)
+        lo.command("automatic")
+        await _moving(clock, gimbal, 0.8)
+        lo.reload_script(parse_script(other))
+        lo.command("automatic")
+        await _moving(clock, gimbal, 0.8)
+    take = load_take(tmp_path / "take")
+    kinds = [r["kind"] for r in take.records if r["type"] == "input"]
+    assert kinds == ["start", "command", "command", "reload", "command"]  # the reload goes manual first
+    metrics = replay_metrics(replay(take, controller_config(take.info["controller"], None)))
+    assert metrics["max_command_diff_dps"] < 1e-6
+    late = [f for f in take.frames if f["runner"]["request"] and f["runner"]["request"]["targets"]]
+    assert late[-1]["runner"]["request"]["targets"][0]["at"] == [0.7, 0.45]
