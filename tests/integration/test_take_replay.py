@@ -50,8 +50,8 @@ def test_the_take_has_every_file_and_each_line_parses(take: Path) -> None:
     frames = [r for r in parsed["frames.jsonl"] if r["type"] == "frame"]
     assert len(frames) == info["frames"] > 5
     assert len(parsed["telemetry.jsonl"]) == info["telemetry_samples"] > 50  # the driver's 50 Hz stream
-    assert any("Cue" in e["text"] for e in parsed["events.jsonl"])
-    assert {f["runner"]["step"] for f in frames} == {0, 1}
+    assert any("enrolled" in e["text"] for e in parsed["events.jsonl"])
+    assert {f["runner"]["mode"] for f in frames} >= {"automatic"}
     assert sum(1 for _ in read_mjpeg(take / "guide.mjpeg")) == len(frames)
 
 
