@@ -21,7 +21,7 @@ def _replay(args: argparse.Namespace) -> int:
         retracked,
     )
     from lookout.settings import Settings
-    from lookout.sim.plots import plot_framing, plot_speed_traces
+    from lookout.sim.plots import plot_command_comparison, plot_framing
 
     take = load_take(Path(args.take))
     controller, settings_data = apply_sets(take.info["controller"], take.info.get("settings", {}), args.set)
@@ -46,14 +46,8 @@ def _replay(args: argparse.Namespace) -> int:
     write_json_atomic(out / "metrics.json", metrics)
     t = [f.t - frames[0].t for f in frames] if frames else []
     title = f"{take.folder.name}: recorded vs replayed" + (f" ({', '.join(args.set)})" if args.set else "")
-    plot_speed_traces(
-        {
-            "recorded": (t, [f.recorded[0] for f in frames], [f.recorded[1] for f in frames]),
-            "replayed": (t, [f.replayed[0] for f in frames], [f.replayed[1] for f in frames]),
-        },
-        out / "commands.png",
-        title,
-    )
+    recorded, replayed = [f.recorded for f in frames], [f.replayed for f in frames]
+    plot_command_comparison(t, recorded, replayed, out / "commands.png", title)
     plot_framing(
         {
             "recorded": (t, [f.recorded_error for f in frames]),

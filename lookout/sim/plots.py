@@ -88,3 +88,35 @@ def plot_framing(
     fig.savefig(path, dpi=120)
     plt.close(fig)
     return path
+
+
+def plot_command_comparison(
+    t: Sequence[float],
+    recorded: Sequence[Sequence[float]],
+    replayed: Sequence[Sequence[float]],
+    path: Path,
+    title: str = "",
+) -> Path:
+    """Recorded against replayed yaw (top) and pitch (middle) speeds, and their difference (bottom)."""
+    fig, axes = plt.subplots(3, 1, sharex=True, figsize=(9, 7))
+    rec, rep = (
+        np.asarray(recorded, dtype=float).reshape(-1, 3),
+        np.asarray(replayed, dtype=float).reshape(-1, 3),
+    )
+    for axis, (ax, name) in enumerate(zip(axes[:2], ("yaw", "pitch"), strict=True)):
+        ax.plot(t, rec[:, axis], label="recorded", linewidth=1.0)
+        ax.plot(t, rep[:, axis], label="replayed", linewidth=1.0, linestyle="--")
+        ax.set_ylabel(f"{name} speed (deg/s)")
+    axes[2].plot(t, rep[:, 0] - rec[:, 0], label="yaw", linewidth=1.0)
+    axes[2].plot(t, rep[:, 1] - rec[:, 1], label="pitch", linewidth=1.0)
+    axes[2].set_ylabel("replayed - recorded (deg/s)")
+    axes[2].set_xlabel("time (s)")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+        ax.legend(loc="upper right", fontsize=8)
+    if title:
+        axes[0].set_title(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=120)
+    plt.close(fig)
+    return path
