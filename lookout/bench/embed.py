@@ -23,7 +23,7 @@ from rich.console import Console
 from rich.table import Table
 
 from lookout.annotations import MOT_PEDESTRIAN, read_mot_gt
-from lookout.bench import table_console
+from lookout.bench import lookalike, table_console
 from lookout.bench.detect import SEQUENCES, Sample, iou, load_samples
 from lookout.cli.config import settings_from_args
 from lookout.errors import DataError
@@ -132,6 +132,8 @@ def bench(args: argparse.Namespace) -> int:
     root = Path(args.data) if args.data else settings.data / "tracking"
     if not root.is_dir():
         raise DataError(f"{root}: footage folder not found (set --data or LOOKOUT_DATA)")
+    if args.lookalikes:
+        return lookalike.bench(settings, root, args.json)
     console = Console(stderr=True)
     detector = YoloDetector(
         model_file(settings, DETECTOR_MODEL), input_size=608, threads=settings.vision.threads
@@ -199,4 +201,9 @@ def register(subparsers: Any) -> None:
     )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("--every", type=int, default=10, help="use every N-th visible single-target frame")
+    parser.add_argument(
+        "--lookalikes",
+        action="store_true",
+        help="instead: target vs the other people of the same take, on the bench track recordings",
+    )
     parser.set_defaults(func=bench)

@@ -43,6 +43,8 @@ IMPROVEMENTS: dict[str, object] = {
     "loose_recovery_margin": 0.05,
     "loose_after_s": 0.4,
     "tracked_first": True,
+    "recovery_continuity": True,
+    "frozen_enrollment": True,
 }
 """LookOut's changes to the paper's tracker, each kept because it measured better on the shared footage:
 coast through 0.3 s of missed detections, follow a look found by the template locator for up to 3 s,
@@ -74,6 +76,7 @@ DURATIONS = (
     "loose_after_s",
     "coast_s",
     "template_s",
+    "bystander_hold_s",
 )
 """The TrackerConfig fields that are durations in seconds."""
 
@@ -112,8 +115,25 @@ class TrackerConfig:
     two matches of two near-identical frames 1/60 s apart are hardly more evidence than one."""
     recovery_long_s: float = 0.3
     """The same after a long loss (R = 4 at TUNED_FPS)."""
-    recovery_continuity: bool = True
+    recovery_continuity: bool = False
     """True: the matches of a recovery must chain (each within the IoU gate of the previous one)."""
+    frozen_enrollment: bool = False
+    """True: the enrollment encodings are never thinned out of the gallery (False: they are sampled with
+    the rest, the paper)."""
+    contrast_ratio: float = 0.0
+    """Contrast test (0: off, the paper): a detection that continues the anonymous track of a companion
+    (someone seen apart from the actor while it was tracked) may be the actor only if its lowest distance
+    to the actor's gallery is at most this times its lowest distance to that companion's looks."""
+    bystander_count: int = 3
+    """While an actor is tracked on a detection, the looks of this many companions nearest to it are
+    taken (embedding budget; a companion without a look is never taken for the actor)."""
+    bystander_min_iou: float = 0.3
+    """A detection continues an anonymous track when their IoU is at least this."""
+    bystander_hold_s: float = 0.5
+    """An anonymous track unseen for longer than this ends (5 updates at TUNED_FPS)."""
+    camera_motion: bool = False
+    """True: predictions move with the camera (estimated from the frames) before association (False: the
+    paper, boxes predicted as if the camera stood still)."""
     tracked_first: bool = False
     """True: tracked actors are assigned first, lost and recovering ones only the detections left (False:
     one assignment for all, the paper, where a lost actor's appearance-only cost can take a tracked
@@ -158,7 +178,7 @@ class TrackerConfig:
 
     def __post_init__(self) -> None:
         problems: list[str] = []
-        for name in ("tau_overlap", "max_iou_cost"):
+        for name in ("tau_overlap", "max_iou_cost", "bystander_min_iou"):
             if not 0.0 < getattr(self, name) <= 1.0:
                 problems.append(f"{name} must be in (0, 1]")
         appearance_fields = ("max_min_appearance_cost", "max_avg_appearance_cost", "distinct_cost")
@@ -173,7 +193,9 @@ class TrackerConfig:
                 problems.append(f"{name} must be at least 0 seconds")
         if self.iou_reference not in ("last", "predicted"):
             problems.append(f"iou_reference must be 'last' or 'predicted', not {self.iou_reference!r}")
-        nonnegative = ("thin_margin", "loose_recovery_margin", "smooth_process_noise")
+        if self.bystander_count < 0:
+            problems.append("bystander_count must be at least 0")
+        nonnegative = ("thin_margin", "loose_recovery_margin", "smooth_process_noise", "contrast_ratio")
         for name in (*nonnegative, "roi_growth"):
             if getattr(self, name) < 0:
                 problems.append(f"{name} must not be negative")

@@ -22,10 +22,11 @@ def _unit_rows(encodings: npt.ArrayLike, what: str) -> Encodings:
 
 
 class Gallery:
-    """Enrollment encodings (never dropped) and a live bank that adds only distinct encodings.
+    """Enrollment encodings and a live bank that adds only distinct encodings.
 
-    The live bank is thinned by uniform random sampling back to L_k when it grows `thin_margin`
-    over L_k (paper); with history "last_l" it is instead a plain window of the last L_k encodings.
+    The gallery is thinned by uniform random sampling back to L_k when it grows `thin_margin` over L_k
+    (paper), the enrollment set left out of it (never dropped) with frozen_enrollment; with history
+    "last_l" the live bank is instead a plain window of the last L_k encodings.
     """
 
     def __init__(self, enrollment: npt.ArrayLike, config: TrackerConfig, rng: np.random.Generator) -> None:
@@ -73,9 +74,14 @@ class Gallery:
         if cfg.distinct_encodings and not self.is_distinct(row[0]):
             return False
         self._live = np.concatenate([self._live, row])
-        if len(self._live) > cfg.gallery_size * (1.0 + cfg.thin_margin):
-            keep = np.sort(self._rng.choice(len(self._live), size=cfg.gallery_size, replace=False))
-            self._live = self._live[keep]
+        # The paper samples L_k from the whole gallery; frozen_enrollment keeps the enrollment out of it.
+        frozen = len(self._frozen) if not cfg.frozen_enrollment else 0
+        if frozen + len(self._live) > cfg.gallery_size * (1.0 + cfg.thin_margin):
+            size = min(cfg.gallery_size, frozen + len(self._live))
+            keep = np.sort(self._rng.choice(frozen + len(self._live), size=size, replace=False))
+            if frozen:
+                self._frozen = self._frozen[keep[keep < frozen]]
+            self._live = self._live[keep[keep >= frozen] - frozen]
         self._all = None
         return True
 

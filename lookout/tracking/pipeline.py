@@ -13,6 +13,7 @@ import numpy.typing as npt
 from lookout.errors import ConfigError, VisionError
 from lookout.observations import ActorObservation, Box, Detection
 from lookout.tracking.config import TrackerConfig
+from lookout.tracking.motion import CameraMotion
 from lookout.tracking.tracker import Point, Tracker, select_enrollment
 from lookout.vision.base import Embedder, Frame
 from lookout.vision.roi import PassBudget, Passes, plan_rois, square_around
@@ -95,6 +96,8 @@ class TrackingPipeline:
             locator = TemplateLocator()
         self.locator = locator
         """Finds a tracked actor by its look when the detector misses it (the tracker's template_s)."""
+        self.motion = CameraMotion() if self.tracker.config.camera_motion else None
+        """Estimates the camera's motion between frames (the tracker's camera_motion)."""
         self.full_frame_every = full_frame_every
         """With k > 1 the full-frame pass runs on every k-th frame only (ROI passes on every frame)."""
         self.budget = budget
@@ -191,7 +194,8 @@ class TrackingPipeline:
         locator = self.locator
         locate = locator.finder(frame) if locator is not None else None
         start = time.perf_counter()
-        out = self.tracker.update(detections, embed, size, locate, t=t)
+        motion = self.motion.update(frame, [d.box for d in detections]) if self.motion is not None else None
+        out = self.tracker.update(detections, embed, size, locate, t=t, motion=motion)
         if locator is not None:
             follow_looks(locator, self.tracker, frame)
         total_s = time.perf_counter() - start

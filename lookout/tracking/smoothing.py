@@ -64,6 +64,16 @@ class BoxSmoother:
         self._kf.update(_measurement(box), R=np.eye(4) * (self._r / dt))
         return self.box
 
+    def warp(self, motion: np.ndarray) -> None:
+        """Move the state with the camera (`motion`: 2 x 3 affine from the last frame to this one)."""
+        x = self._kf.x[:, 0]
+        a, shift = motion[:, :2], motion[:, 2]
+        s = float(np.sqrt(abs(np.linalg.det(a))))
+        x[0:2] = a @ x[0:2] + shift
+        x[4:6] = a @ x[4:6]
+        x[2:4] *= s
+        x[6:8] *= s
+
     def coast(self, t: float) -> Box:
         """Advance to time `t` without a measurement, the size held; returns the predicted box."""
         if t > self.t:

@@ -12,7 +12,9 @@ from lookout.errors import DataError
 from lookout.observations import ActorObservation, Box, Detection
 from lookout.tracking import costs
 from lookout.tracking.config import TIME_TOLERANCE_S, TrackerConfig
+from lookout.tracking.contrast import Bystanders, lowest_distance, nearest
 from lookout.tracking.gallery import Gallery
+from lookout.tracking.motion import Affine, warp_box
 from lookout.tracking.recovery import TrackStatus, step
 from lookout.tracking.smoothing import BoxSmoother
 from lookout.vision.roi import plan_rois
@@ -41,6 +43,8 @@ class _Track:
     """The time of the track's latest update (its enrollment time before any)."""
     extending: bool = False
     offered_at: float | None = None
+    margin: float | None = None
+    """Contrast of the last match that continued a companion's track: 1 - own distance / companion's."""
 
 
 class _LazyEmbeddings:
@@ -101,6 +105,7 @@ class Tracker:
         self._tracks: dict[str, _Track] = {}
         self._now: float | None = None
         self._interval = 0.0
+        self._bystanders = Bystanders(self.config.bystander_min_iou, self.config.bystander_hold_s)
         self.embedded_last_update = 0
         """How many detections the last update embedded (for benchmarks)."""
 
@@ -155,6 +160,12 @@ class Tracker:
         """The appearance gallery of `actor`."""
         return self._track(actor).gallery
 
+    def margin(self, actor: str) -> float | None:
+        """How clearly the last detection matched to `actor` was it rather than the companion whose track
+        that detection continued: 1 - (distance to its gallery) / (distance to the companion's looks);
+        None when its last match continued no companion's track (or the contrast test is off)."""
+        return self._track(actor).margin
+
     def update(
         self,
         detections: Sequence[Detection],
@@ -163,11 +174,13 @@ class Tracker:
         locate: LocateFn | None = None,
         *,
         t: float,
+        motion: Affine | None = None,
     ) -> dict[str, ActorObservation]:
         """Associate the detections of the frame taken at time `t` (seconds, after the previous update's)
         with the enrolled actors; one observation per actor.
 
-        A tracked actor left unmatched coasts on its predicted box, or on the box `locate` finds."""
+        A tracked actor left unmatched coasts on its predicted box, or on the box `locate` finds.
+        `motion` (2 x 3, the camera's from the last frame to this one) moves every prediction first."""
         if not np.isfinite(t):
             raise DataError(f"frame time must be a finite number of seconds, got {t}")
         if self._now is not None and t <= self._now:
@@ -177,14 +190,20 @@ class Tracker:
         if previous < t:
             self._interval = t - previous
         self._now = t
+        if motion is not None:
+            self._follow_camera(motion)
         tracks = list(self._tracks.values())
         m = len(detections)
         lazy = _LazyEmbeddings(embeddings, m)
+        boxes = np.array([d.box for d in detections], dtype=np.float64).reshape(-1, 4)
+        kinds = {t.kind for t in tracks}
+        people = np.array([d.label in kinds for d in detections], dtype=np.bool_)
+        claims = self._bystanders.claims(boxes, people, t) if self.config.contrast_ratio > 0 else {}
         matches: dict[int, int] = {}
         crowded = np.zeros(len(tracks), dtype=np.bool_)
         loose: set[int] = set()
         if tracks and m:
-            matches, crowded, loose = self._associate(tracks, detections, lazy, t)
+            matches, crowded, loose = self._associate(tracks, detections, lazy, t, claims)
         cfg = self.config
         out: dict[str, ActorObservation] = {}
         for i, track in enumerate(tracks):
@@ -223,8 +242,44 @@ class Tracker:
                 out[track.actor] = ActorObservation(track.actor, _clip(smoothed, frame_size), "tracked")
             else:
                 out[track.actor] = ActorObservation(track.actor, None, track.status.state)
+        if cfg.contrast_ratio > 0:
+            self._bystanders.update(boxes, people, claims, set(matches.values()), t)
+            self._learn_companions(tracks, matches, boxes, lazy)
         self.embedded_last_update = lazy.computed
         return out
+
+    def _follow_camera(self, motion: Affine) -> None:
+        for track in self._tracks.values():
+            track.smoother.warp(motion)
+            track.last_box = warp_box(track.last_box, motion)
+        self._bystanders.warp(motion)
+
+    def _learn_companions(
+        self,
+        tracks: list[_Track],
+        matches: dict[int, int],
+        boxes: npt.NDArray[np.float64],
+        lazy: _LazyEmbeddings,
+    ) -> None:
+        """Everyone seen apart from an actor tracked on a detection this update is its companion (not it);
+        the looks of the nearest bystander_count are kept. A box overlapping the actor's may hold a part
+        of it (a split detection), so only boxes apart from it count."""
+        cfg = self.config
+        seen = self._bystanders.seen()
+        for i, track in enumerate(tracks):
+            j = matches.get(i)
+            if j is None or track.status.state != "tracked" or not seen:
+                continue
+            others = np.array([b.box for b in seen], dtype=np.float64)
+            apart = costs.iou_matrix([boxes[j]], others)[0] <= 0.0
+            everyone = [seen[k] for k in nearest(others, track.last_box, len(others)) if apart[k]]
+            for bystander in everyone:
+                bystander.beside.add(track.actor)
+            picked = [b for b in everyone[: cfg.bystander_count] if b.detection is not None]
+            if picked:
+                looks = lazy.get([b.detection for b in picked if b.detection is not None])
+                for bystander, row in zip(picked, looks, strict=True):
+                    bystander.remember(row)
 
     def predicted_boxes(self) -> dict[str, Box]:
         """Where to look for each actor in the next frame (expected one frame interval after the latest):
@@ -247,7 +302,12 @@ class Tracker:
         return plan_rois(list(self.predicted_boxes().values()), frame_size, self.config.roi_scale)
 
     def _associate(
-        self, tracks: list[_Track], detections: Sequence[Detection], lazy: _LazyEmbeddings, now: float
+        self,
+        tracks: list[_Track],
+        detections: Sequence[Detection],
+        lazy: _LazyEmbeddings,
+        now: float,
+        claims: dict[int, int],
     ) -> tuple[dict[int, int], npt.NDArray[np.bool_], set[int]]:
         cfg = self.config
         n, m = len(tracks), len(detections)
@@ -256,14 +316,18 @@ class Tracker:
         tracked = np.array([t.status.state == "tracked" for t in tracks], dtype=np.bool_)
         labels = np.array([d.label for d in detections])
         allowed = np.stack([labels == t.kind for t in tracks])
-        need = np.flatnonzero(costs.needs_embedding(iou_cost, tracked, allowed, cfg))
+        contested = self._contested(tracks, claims, m) & allowed
+        need = np.flatnonzero(costs.needs_embedding(iou_cost, tracked, allowed, cfg) | contested.any(axis=0))
+        rows = costs.needs_costs(iou_cost, tracked, cfg) | contested.any(axis=1)
         min_cost = np.full((n, m), 2.0)
         avg_cost = np.full((n, m), 2.0)
         if need.size:
             queries = lazy.get([int(j) for j in need])
-            for i in np.flatnonzero(costs.needs_costs(iou_cost, tracked, cfg)):
+            for i in np.flatnonzero(rows).tolist():
                 lo, avg = costs.appearance_costs(tracks[i].gallery.encodings, queries, cfg.n_lowest)
                 min_cost[i, need], avg_cost[i, need] = lo, avg
+        contrast = self._contrast(contested, claims, min_cost, lazy)
+        floor = 1.0 - cfg.contrast_ratio if cfg.contrast_ratio > 0 else -np.inf
         recovering = np.array([t.status.state == "recovering" for t in tracks], dtype=np.bool_)
         lost_for = np.array([t.status.unseen_s for t in tracks])
         loose_ok = ~tracked & (lost_for > cfg.loose_after_s + TIME_TOLERANCE_S)
@@ -271,13 +335,45 @@ class Tracker:
 
         def cost_among(free: npt.NDArray[np.bool_]) -> npt.NDArray[np.float64]:
             # A detection a tracked actor took is not a look-alike beside a lost actor's candidate.
-            return costs.dynamic_cost(replace(inputs, allowed=allowed & free), cfg)
+            cost = costs.dynamic_cost(replace(inputs, allowed=allowed & free), cfg)
+            return np.where(contrast < floor, costs.INCOMPATIBLE, cost)
 
         stages = [tracked, ~tracked] if cfg.tracked_first else [np.ones_like(tracked)]
         pairs = costs.assign_in_stages(cost_among, stages, m)
+        for i, j in pairs:
+            tracks[i].margin = float(contrast[i, j]) if contested[i, j] else None
         strict = costs.within_gates(min_cost, avg_cost, cfg)
         loose = {i for i, j in pairs if not tracked[i] and not strict[i, j]}
         return dict(pairs), costs.crowded(iou_cost, cfg.tau_overlap), loose
+
+    def _contested(self, tracks: list[_Track], claims: dict[int, int], m: int) -> npt.NDArray[np.bool_]:
+        """n x m: the detection continues the anonymous track of a companion of the actor."""
+        out = np.zeros((len(tracks), m), dtype=np.bool_)
+        for j, b in claims.items():
+            beside = self._bystanders.tracks[b].beside
+            for i, track in enumerate(tracks):
+                out[i, j] = track.actor in beside
+        return out
+
+    def _contrast(
+        self,
+        contested: npt.NDArray[np.bool_],
+        claims: dict[int, int],
+        min_cost: npt.NDArray[np.float64],
+        lazy: _LazyEmbeddings,
+    ) -> npt.NDArray[np.float64]:
+        """n x m margins where a detection continues a companion's track: 1 - (lowest distance to the
+        actor's gallery) / (lowest distance to the companion's looks), -inf for a companion whose look
+        was never taken (seen beside the actor, so not it); +inf where no companion is involved."""
+        out = np.full(contested.shape, np.inf)
+        for i, j in zip(*np.nonzero(contested), strict=True):
+            looks = self._bystanders.tracks[claims[int(j)]].looks
+            if looks is None:
+                out[i, j] = -np.inf
+                continue
+            companion = float(lowest_distance(looks, lazy.get([int(j)]))[0])
+            out[i, j] = 1.0 - min_cost[i, j] / companion if companion > 0 else -np.inf
+        return out
 
     def _reference_box(self, track: _Track, now: float) -> Box:
         """The box a track's IoU cost is measured against in the update at time `now`."""

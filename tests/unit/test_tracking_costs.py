@@ -133,10 +133,8 @@ def test_optional_isolated_gate_rejects_an_unlike_uncrowded_detection() -> None:
 
 
 def test_recovery_continuity_keeps_a_recovery_on_one_candidate() -> None:
-    cfg = TrackerConfig(max_min_appearance_cost=0.25, max_avg_appearance_cost=0.3)
-    paper = TrackerConfig(
-        max_min_appearance_cost=0.25, max_avg_appearance_cost=0.3, recovery_continuity=False
-    )
+    cfg = TrackerConfig(max_min_appearance_cost=0.25, max_avg_appearance_cost=0.3, recovery_continuity=True)
+    paper = TrackerConfig(max_min_appearance_cost=0.25, max_avg_appearance_cost=0.3)
     base = _inputs([[0.2, 1.0]], [[0.05, 0.05]], [[0.1, 0.1]], [False])
     rec = replace(base, recovering=np.array([True]))
     assert costs.dynamic_cost(rec, cfg)[0, 0] == pytest.approx(0.15)

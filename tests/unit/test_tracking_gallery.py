@@ -33,7 +33,7 @@ def test_greedy_encodings_ablation_adds_duplicates() -> None:
 
 def test_thinning_to_l_k_when_ten_percent_over() -> None:
     rng = np.random.default_rng(1)
-    cfg = TrackerConfig(gallery_size=20, distinct_cost=0.0)
+    cfg = TrackerConfig(gallery_size=20, distinct_cost=0.0, frozen_enrollment=True)
     g = Gallery(_unit(rng, 2), cfg, np.random.default_rng(7))
     sizes = []
     for e in _unit(rng, 23):
@@ -41,7 +41,20 @@ def test_thinning_to_l_k_when_ten_percent_over() -> None:
         sizes.append(g.live_size)
     assert sizes[:22] == list(range(1, 23))  # 22 = 20 * 1.1 is not yet over
     assert sizes[22] == 20
-    assert g.enrollment_size == 2  # enrollment is never thinned
+    assert g.enrollment_size == 2  # a frozen enrollment is never thinned
+
+
+def test_the_paper_thins_the_whole_gallery_enrollment_included() -> None:
+    rng = np.random.default_rng(1)
+    cfg = TrackerConfig(gallery_size=20, distinct_cost=0.0)
+    g = Gallery(_unit(rng, 2), cfg, np.random.default_rng(7))
+    sizes = []
+    for e in _unit(rng, 21):
+        g.offer(e)
+        sizes.append(len(g))
+    assert sizes[:20] == list(range(3, 23))  # 22 = 20 * 1.1 is not yet over
+    assert sizes[20] == 20
+    assert g.enrollment_size + g.live_size == 20
 
 
 def test_thinning_is_seeded_and_keeps_old_encodings_sometimes() -> None:

@@ -9,6 +9,7 @@ from lookout.errors import DataError
 from lookout.observations import Box, Detection
 from lookout.settings import VisionSettings
 from lookout.tracking.config import VARIANTS, TrackerConfig, appearance_gates
+from lookout.tracking.motion import CameraMotion
 from lookout.tracking.pipeline import follow_looks
 from lookout.tracking.tracker import Tracker
 from lookout.vision.base import Frame
@@ -47,7 +48,8 @@ class LookOutTracker:
         self.config = config or TrackerConfig.ablated(variant, seed=seed, **appearance_gates(embedder))
         self._tracker = Tracker(self.config)
         self._locator = TemplateLocator() if self.config.template_s else None
-        self.uses_frames = self._locator is not None
+        self._motion = CameraMotion() if self.config.camera_motion else None
+        self.uses_frames = self._locator is not None or self._motion is not None
 
     def start(
         self, frame: Frame, first_box: Box, detections: Sequence[Detection], embeddings: Embeddings, t: float
@@ -59,6 +61,8 @@ class LookOutTracker:
         self._tracker.enroll(ACTOR, detections[index].box, embeddings[index : index + 1], t=t)
         if self._locator is not None:
             self._locator.remember(frame, ACTOR, detections[index].box)
+        if self._motion is not None:
+            self._motion.update(frame, [d.box for d in detections])
 
     def step(
         self, frame: Frame, detections: Sequence[Detection], embeddings: Embeddings, t: float
@@ -67,7 +71,8 @@ class LookOutTracker:
         size = (int(frame.shape[1]), int(frame.shape[0]))
         locator = self._locator
         locate = locator.finder(frame) if locator is not None else None
-        observation = self._tracker.update(detections, embeddings, size, locate, t=t)[ACTOR]
+        motion = self._motion.update(frame, [d.box for d in detections]) if self._motion is not None else None
+        observation = self._tracker.update(detections, embeddings, size, locate, t=t, motion=motion)[ACTOR]
         if locator is not None:
             follow_looks(locator, self._tracker, frame)
         return Answer(observation.box) if observation.visible and observation.box is not None else None

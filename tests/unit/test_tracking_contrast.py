@@ -1,0 +1,135 @@
+"""Identity by contrast: companions seen beside an actor keep it from recovering or sliding onto them."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pytest
+
+from lookout.observations import ActorObservation, Detection
+from lookout.tracking.config import TrackerConfig
+from lookout.tracking.contrast import Bystanders, nearest
+from lookout.tracking.tracker import Tracker
+
+
+def _update(tracker: Tracker, *args: Any, **kwargs: Any) -> dict[str, ActorObservation]:
+    """One update a tenth of a second after the tracker's last (10 fps)."""
+    now = tracker.now if tracker.now is not None else 0.0
+    return tracker.update(*args, t=now + 0.1, **kwargs)
+
+
+DIM = 16
+FRAME = (640, 360)
+
+
+def _look(rng: np.random.Generator, base: np.ndarray, noise: float = 0.01) -> np.ndarray:
+    e = base + rng.normal(scale=noise, size=DIM)
+    return (e / np.linalg.norm(e)).astype(np.float32)
+
+
+def _pair(similarity: float) -> tuple[np.ndarray, np.ndarray]:
+    """Two unit looks whose cosine similarity is `similarity` (look-alikes when it is near 1)."""
+    a = np.zeros(DIM)
+    a[0] = 1.0
+    b = np.zeros(DIM)
+    b[0], b[1] = similarity, np.sqrt(1 - similarity**2)
+    return a, b
+
+
+def _config(ratio: float) -> TrackerConfig:
+    # Gates wide enough that the companion passes them: only the contrast test can tell the two apart.
+    return TrackerConfig(max_min_appearance_cost=0.3, max_avg_appearance_cost=0.35, contrast_ratio=ratio)
+
+
+def _walk_together(tracker: Tracker, rng: np.random.Generator, a: np.ndarray, b: np.ndarray) -> None:
+    for t in range(10):
+        dets = [Detection((100 + 2 * t, 100, 40, 100), 0.9), Detection((300 + 2 * t, 100, 40, 100), 0.9)]
+        _update(tracker, dets, np.stack([_look(rng, a), _look(rng, b)]), FRAME)
+
+
+def _lost_then_companion_walks_on(ratio: float) -> list[str]:
+    rng = np.random.default_rng(0)
+    a, b = _pair(0.85)  # cosine distance 0.15: within the gates
+    tracker = Tracker(_config(ratio))
+    tracker.enroll("red", (100, 100, 40, 100), _look(rng, a))
+    _walk_together(tracker, rng, a, b)
+    states = []
+    for t in range(10, 22):  # the actor is hidden; its companion walks on
+        det = [Detection((300 + 2 * t, 100, 40, 100), 0.9)]
+        states.append(_update(tracker, det, _look(rng, b)[None, :], FRAME)["red"].state)
+    return states
+
+
+def test_a_lost_actor_is_not_recovered_on_the_companion_seen_beside_it() -> None:
+    assert _lost_then_companion_walks_on(0.0)[-1] == "tracked"  # the paper's tracker follows the look-alike
+    assert set(_lost_then_companion_walks_on(1.0)) == {"lost"}
+
+
+def test_a_lost_actor_is_recovered_on_its_own_look_even_on_a_companion_s_track() -> None:
+    rng = np.random.default_rng(1)
+    a, b = _pair(0.85)
+    tracker = Tracker(_config(1.0))
+    tracker.enroll("red", (100, 100, 40, 100), _look(rng, a))
+    _walk_together(tracker, rng, a, b)
+    for _ in range(3):  # both hidden: the companion's track waits where it was
+        _update(tracker, [], np.empty((0, DIM), np.float32), FRAME)
+    assert tracker.status("red").state == "lost"
+    margins = []
+    for _ in range(6):  # the actor steps out where the companion's track expects the companion
+        out = _update(tracker, [Detection((318, 100, 40, 100), 0.9)], _look(rng, a)[None, :], FRAME)["red"]
+        margins.append(tracker.margin("red"))
+    assert out.state == "tracked"
+    assert out.box is not None
+    assert abs(out.box[0] - 318) < 5
+    assert margins[0] is not None
+    assert margins[0] > 0.5  # far nearer its own gallery than the companion's looks
+    assert margins[-1] is None  # tracked again on IoU alone, no companion's track involved
+
+
+def _companion_steps_into_the_actor_s_place(ratio: float) -> list[tuple[float, float, float, float] | None]:
+    """The companion walks into the actor's box while the detector misses the (hidden) actor."""
+    rng = np.random.default_rng(2)
+    a, b = _pair(0.85)
+    tracker = Tracker(_config(ratio))
+    tracker.enroll("red", (100, 100, 40, 100), _look(rng, a))
+    for t in range(10):  # the companion comes closer, beside the actor
+        dets = [Detection((100, 100, 40, 100), 0.9), Detection((220 - 6 * t, 100, 40, 100), 0.9)]
+        _update(tracker, dets, np.stack([_look(rng, a), _look(rng, b)]), FRAME)
+    boxes = []
+    for t in range(8):  # the actor is hidden behind it; the companion's box slides over the actor's
+        det = [Detection((160 - 8 * t, 100, 40, 100), 0.9)]
+        obs = _update(tracker, det, _look(rng, b)[None, :], FRAME)["red"]
+        boxes.append(obs.box if obs.visible else None)
+    return boxes
+
+
+def test_an_identity_switch_onto_a_companion_s_track_needs_evidence() -> None:
+    assert any(box is not None for box in _companion_steps_into_the_actor_s_place(0.0))
+    assert all(box is None for box in _companion_steps_into_the_actor_s_place(1.0))
+
+
+def test_anonymous_tracks_follow_detections_no_actor_took() -> None:
+    people = Bystanders(min_iou=0.3, hold_s=0.15)
+    first = np.array([[0, 0, 10, 20], [100, 0, 10, 20], [50, 0, 10, 20]], dtype=np.float64)
+    persons = np.array([True, True, False])  # the third is not a person: it never starts a track
+    people.update(first, persons, people.claims(first, persons, 0.0), taken=set(), t=0.0)
+    assert len(people.tracks) == 2
+    moved = np.array([[102, 0, 10, 20], [2, 0, 10, 20]], dtype=np.float64)
+    both = np.array([True, True])
+    claims = people.claims(moved, both, 0.1)
+    assert claims == {0: 1, 1: 0}
+    people.update(moved, both, claims, taken={0}, t=0.1)  # an actor took the second track's detection
+    assert [t.box[0] for t in people.tracks] == [2.0]
+    assert people.tracks[0].velocity[0] == pytest.approx(20.0)  # 2 px in 0.1 s
+    assert people.tracks[0].predicted(0.2)[0] == pytest.approx(4.0)
+    none = np.zeros(0, dtype=np.bool_)
+    people.update(np.empty((0, 4)), none, {}, set(), t=0.2)
+    assert len(people.tracks) == 1  # unseen for 0.1 s: held
+    people.update(np.empty((0, 4)), none, {}, set(), t=0.3)
+    assert people.tracks == []  # unseen for longer than hold_s
+
+
+def test_nearest_orders_boxes_by_centre_distance() -> None:
+    boxes = np.array([[100, 0, 10, 10], [20, 0, 10, 10], [50, 0, 10, 10]], dtype=np.float64)
+    assert nearest(boxes, (0, 0, 10, 10), 2) == [1, 2]
