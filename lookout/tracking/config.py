@@ -3,7 +3,7 @@
 The paper gives no numbers for the thresholds. The appearance gates depend on the embedder, whose cosine
 distances have different scales: APPEARANCE_GATES holds them per embedder kind, set from distances measured
 on the shared footage and chosen by recall and wrong boxes (docs/benchmarks.md, Tracker pipeline).
-recovery_continuity is on by default because it measured better (same section).
+recovery_continuity and frozen_enrollment are LookOut's (IMPROVEMENTS), not the paper's.
 
 Every duration is in seconds of frame time (the frames' timestamps), never a count of updates, so the
 tracker behaves the same at any frame rate. The defaults keep the behaviour tuned on the shared footage
@@ -45,12 +45,16 @@ IMPROVEMENTS: dict[str, object] = {
     "tracked_first": True,
     "recovery_continuity": True,
     "frozen_enrollment": True,
+    "contrast_ratio": 1.0,
 }
 """LookOut's changes to the paper's tracker, each kept because it measured better on the shared footage:
 coast through 0.3 s of missed detections, follow a look found by the template locator for up to 3 s,
 measure IoU against the Kalman prediction, recover an actor lost for more than 0.4 s whose look
-has drifted a little when no look-alike is beside it (over a longer recovery), and assign tracked
-actors before lost ones (tuned as 3 updates, 30, 4 at TUNED_FPS)."""
+has drifted a little when no look-alike is beside it (over a longer recovery), assign tracked
+actors before lost ones (tuned as 3 updates, 30, 4 at TUNED_FPS), chain a recovery's matches, keep the
+enrollment encodings out of the gallery's thinning, and take a detection that continues a companion's
+anonymous track only when it is nearer the actor's gallery than that companion's looks (contrast 1.0,
+chosen leave-one-out, docs/benchmarks.md "Identity by contrast")."""
 
 
 APPEARANCE_GATES: dict[str, tuple[float, float]] = {
@@ -77,6 +81,7 @@ DURATIONS = (
     "coast_s",
     "template_s",
     "bystander_hold_s",
+    "bystander_look_s",
 )
 """The TrackerConfig fields that are durations in seconds."""
 
@@ -126,7 +131,9 @@ class TrackerConfig:
     to the actor's gallery is at most this times its lowest distance to that companion's looks."""
     bystander_count: int = 3
     """While an actor is tracked on a detection, the looks of this many companions nearest to it are
-    taken (embedding budget; a companion without a look is never taken for the actor)."""
+    taken (embedding budget; a companion without a look is never taken for the actor)..."""
+    bystander_look_s: float = 0.5
+    """...each at most once in this long (a person's look changes slowly; embeddings are not free)."""
     bystander_min_iou: float = 0.3
     """A detection continues an anonymous track when their IoU is at least this."""
     bystander_hold_s: float = 0.5

@@ -25,7 +25,7 @@ from lookout.tracking.motion import warp_box, warp_vector
 Encodings = npt.NDArray[np.float32]
 
 LOOKS = 10
-"""Encodings kept per anonymous track: its look over the last second or so, not its whole history."""
+"""Encodings kept per anonymous track: its look over the last few seconds, not its whole history."""
 
 
 @dataclass(slots=True)
@@ -39,7 +39,9 @@ class Bystander:
     detection: int | None = None
     """Index of this update's detection it was matched to (None while unseen)."""
     looks: Encodings | None = None
-    """Its latest encodings, taken while it was near a tracked actor (newest last)."""
+    """Its latest encodings, taken while it was near a tracked actor (newest last)..."""
+    looked_at: float | None = None
+    """...the latest at this time."""
 
     def predicted(self, t: float) -> Box:
         """Where its box should be at time `t` (constant velocity)."""
@@ -47,8 +49,9 @@ class Bystander:
         dt = t - self.seen_at
         return (x + self.velocity[0] * dt, y + self.velocity[1] * dt, w, h)
 
-    def remember(self, row: Encodings) -> None:
-        """Add one encoding of this person, keeping the latest LOOKS."""
+    def remember(self, row: Encodings, t: float) -> None:
+        """Add this person's encoding at time `t`, keeping the latest LOOKS."""
+        self.looked_at = t
         rows = row[None, :] if self.looks is None else np.concatenate([self.looks, row[None, :]])
         self.looks = rows[-LOOKS:]
 

@@ -12,7 +12,7 @@ from lookout.errors import DataError
 from lookout.observations import ActorObservation, Box, Detection
 from lookout.tracking import costs
 from lookout.tracking.config import TIME_TOLERANCE_S, TrackerConfig
-from lookout.tracking.contrast import Bystanders, lowest_distance, nearest
+from lookout.tracking.contrast import Bystander, Bystanders, lowest_distance, nearest
 from lookout.tracking.gallery import Gallery
 from lookout.tracking.motion import Affine, warp_box
 from lookout.tracking.recovery import TrackStatus, step
@@ -244,7 +244,7 @@ class Tracker:
                 out[track.actor] = ActorObservation(track.actor, None, track.status.state)
         if cfg.contrast_ratio > 0:
             self._bystanders.update(boxes, people, claims, set(matches.values()), t)
-            self._learn_companions(tracks, matches, boxes, lazy)
+            self._learn_companions(tracks, matches, boxes, lazy, t)
         self.embedded_last_update = lazy.computed
         return out
 
@@ -260,6 +260,7 @@ class Tracker:
         matches: dict[int, int],
         boxes: npt.NDArray[np.float64],
         lazy: _LazyEmbeddings,
+        now: float,
     ) -> None:
         """Everyone seen apart from an actor tracked on a detection this update is its companion (not it);
         the looks of the nearest bystander_count are kept. A box overlapping the actor's may hold a part
@@ -275,11 +276,18 @@ class Tracker:
             everyone = [seen[k] for k in nearest(others, track.last_box, len(others)) if apart[k]]
             for bystander in everyone:
                 bystander.beside.add(track.actor)
-            picked = [b for b in everyone[: cfg.bystander_count] if b.detection is not None]
-            if picked:
-                looks = lazy.get([b.detection for b in picked if b.detection is not None])
-                for bystander, row in zip(picked, looks, strict=True):
-                    bystander.remember(row)
+            due = [
+                b for b in everyone[: cfg.bystander_count] if b.detection is not None and self._due(b, now)
+            ]
+            if due:
+                looks = lazy.get([b.detection for b in due if b.detection is not None])
+                for bystander, row in zip(due, looks, strict=True):
+                    bystander.remember(row, now)
+
+    def _due(self, bystander: Bystander, now: float) -> bool:
+        """Whether a companion's look is to be taken again (never taken, or bystander_look_s ago)."""
+        last = bystander.looked_at
+        return last is None or now - last >= self.config.bystander_look_s - TIME_TOLERANCE_S
 
     def predicted_boxes(self) -> dict[str, Box]:
         """Where to look for each actor in the next frame (expected one frame interval after the latest):

@@ -74,7 +74,8 @@ def test_pipeline_enrolls_from_a_point_and_tracks_with_rois() -> None:
     x = scene(29)[0][1][0]
     assert roi[0] < x < roi[0] + roi[2]
     assert pipe.last_times.detections == 3
-    assert pipe.last_times.embedded <= 1  # uncrowded: only the gallery offer needs an encoding
+    # uncrowded: the gallery offer needs an encoding, and the companions' looks a few (bystander_look_s)
+    assert pipe.last_times.embedded <= 1 + pipe.tracker.config.bystander_count
 
 
 def test_pipeline_without_rois_asks_for_the_full_frame_only() -> None:
@@ -128,7 +129,8 @@ async def test_async_track_detects_the_next_frame_while_associating() -> None:
     async with AsyncTrackingPipeline(pipe) as ap:
         got = [obs async for obs in ap.track(_frames(5))]
     assert len(got) == 4
-    assert overlapped == [True]
+    assert overlapped
+    assert all(overlapped)
 
 
 async def test_async_track_does_not_block_the_event_loop() -> None:
