@@ -2,8 +2,8 @@
 
 From the image (global motion compensation as BoT-SORT does it): corners tracked by pyramidal
 Lucas-Kanade optical flow on a downscaled grey frame, people's boxes masked out, and a rotation +
-scale + translation fitted with RANSAC (cv2.estimateAffinePartial2D). From the gimbal: its measured
-rotation between frames and the guide camera's focal length in pixels give the image shift directly.
+scale + translation fitted with RANSAC (cv2.estimateAffinePartial2D). (From the gimbal's measured
+rotation and the guide camera's focal length is not done: the daemon does not pass them to the tracker.)
 """
 
 from __future__ import annotations
@@ -50,12 +50,6 @@ def warp_box(box: Box, motion: Affine) -> Box:
     cx, cy = warp_point(x + w / 2.0, y + h / 2.0, motion)
     s = scale_of(motion)
     return (cx - w * s / 2.0, cy - h * s / 2.0, w * s, h * s)
-
-
-def from_rotation(d_yaw: float, d_pitch: float, focal_px: float) -> Affine:
-    """The image shift of a camera turning by `d_yaw` (right positive) and `d_pitch` (up positive)
-    radians between frames, for a focal length of `focal_px` pixels (small angles, no roll)."""
-    return np.array([[1.0, 0.0, -focal_px * np.tan(d_yaw)], [0.0, 1.0, focal_px * np.tan(d_pitch)]])
 
 
 class CameraMotion:

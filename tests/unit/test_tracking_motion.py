@@ -9,7 +9,7 @@ import pytest
 
 from lookout.observations import ActorObservation, Detection
 from lookout.tracking.config import TrackerConfig
-from lookout.tracking.motion import IDENTITY, CameraMotion, from_rotation, warp_box
+from lookout.tracking.motion import IDENTITY, CameraMotion, warp_box
 from lookout.tracking.tracker import Tracker
 
 
@@ -45,8 +45,8 @@ def test_a_blank_frame_gives_no_motion() -> None:
 def test_boxes_move_and_scale_with_the_camera() -> None:
     zoom = np.array([[2.0, 0.0, 10.0], [0.0, 2.0, 0.0]])
     assert warp_box((10, 10, 20, 40), zoom) == pytest.approx((30, 20, 40, 80))
-    turn = from_rotation(np.radians(1.0), 0.0, focal_px=500.0)
-    assert warp_box((100, 100, 20, 40), turn)[0] == pytest.approx(100 - 500 * np.tan(np.radians(1.0)))
+    pan = np.array([[1.0, 0.0, -8.0], [0.0, 1.0, 3.0]])
+    assert warp_box((100, 100, 20, 40), pan) == pytest.approx((92, 103, 20, 40))
 
 
 def test_a_tracked_actor_survives_a_fast_pan_only_with_compensation() -> None:
