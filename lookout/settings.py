@@ -35,7 +35,14 @@ def default_config_file() -> Path:
 class GimbalSettings(BaseModel):
     """How to reach and drive the gimbal."""
 
-    port: str | None = Field(None, description="Serial port of the gimbal, e.g. /dev/ttyUSB0")
+    protocol: Literal["simplebgc", "dji"] = Field(
+        "simplebgc",
+        description="simplebgc (serial port) or dji (DJI R SDK over CAN: slcan:/dev/ttyACM0, socketcan:can0)",
+    )
+    port: str | None = Field(
+        None,
+        description="Where the gimbal is: a serial port (/dev/ttyUSB0); for dji slcan:PATH or socketcan:IF",
+    )
     baud: int = Field(115200, gt=0)
     control_hz: float = Field(80.0, gt=0, le=200)
     max_speed_dps: float = Field(180.0, gt=0)

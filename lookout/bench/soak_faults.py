@@ -30,7 +30,7 @@ Sample = tuple[float, float, float]
 class BoardMonitor:
     """Samples the emulated board's target and actual axis speeds every `period_s` from its own thread."""
 
-    def __init__(self, server: PtyServer, period_s: float = 0.002, keep_s: float = 120.0) -> None:
+    def __init__(self, server: PtyServer[Emulator], period_s: float = 0.002, keep_s: float = 120.0) -> None:
         self.server = server
         self.period_s = period_s
         self.samples: deque[Sample] = deque(maxlen=round(keep_s / period_s))
@@ -143,7 +143,9 @@ class StallingDetector:
         return getattr(self.detector, name)
 
 
-def line_noise(server: PtyServer, seconds: float, rng: random.Random, corrupt_rate: float = 0.3) -> None:
+def line_noise(
+    server: PtyServer[Emulator], seconds: float, rng: random.Random, corrupt_rate: float = 0.3
+) -> None:
     """For `seconds` (blocking): the board's line corrupts bytes both ways at `corrupt_rate`, and bursts of
     random bytes with fake frame headers reach the host every 50 ms."""
     with server.lock:

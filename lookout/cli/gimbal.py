@@ -1,4 +1,4 @@
-"""`lookout gimbal info|jog|emulate`: talk to a SimpleBGC gimbal, or emulate one on a pseudo-terminal."""
+"""`lookout gimbal info|jog|emulate`: talk to a SimpleBGC or DJI R SDK gimbal, or emulate one on a pty."""
 
 from __future__ import annotations
 
@@ -13,11 +13,15 @@ from typing import Any
 
 from lookout.cli.config import settings_from_args
 from lookout.errors import ConfigError
+from lookout.gimbal.dji.driver import DjiGimbal
+from lookout.gimbal.dji.emulator import DjiEmulator
 from lookout.gimbal.driver_config import driver_config
 from lookout.gimbal.emulator import Emulator, EmulatorConfig
 from lookout.gimbal.interface import SpeedCommand
 from lookout.gimbal.pty_server import PtyServer
 from lookout.gimbal.simplebgc import SimpleBGCGimbal
+
+PROTOCOLS = ("simplebgc", "dji")
 
 
 def _port(args: argparse.Namespace) -> str:
@@ -25,6 +29,24 @@ def _port(args: argparse.Namespace) -> str:
     if not port:
         raise ConfigError("no gimbal port: pass --port or set gimbal.port (LOOKOUT_GIMBAL__PORT)")
     return port
+
+
+def _protocol(args: argparse.Namespace) -> str:
+    protocol: str = args.protocol or settings_from_args(args).gimbal.protocol
+    return protocol
+
+
+async def _info_dji(port: str) -> int:
+    gimbal = DjiGimbal(port, driver_config(settings_from_args(argparse.Namespace()).gimbal))
+    await gimbal.open(start_control=False)
+    try:
+        attitude, joint = await gimbal.angles()
+    finally:
+        await gimbal.close()
+    print(f"port: {port}  protocol: DJI R SDK (CAN 0x223 -> 0x222, 1 Mbit/s)")
+    print(f"attitude (roll pitch yaw, deg): {attitude.roll:8.1f} {attitude.pitch:8.1f} {attitude.yaw:8.1f}")
+    print(f"joint angles (roll pitch yaw, deg): {joint.roll:8.1f} {joint.pitch:8.1f} {joint.yaw:8.1f}")
+    return 0
 
 
 async def _info(port: str, baud: int) -> int:
@@ -46,7 +68,8 @@ async def _info(port: str, baud: int) -> int:
 
 async def _jog(args: argparse.Namespace, port: str) -> int:
     settings = settings_from_args(args).gimbal
-    gimbal = SimpleBGCGimbal(port, driver_config(settings))
+    config = driver_config(settings)
+    gimbal = DjiGimbal(port, config) if _protocol(args) == "dji" else SimpleBGCGimbal(port, config)
     await gimbal.open()
     try:
         start = gimbal.latest()
@@ -89,6 +112,8 @@ def _run_main(coro: Any) -> int:
 
 
 def _cmd_info(args: argparse.Namespace) -> int:
+    if _protocol(args) == "dji":
+        return _run_main(_info_dji(_port(args)))
     return _run_main(_info(_port(args), args.baud or settings_from_args(args).gimbal.baud))
 
 
@@ -113,40 +138,68 @@ def _cmd_emulate(args: argparse.Namespace) -> int:
         corrupt_rate=args.corrupt_rate,
         seed=args.seed,
     )
-    server = PtyServer(Emulator(config), link=Path(args.link) if args.link else None)
+    link = Path(args.link) if args.link else None
+    if args.protocol == "dji":
+        if args.drop_rate or args.corrupt_rate:
+            raise ConfigError("--drop-rate and --corrupt-rate are for --protocol simplebgc only")
+        _serve(PtyServer(DjiEmulator(config), link=link), args.link)
+    else:
+        _serve(PtyServer(Emulator(config), link=link), args.link)
+    return 0
+
+
+def _serve(server: PtyServer[Emulator] | PtyServer[DjiEmulator], link: str | None) -> None:
     done = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: done.set())
     server.start()
     try:
         print(f"PTY {server.tty_path}", flush=True)
-        if args.link:
-            print(f"LINK {args.link}", flush=True)
+        if link:
+            print(f"LINK {link}", flush=True)
         while not done.wait(0.5):
             pass
     finally:
         server.stop()
-    return 0
 
 
 def register(subparsers: Any) -> None:
     """Add the `gimbal` command group."""
-    parser = subparsers.add_parser("gimbal", help="talk to or emulate a SimpleBGC gimbal")
+    parser = subparsers.add_parser("gimbal", help="talk to or emulate a SimpleBGC or DJI R SDK gimbal")
     sub = parser.add_subparsers(dest="gimbal_command", metavar="SUBCOMMAND", required=True)
 
     info = sub.add_parser("info", help="print board, firmware and current angles")
-    info.add_argument("--port", help="serial port (default: gimbal.port setting)")
+    info.add_argument(
+        "--port", help="serial port, or slcan:PATH / socketcan:IF for dji (default: gimbal.port)"
+    )
+    info.add_argument(
+        "--protocol",
+        choices=PROTOCOLS,
+        default=None,
+        help="gimbal protocol (default: gimbal.protocol setting)",
+    )
     info.add_argument("--baud", type=int, default=None)
     info.set_defaults(func=_cmd_info)
 
     jog = sub.add_parser("jog", help="turn at fixed speeds for a while, then stop and release")
-    jog.add_argument("--port", help="serial port (default: gimbal.port setting)")
+    jog.add_argument(
+        "--port", help="serial port, or slcan:PATH / socketcan:IF for dji (default: gimbal.port)"
+    )
+    jog.add_argument(
+        "--protocol",
+        choices=PROTOCOLS,
+        default=None,
+        help="gimbal protocol (default: gimbal.protocol setting)",
+    )
     jog.add_argument("--yaw", type=float, default=0.0, help="yaw speed, deg/s")
     jog.add_argument("--pitch", type=float, default=0.0, help="pitch speed, deg/s")
     jog.add_argument("--seconds", type=float, default=1.0)
     jog.set_defaults(func=_cmd_jog)
 
-    emu = sub.add_parser("emulate", help="serve an emulated SimpleBGC board; prints 'PTY <path>' first")
+    emu = sub.add_parser(
+        "emulate", help="serve an emulated gimbal (dji: behind an slcan adapter); prints 'PTY <path>' first"
+    )
+    emu.add_argument("--protocol", choices=PROTOCOLS, default="simplebgc", help="which gimbal to emulate")
     emu.add_argument("--pty", action="store_true", required=True, help="serve on a new pseudo-terminal")
     emu.add_argument("--link", help="also make this symlink point at the pty (stable name across restarts)")
     emu.add_argument("--tau", type=float, default=0.05, help="speed response time constant, s")

@@ -17,6 +17,7 @@ from lookout.camera.replay import FolderCamera, VideoFileCamera, open_camera
 from lookout.cli.config import settings_from_args
 from lookout.errors import ScriptError
 from lookout.gimbal.driver_config import driver_config
+from lookout.gimbal.emulator import Emulator
 from lookout.gimbal.pty_server import PtyServer
 from lookout.gimbal.simplebgc import SimpleBGCGimbal
 from lookout.runtime.clock import MonotonicClock
@@ -131,7 +132,7 @@ async def _run(args: argparse.Namespace, settings: Settings) -> int:
     if not args.no_speech:
         a = settings.audio
         speaker = EspeakSpeaker(a.voice, a.words_per_minute, _device(a.output_device))
-    server = PtyServer() if args.emulate else None
+    server = PtyServer(Emulator()) if args.emulate else None
     port = server.start() if server is not None else args.port
     video = (
         DebugVideo(Path(args.debug_video), script, getattr(camera, "fps", None) or 30.0)

@@ -105,6 +105,10 @@ class Emulator:
         self._out.clear()
         return out
 
+    def apply(self, control: c.Control) -> None:
+        """Take `control` now, as a CONTROL off the wire (for other protocols' emulators on this model)."""
+        self._apply_control(control)
+
     def step(self, dt: float) -> None:
         """Advance the board by `dt` seconds: commands, dynamics, watchdog and streamed telemetry."""
         end = self.t + max(0.0, dt)

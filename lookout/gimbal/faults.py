@@ -24,6 +24,7 @@ from typing import Any
 
 from lookout.errors import GimbalError
 from lookout.gimbal.commands import Control
+from lookout.gimbal.emulator import Emulator
 from lookout.gimbal.pty_server import PtyServer
 
 FAULTS: dict[str, str] = {
@@ -130,7 +131,7 @@ def inject(fault: str, host: int, control: int | None) -> None:
 
 
 def measure(
-    server: PtyServer, loop: str, fault: str, settle_s: float = 0.8, report_s: float = 5.0
+    server: PtyServer[Emulator], loop: str, fault: str, settle_s: float = 0.8, report_s: float = 5.0
 ) -> FaultResult:
     """Drive yaw from a host subprocess on `loop`, inject `fault`, and measure how the board stopped."""
     host = DrivingHost(server.path, loop)

@@ -1,4 +1,4 @@
-"""Serve an Emulator on a pseudo-terminal in real time, from a background thread."""
+"""Serve an emulated gimbal (SimpleBGC or DJI) on a pseudo-terminal in real time, from a background thread."""
 
 from __future__ import annotations
 
@@ -10,22 +10,44 @@ import time
 import tty
 from pathlib import Path
 from types import TracebackType
+from typing import Generic, Protocol, TypeVar
 
 from lookout.errors import GimbalConnectionError
-from lookout.gimbal.emulator import Emulator, EmulatorConfig
 
 
-class PtyServer:
+class SteppedDevice(Protocol):
+    """A device model advanced only by `step(dt)`: host bytes in, device bytes out, its own clock `t`."""
+
+    @property
+    def t(self) -> float:
+        """The model's time (s)."""
+        ...
+
+    def feed(self, data: bytes) -> None:
+        """Bytes from the host."""
+        ...
+
+    def read(self) -> bytes:
+        """Every byte the device sent since the last read."""
+        ...
+
+    def step(self, dt: float) -> None:
+        """Advance the model by `dt` seconds."""
+        ...
+
+
+D = TypeVar("D", bound=SteppedDevice)
+
+
+class PtyServer(Generic[D]):
     """Runs `emulator` in real time on a new pty; `path` is the device a driver opens.
 
     With `link`, a symlink at that path points at the pty, so a restarted server keeps the
     same port name (the pty itself gets a new number each time).
     """
 
-    def __init__(
-        self, emulator: Emulator | None = None, link: Path | None = None, tick_s: float = 0.001
-    ) -> None:
-        self.emulator = emulator or Emulator(EmulatorConfig())
+    def __init__(self, emulator: D, link: Path | None = None, tick_s: float = 0.001) -> None:
+        self.emulator = emulator
         self.link = link
         self.tick_s = tick_s
         self.lock = threading.Lock()  # held while the emulator steps; take it to inspect state
@@ -120,7 +142,7 @@ class PtyServer:
                 with contextlib.suppress(OSError):
                     os.close(fd)
 
-    def __enter__(self) -> PtyServer:
+    def __enter__(self) -> PtyServer[D]:
         self.start()
         return self
 
