@@ -233,6 +233,10 @@ class DjiGimbal:
                 self.line_errors += 1  # a line the adapter's text protocol does not allow: noise
                 continue
             except (can.CanError, OSError) as exc:
+                if isinstance(exc.__cause__, ValueError):  # e.g. bytes that are not ASCII: noise
+                    self.line_errors += 1
+                    self._drop_partial_line(bus)
+                    continue
                 if not self._stop.is_set():
                     loop.call_soon_threadsafe(self._lost, str(exc))
                 return
@@ -240,6 +244,14 @@ class DjiGimbal:
                 continue
             with contextlib.suppress(RuntimeError):  # the loop closed under us
                 loop.call_soon_threadsafe(self._on_can, bytes(msg.data))
+
+    @staticmethod
+    def _drop_partial_line(bus: can.BusABC) -> None:
+        """slcan keeps an undecodable line and fails on it again: drop it (and what input is pending)."""
+        flush = getattr(bus, "flush", None)
+        if callable(flush):
+            with contextlib.suppress(can.CanError, OSError):
+                flush()
 
     def _lost(self, why: str) -> None:
         if self._control is not None:
