@@ -7,7 +7,7 @@ import os
 import subprocess
 import sys
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import AsyncIterator, Callable, Iterator
 from pathlib import Path
 
 import pytest
@@ -222,3 +222,35 @@ def test_cli_emulate_dji_then_info_and_jog(
         proc.terminate()
         proc.wait(timeout=10)
     time.sleep(0)
+
+
+async def _next_event(events: AsyncIterator[GimbalEvent], kind: str, timeout_s: float) -> GimbalEvent:
+    async def find() -> GimbalEvent:
+        async for event in events:
+            if event.kind == kind:
+                return event
+        raise AssertionError(f"events ended before {kind}")
+
+    return await asyncio.wait_for(find(), timeout_s)
+
+
+async def test_reconnects_after_the_adapter_is_unplugged_and_plugged_back(tmp_path: Path) -> None:
+    link = tmp_path / "can0"
+    with PtyServer(DjiEmulator(EmulatorConfig(tau_s=0.03)), link=link) as srv:
+        gimbal = DjiGimbal(f"slcan:{link}", DriverConfig(**LENIENT))
+        events = gimbal.events()
+        await gimbal.open()
+        try:
+            srv.unplug()
+            lost = await _next_event(events, "disconnected", 5.0)
+            assert "reconnecting" in lost.message
+            await asyncio.sleep(0.3)
+            srv.replug()
+            await _next_event(events, "reconnected", 10.0)
+            start = _yaw(srv)
+            await _hold(gimbal, SpeedCommand(yaw_dps=20.0), 0.8)
+            moved = _yaw(srv) - start
+        finally:
+            await gimbal.close()
+        assert moved > 8.0  # driven again after the reconnect
+        assert await _eventually(lambda: not srv.emulator.taken_over)  # and released at the end

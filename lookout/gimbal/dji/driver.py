@@ -11,7 +11,7 @@ from typing import Any
 
 import can
 
-from lookout.errors import GimbalConnectionError, GimbalProtocolError, GimbalTimeoutError
+from lookout.errors import GimbalConnectionError, GimbalError, GimbalProtocolError, GimbalTimeoutError
 from lookout.gimbal.dji import codec as d
 from lookout.gimbal.dji.codec import AngleKind, CmdId, DjiFrame
 from lookout.gimbal.driver_config import DriverConfig, event_text
@@ -86,21 +86,16 @@ class DjiGimbal:
         self._released = False
         self._taken = False
         self._last_rate_limited: dict[str, float] = {}
+        self._reconnect: asyncio.Task[None] | None = None
+        self._closing = False
 
     # ------------------------------------------------------------ Gimbal interface
 
     async def open(self, start_control: bool = True) -> None:
-        """Open the bus, wait for the gimbal's first angles, then start the control loop."""
+        """Open the bus, wait for the gimbal's first angles, then start the control loop and reconnects."""
         self._loop = asyncio.get_running_loop()
-        self._bus = await asyncio.to_thread(open_bus, self.address, self.slcan_settle_s)
-        self._stop.clear()
-        self._reader = threading.Thread(target=self._read_loop, name="dji-can-reader", daemon=True)
-        self._reader.start()
-        try:
-            await self._first_angles()
-        except BaseException:
-            self._shutdown_bus()
-            raise
+        self._closing = False
+        await self._connect()
         self._emit("connected", f"DJI R SDK gimbal answering on {self.address}")
         if start_control:
             self._control = self._loop.create_task(self._control_loop(), name="dji-control")
@@ -127,6 +122,12 @@ class DjiGimbal:
 
     async def close(self) -> None:
         """Stop the control loop, send zero speed, then release speed control, then close the bus."""
+        self._closing = True
+        if self._reconnect is not None:
+            self._reconnect.cancel()
+            with contextlib.suppress(asyncio.CancelledError):
+                await self._reconnect
+            self._reconnect = None
         if self._control is not None:
             self._control.cancel()
             with contextlib.suppress(asyncio.CancelledError):
@@ -253,12 +254,51 @@ class DjiGimbal:
             with contextlib.suppress(can.CanError, OSError):
                 flush()
 
+    async def _connect(self) -> None:
+        self._bus = await asyncio.to_thread(open_bus, self.address, self.slcan_settle_s)
+        self._stop.clear()
+        self._reader = threading.Thread(target=self._read_loop, name="dji-can-reader", daemon=True)
+        self._reader.start()
+        try:
+            await self._first_angles()
+        except BaseException:
+            self._shutdown_bus()
+            raise
+
     def _lost(self, why: str) -> None:
+        if self._closing or self._reconnect is not None:
+            return
+        if self._control is None:  # no control loop (info): nothing to resume
+            self._emit("disconnected", f"DJI R SDK: link lost on {self.address} ({why})", fatal=True)
+            return
+        assert self._loop is not None
+        self._reconnect = self._loop.create_task(self._reconnect_loop(why), name="dji-reconnect")
+
+    async def _reconnect_loop(self, why: str) -> None:
+        """The adapter went away: stop the loop (the gimbal's own timeout stops it), reopen, resume."""
         if self._control is not None:
             self._control.cancel()
-        self._emit(
-            "disconnected", f"DJI R SDK: link lost on {self.address} ({why}); not reconnecting", fatal=True
-        )
+            with contextlib.suppress(asyncio.CancelledError):
+                await self._control
+            self._control = None
+        self._shutdown_bus()
+        self._emit("disconnected", f"DJI R SDK: link lost on {self.address} ({why}); reconnecting")
+        delay = self.config.reconnect_initial_s
+        while True:
+            await self.clock.sleep(delay)
+            try:
+                await self._connect()
+            except (GimbalError, OSError) as exc:
+                log.debug("reconnect to %s failed: %s", self.address, exc)
+                delay = min(delay * 2.0, self.config.reconnect_max_s)
+                continue
+            break
+        self.core.reset()
+        self._taken = False
+        assert self._loop is not None
+        self._control = self._loop.create_task(self._control_loop(), name="dji-control")
+        self._reconnect = None
+        self._emit("reconnected", f"DJI R SDK gimbal answering again on {self.address}")
 
     def _on_can(self, data: bytes) -> None:
         errors = self.parser.stats.errors
