@@ -36,8 +36,8 @@ def _protocol(args: argparse.Namespace) -> str:
     return protocol
 
 
-async def _info_dji(port: str) -> int:
-    gimbal = DjiGimbal(port, driver_config(settings_from_args(argparse.Namespace()).gimbal))
+async def _info_dji(args: argparse.Namespace, port: str) -> int:
+    gimbal = DjiGimbal(port, driver_config(settings_from_args(args).gimbal))
     await gimbal.open(start_control=False)
     try:
         attitude, joint = await gimbal.angles()
@@ -113,7 +113,7 @@ def _run_main(coro: Any) -> int:
 
 def _cmd_info(args: argparse.Namespace) -> int:
     if _protocol(args) == "dji":
-        return _run_main(_info_dji(_port(args)))
+        return _run_main(_info_dji(args, _port(args)))
     return _run_main(_info(_port(args), args.baud or settings_from_args(args).gimbal.baud))
 
 
