@@ -13,6 +13,8 @@ TRACKED_POINT_BELOW_TOP = 0.20
 """The tracked point sits this fraction of the box height below the box top (paper, Impl. Details)."""
 
 TrackState = Literal["tracked", "recovering", "lost"]
+Standing = Literal["tracked", "uncertain", "lost"]
+"""How sure the tracker is of an actor, for control and the operator (ActorObservation.standing)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -34,12 +36,24 @@ class ActorObservation:
     measured: bool = True
     """False when no detection was matched this update and `box` is the tracker's estimate: its Kalman
     prediction (coasting) or where the template locator found the actor's look."""
+    uncertain: bool = False
+    """True when the tracker doubts that the box is the actor's (its identity margin is below
+    TrackerConfig.min_identity_margin): the tracker follows it, control and cues do not."""
 
     @property
     def visible(self) -> bool:
-        """True when the tracker gives a detector-measured box for the actor (tracked, not lost or
-        recovering, not held on an estimate: control and cues act on what the detector saw)."""
-        return self.box is not None and self.state == "tracked" and self.measured
+        """True when the tracker gives a detector-measured box for the actor and is sure of it (tracked,
+        not lost, recovering or uncertain, not held on an estimate: control and cues act on what the
+        detector saw of the actor)."""
+        return self.box is not None and self.state == "tracked" and self.measured and not self.uncertain
+
+    @property
+    def standing(self) -> Standing:
+        """ "lost"; "uncertain" while recovering or while the box's identity is in doubt; else "tracked"
+        (also while briefly held on an estimate through missed detections)."""
+        if self.state == "lost":
+            return "lost"
+        return "uncertain" if self.state == "recovering" or self.uncertain else "tracked"
 
     @property
     def estimated_box(self) -> Box | None:

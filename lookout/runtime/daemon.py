@@ -24,6 +24,7 @@ from lookout.control.controller import Controller, ControlOutput
 from lookout.errors import CameraError, ConfigError, InferenceStalledError, LookOutError, ScriptError
 from lookout.gimbal.interface import Gimbal, GimbalEvent, SpeedCommand
 from lookout.observations import Box, FrameObservation
+from lookout.runtime.actor_watch import ActorWatch
 from lookout.runtime.clock import Clock, MonotonicClock
 from lookout.runtime.events import OperatorEvent, Severity
 from lookout.runtime.lookout_state import DaemonOptions, LookOutState, script_phrases
@@ -87,6 +88,7 @@ class LookOut:
         self.controller = controller or Controller()
         self._detector, self._embedder, self._tracker = detector, embedder, tracker
         self._on_frame = on_frame
+        self._watch = ActorWatch()
         self.take = take
         self.shared = SharedState()
         # Shutdown and restart deadlines are real-world safety limits: always on the real clock.
@@ -467,6 +469,9 @@ class LookOut:
 
     def _on_observation(self, frame: CameraFrame, observation: FrameObservation) -> None:
         self.shared.set_observation(observation)
+        enrolled = self._perception.enrolled if self._perception is not None else {}
+        for severity, text in self._watch.observe(observation, enrolled):
+            self.say(severity, text, "tracker")
         out = self.runner.observe(observation)
         self._apply(out)
         telemetry = self.gimbal.latest()

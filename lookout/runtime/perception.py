@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import asyncio
+import logging
 import math
 from collections import deque
 from collections.abc import AsyncIterator
@@ -19,6 +20,8 @@ from lookout.tracking.pipeline import TrackingPipeline, embedder_kind, frame_siz
 from lookout.tracking.tracker import Point, Tracker
 from lookout.vision.base import Detector, Embedder, Frame
 from lookout.vision.roi import pass_budget
+
+log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True, slots=True)
@@ -59,7 +62,12 @@ class Perception:
         taken: deque[CameraFrame] = deque()
 
         async def images() -> AsyncIterator[tuple[float, Frame]]:
+            last_t = -math.inf
             async for frame in frames:
+                if not frame.t > last_t:  # the tracker's durations need increasing frame times
+                    log.warning("skipped a frame at t=%s s, not after the last one (%s s)", frame.t, last_t)
+                    continue
+                last_t = frame.t
                 self.latest = frame
                 await self._enroll_pending(frame)
                 taken.append(frame)

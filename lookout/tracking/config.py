@@ -76,6 +76,7 @@ DURATIONS = (
     "short_loss_s",
     "recovery_short_s",
     "recovery_long_s",
+    "recovery_wait_s",
     "loose_recovery_s",
     "loose_after_s",
     "coast_s",
@@ -120,6 +121,9 @@ class TrackerConfig:
     two matches of two near-identical frames 1/60 s apart are hardly more evidence than one."""
     recovery_long_s: float = 0.3
     """The same after a long loss (R = 4 at TUNED_FPS)."""
+    recovery_wait_s: float = 1 / 30
+    """A lost actor is matched again only from this long after it was lost (one frame at 30 fps, so no
+    change at 30 fps and below: at a higher rate the next frames show nearly the scene it was lost in)."""
     recovery_continuity: bool = False
     """True: the matches of a recovery must chain (each within the IoU gate of the previous one)."""
     frozen_enrollment: bool = False
@@ -157,6 +161,11 @@ class TrackerConfig:
     template_s: float = 0.0
     """A tracked actor missed by the detector but found by its look (the pipeline's template locator)
     stays tracked on that box until it has been unmatched for longer than this (0: never)."""
+    min_identity_margin: float = 0.0
+    """A tracked actor matched with an identity margin below this is marked uncertain (its observation's
+    `uncertain`): the tracker follows the box but control, cues and its gallery do not use it (0: never).
+    The margin comes from Tracker._identity_margins: for now the dynamic cost of the actor's next-best
+    candidate detection minus its match's (costs.assignment_margins)."""
     iou_reference: IouReference = "last"
     """What a tracked actor's IoU cost is measured against: its "last" detection (the paper) or its
     Kalman-"predicted" box for this update."""
@@ -202,7 +211,13 @@ class TrackerConfig:
             problems.append(f"iou_reference must be 'last' or 'predicted', not {self.iou_reference!r}")
         if self.bystander_count < 0:
             problems.append("bystander_count must be at least 0")
-        nonnegative = ("thin_margin", "loose_recovery_margin", "smooth_process_noise", "contrast_ratio")
+        nonnegative = (
+            "thin_margin",
+            "loose_recovery_margin",
+            "smooth_process_noise",
+            "contrast_ratio",
+            "min_identity_margin",
+        )
         for name in (*nonnegative, "roi_growth"):
             if getattr(self, name) < 0:
                 problems.append(f"{name} must not be negative")

@@ -157,6 +157,17 @@ def assign(cost: FloatArray) -> list[tuple[int, int]]:
     return [(int(i), int(j)) for i, j in zip(rows, cols, strict=True) if cost[i, j] < INCOMPATIBLE]
 
 
+def assignment_margins(cost: FloatArray, pairs: Sequence[tuple[int, int]]) -> dict[int, float]:
+    """Per assigned track: how much more its next-best compatible detection would cost than the one it
+    got (inf when no other detection is compatible with it)."""
+    out: dict[int, float] = {}
+    for i, j in pairs:
+        row = np.delete(cost[i], j)
+        others = row[row < INCOMPATIBLE]
+        out[i] = float(others.min() - cost[i, j]) if others.size else float("inf")
+    return out
+
+
 def assign_in_stages(
     cost_for: Callable[[BoolArray], FloatArray], stages: Sequence[BoolArray], columns: int
 ) -> list[tuple[int, int]]:

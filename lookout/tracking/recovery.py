@@ -16,6 +16,8 @@ class TrackStatus:
     unseen_s: float = 0.0
     """Time since the actor was last matched while tracked (0 while it is): how long it has coasted
     while still tracked, how long it has been gone while lost or recovering."""
+    lost_s: float = 0.0
+    """Time since the actor was last declared lost (0 in the update that lost it)."""
     hits: int = 0
     """Sequential matches in the current recovery."""
     span_s: float = 0.0
@@ -57,7 +59,8 @@ def step(
         return TrackStatus("lost", unseen_s=unseen)
     unseen = status.unseen_s + dt
     if not matched:
-        return TrackStatus("lost", unseen_s=unseen)
+        lost = status.lost_s + dt if status.state == "lost" else 0.0
+        return TrackStatus("lost", unseen_s=unseen, lost_s=lost)
     if status.state == "lost":
         needed, hits, span = config.recovery_span(status.unseen_s), 1, 0.0
     else:

@@ -202,8 +202,9 @@ class Tracker:
         matches: dict[int, int] = {}
         crowded = np.zeros(len(tracks), dtype=np.bool_)
         loose: set[int] = set()
+        doubtful: set[int] = set()
         if tracks and m:
-            matches, crowded, loose = self._associate(tracks, detections, lazy, t, claims)
+            matches, crowded, loose, doubtful = self._associate(tracks, detections, lazy, t, claims)
         cfg = self.config
         out: dict[str, ActorObservation] = {}
         for i, track in enumerate(tracks):
@@ -235,11 +236,13 @@ class Tracker:
             else:
                 smoothed = track.smoother.update(det_box, t)
             track.last_box = det_box
-            normal = before.state == "tracked" and track.status.state == "tracked"
+            unsure = i in doubtful
+            normal = before.state == "tracked" and track.status.state == "tracked" and not unsure
             if normal and (not crowded[i] or not cfg.uncrowded_encodings_only):
                 self._offer(track, lazy, j, t)
             if track.status.state == "tracked":
-                out[track.actor] = ActorObservation(track.actor, _clip(smoothed, frame_size), "tracked")
+                box = _clip(smoothed, frame_size)
+                out[track.actor] = ActorObservation(track.actor, box, "tracked", uncertain=unsure)
             else:
                 out[track.actor] = ActorObservation(track.actor, None, track.status.state)
         if cfg.contrast_ratio > 0:
@@ -316,7 +319,9 @@ class Tracker:
         lazy: _LazyEmbeddings,
         now: float,
         claims: dict[int, int],
-    ) -> tuple[dict[int, int], npt.NDArray[np.bool_], set[int]]:
+    ) -> tuple[dict[int, int], npt.NDArray[np.bool_], set[int], set[int]]:
+        """(track -> detection, crowded tracks, tracks matched only within the loose gates, tracked
+        tracks matched with an identity margin below min_identity_margin)."""
         cfg = self.config
         n, m = len(tracks), len(detections)
         det_boxes = np.array([d.box for d in detections], dtype=np.float64)
@@ -324,6 +329,9 @@ class Tracker:
         tracked = np.array([t.status.state == "tracked" for t in tracks], dtype=np.bool_)
         labels = np.array([d.label for d in detections])
         allowed = np.stack([labels == t.kind for t in tracks])
+        wait = cfg.recovery_wait_s - TIME_TOLERANCE_S
+        waiting = [k.status.state == "lost" and k.status.lost_s + now - k.t < wait for k in tracks]
+        allowed &= ~np.array(waiting, dtype=np.bool_)[:, None]  # just lost: no new evidence yet
         contested = self._contested(tracks, claims, m) & allowed
         need = np.flatnonzero(costs.needs_embedding(iou_cost, tracked, allowed, cfg) | contested.any(axis=0))
         rows = costs.needs_costs(iou_cost, tracked, cfg) | contested.any(axis=1)
@@ -352,7 +360,18 @@ class Tracker:
             tracks[i].margin = float(contrast[i, j]) if contested[i, j] else None
         strict = costs.within_gates(min_cost, avg_cost, cfg)
         loose = {i for i, j in pairs if not tracked[i] and not strict[i, j]}
-        return dict(pairs), costs.crowded(iou_cost, cfg.tau_overlap), loose
+        doubtful: set[int] = set()
+        if cfg.min_identity_margin > 0:
+            margins = self._identity_margins(cost_among(np.ones(m, dtype=np.bool_)), pairs)
+            doubtful = {i for i, j in pairs if tracked[i] and margins[i] < cfg.min_identity_margin}
+        return dict(pairs), costs.crowded(iou_cost, cfg.tau_overlap), loose, doubtful
+
+    def _identity_margins(
+        self, cost: npt.NDArray[np.float64], pairs: Sequence[tuple[int, int]]
+    ) -> dict[int, float]:
+        """Per matched track, how clearly its detection is the actor's: the hook that marks an actor
+        uncertain below min_identity_margin (the next-best candidate's extra cost, for now)."""
+        return costs.assignment_margins(cost, pairs)
 
     def _contested(self, tracks: list[_Track], claims: dict[int, int], m: int) -> npt.NDArray[np.bool_]:
         """n x m: the detection continues the anonymous track of a companion of the actor."""

@@ -345,3 +345,24 @@ def test_a_non_finite_request_stops_the_camera() -> None:
     assert np.all(np.diff(yaw) <= 1e-9)  # only slowing down, within the acceleration limit
     assert np.abs(np.diff(yaw)).max() <= ControllerConfig().yaw.max_accel_dps2 * DT + 1e-9
     assert yaw[-1] == 0.0
+
+
+def test_an_uncertain_actor_is_held_like_a_lost_one_not_followed() -> None:
+    def run(change_at: int, state: str) -> np.ndarray:
+        c = Controller()
+        outs = []
+        for k in range(40):
+            seen = obs(k * DT, a=(0.8, 0.3)).actors["a"]
+            if k >= change_at and state == "uncertain":  # the tracker doubts the box is a's
+                seen = ActorObservation("a", seen.box, "tracked", uncertain=True)
+            elif k >= change_at:
+                seen = ActorObservation("a", None, "lost")
+            outs.append(
+                c.update(k * DT, frame(("a", (0.5, 0.5))), FrameObservation(k * DT, FRAME, {"a": seen}))
+            )
+        return speeds(outs)
+
+    followed, doubted, lost = run(40, "tracked"), run(10, "uncertain"), run(10, "lost")
+    assert followed[-1, 0] > 1.0  # sure of a: the camera keeps turning toward it
+    assert np.array_equal(doubted, lost)  # uncertain: exactly what it does when a is lost
+    assert abs(doubted[-1, 0]) < 0.05 * followed[-1, 0]  # it winds down and holds

@@ -4,13 +4,15 @@ from __future__ import annotations
 
 import asyncio
 import threading
-from collections.abc import Sequence
+from collections.abc import AsyncIterator, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from typing import Any
 
 import numpy as np
 import pytest
 
 from lookout.audio.speaker import FakeSpeaker
+from lookout.camera.base import CameraFrame
 from lookout.camera.replay import FakeCamera
 from lookout.errors import CameraError, ConfigError, DataError
 from lookout.gimbal.fake import FakeGimbal
@@ -18,8 +20,10 @@ from lookout.observations import Box, Detection
 from lookout.runtime.clock import FakeClock
 from lookout.runtime.daemon import LookOut
 from lookout.runtime.lookout_state import DaemonOptions, script_phrases
+from lookout.runtime.perception import Perception
 from lookout.script.loader import parse_script
 from lookout.settings import Settings
+from lookout.tracking.pipeline import TrackingPipeline
 from lookout.vision.base import Frame
 from lookout.vision.embedders import HistogramEmbedder
 
@@ -44,11 +48,13 @@ class StandingPerson:
         self.gate = threading.Event()
         self.gate.set()
         self.calls = 0
+        self.present = True
+        """False: the person walked behind something (no detection)."""
 
     def detect(self, frame: Frame, rois: Sequence[Box] = (), full_frame: bool = True) -> list[Detection]:
         self.calls += 1
         self.gate.wait(10.0)
-        return [Detection(PERSON, 0.9, "person")]
+        return [Detection(PERSON, 0.9, "person")] if self.present else []
 
 
 def _images(n: int) -> list[Frame]:
@@ -230,3 +236,40 @@ async def test_stop_while_inference_hangs_still_returns_with_the_gimbal_safe() -
         assert gimbal.last_command.yaw_dps == 0
     finally:
         detector.gate.set()
+
+
+async def test_an_actor_lost_for_more_than_a_second_is_said_lost_and_found_once() -> None:
+    clock = FakeClock()
+    lo, gimbal, speaker, detector = _lookout(clock)
+    async with lo:
+        await run_for(clock, 0.2)
+        await _enroll(lo, clock, PERSON)
+        lo.command("automatic")
+        await run_for(clock, 1.0)
+        detector.present = False  # hidden: coasting, held on its look, then lost
+        await run_for(clock, 0.9)
+        assert "lost person" not in speaker.said  # not yet a second without the person
+        await run_for(clock, 1.6)
+        assert speaker.said.count("lost person") == 1
+        assert abs(gimbal.last_command.yaw_dps) < 0.5  # the camera holds, it follows no one
+        detector.present = True
+        await run_for(clock, 3.0)
+    assert speaker.said.count("lost person") == 1
+    assert speaker.said.count("found person") == 1
+    assert speaker.said.index("lost person") < speaker.said.index("found person")
+
+
+async def test_perception_skips_a_frame_whose_time_does_not_advance() -> None:
+    pipeline = TrackingPipeline(StandingPerson(), HistogramEmbedder())
+    image = _images(1)[0]
+    with ThreadPoolExecutor(max_workers=2) as executor:
+        perception = Perception(pipeline, executor)
+
+        async def frames() -> AsyncIterator[CameraFrame]:
+            for t in (0.0, 0.05, 0.05, 0.1, 0.08, 0.15):  # a camera repeating or reordering timestamps
+                yield CameraFrame(t, image)
+
+        done = perception.request_enroll("person", box=PERSON)
+        seen = [obs.t async for _, obs in perception.track(frames())]
+        assert done.result() == PERSON
+    assert seen == [0.0, 0.05, 0.1, 0.15]

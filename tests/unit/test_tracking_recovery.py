@@ -5,11 +5,11 @@ from __future__ import annotations
 import pytest
 
 from lookout.errors import ConfigError
-from lookout.tracking.config import TrackerConfig
+from lookout.tracking.config import TUNED_FPS, TrackerConfig
 from lookout.tracking.recovery import TrackStatus, step
 
 CFG = TrackerConfig()
-DT = 0.1  # the tuned rate: the paper's R = 2 and 4 matches, a short loss of 4 updates
+DT = 1 / TUNED_FPS  # the tuned rate: the paper's R = 2 and 4 matches, a short loss of 4 updates
 
 
 def _run(pattern: str, config: TrackerConfig = CFG, dt: float = DT) -> list[str]:
@@ -62,23 +62,23 @@ def test_recovery_spans_come_from_the_config() -> None:
 
 
 def test_a_coasting_actor_stays_tracked_while_unmatched_for_up_to_coast_s() -> None:
-    cfg = TrackerConfig(coast_s=0.2)
+    cfg = TrackerConfig(coast_s=2 * DT)
     assert _run("x..x", cfg) == ["tracked"] * 4
     assert _run("x...", cfg) == ["tracked", "tracked", "tracked", "lost"]
 
 
 def test_a_loss_after_coasting_counts_the_coasted_time() -> None:
     status = TrackStatus()
-    cfg = TrackerConfig(coast_s=0.2, short_loss_s=0.2)
+    cfg = TrackerConfig(coast_s=2 * DT, short_loss_s=2 * DT)
     for _ in range(3):
         status = step(status, False, cfg, DT)
     assert status.state == "lost"
-    assert status.unseen_s == pytest.approx(0.3)
+    assert status.unseen_s == pytest.approx(3 * DT)
     assert cfg.recovery_span(status.unseen_s) == cfg.recovery_long_s
 
 
 def test_held_misses_last_template_s_and_plain_misses_coast_s() -> None:
-    cfg = TrackerConfig(coast_s=0.1, template_s=0.3)
+    cfg = TrackerConfig(coast_s=DT, template_s=3 * DT)
     status = TrackStatus()
     states = []
     for held in (True, True, True, True):
@@ -91,14 +91,14 @@ def test_held_misses_last_template_s_and_plain_misses_coast_s() -> None:
 
 
 def test_a_loose_match_makes_the_recovery_span_loose_recovery_s() -> None:
-    cfg = TrackerConfig(loose_recovery_s=0.4)
-    status = TrackStatus("lost", unseen_s=0.2)  # a short loss: 0.1 s
+    cfg = TrackerConfig(loose_recovery_s=4 * DT)
+    status = TrackStatus("lost", unseen_s=2 * DT)  # a short loss: a span of DT
     states = []
     for loose in (False, True, False, False, False):  # the second match passed the loose gates only
         status = step(status, True, cfg, DT, loose=loose)
         states.append(status.state)
     assert states == ["recovering"] * 4 + ["tracked"]
-    assert step(TrackStatus("lost", unseen_s=0.2), True, cfg, DT, loose=True).needed_s == 0.4
+    assert step(TrackStatus("lost", unseen_s=2 * DT), True, cfg, DT, loose=True).needed_s == 4 * DT
 
 
 def test_a_loose_match_needs_no_more_than_one_when_recovery_is_off() -> None:

@@ -71,3 +71,20 @@ def test_the_frame_rate_comes_from_the_path(tmp_path: Path) -> None:
     assert fps_from_path(tmp_path / "uav123_10fps" / "group3_2") == 10.0
     assert fps_from_path(tmp_path / "clips_12.5fps") == 12.5
     assert fps_from_path(tmp_path / "otb" / "Woman") == DEFAULT_FPS == 30.0
+
+
+def test_a_just_lost_actor_waits_one_tuned_frame_before_it_competes_again() -> None:
+    # At 90 fps the two frames after a loss show nearly the scene it was lost in: no new evidence.
+    tracker = Tracker(TrackerConfig())
+    tracker.enroll("red", _walk(0), LOOK, t=0.0)
+    dt = 1 / 90
+    k = 1
+    while tracker.update([], LOOK[:0], FRAME, t=k * dt)["red"].state != "lost":
+        k += 1
+    lost_at = k * dt
+    states = []
+    for j in range(1, 4):
+        states.append(tracker.update([Detection(_walk(0), 0.9)], LOOK, FRAME, t=(k + j) * dt)["red"].state)
+    assert states[:2] == ["lost", "lost"]  # 1/90 and 2/90 s after the loss
+    assert states[2] == "recovering"  # 1/30 s after it
+    assert (k + 3) * dt - lost_at == pytest.approx(TrackerConfig().recovery_wait_s)

@@ -9,12 +9,12 @@ import pytest
 
 from lookout.errors import DataError
 from lookout.observations import ActorObservation, Box, Detection
-from lookout.tracking.config import TrackerConfig
+from lookout.tracking.config import TUNED_FPS, TrackerConfig
 from lookout.tracking.tracker import EmbeddingSource, LocateFn, Tracker, select_enrollment
 
 DIM = 32
 FRAME = (640, 360)
-DT = 0.1
+DT = 1 / TUNED_FPS  # frames at the rate the tracker's defaults were tuned at
 
 
 class People:
@@ -261,7 +261,7 @@ def _iou(a: Box, b: Box) -> float:
 
 def test_coasting_actor_keeps_a_predicted_box_through_missed_detections() -> None:
     people = People(1)
-    tracker = _enrolled(people, {"red": (0, (100, 100, 40, 100))}, TrackerConfig(coast_s=0.2))
+    tracker = _enrolled(people, {"red": (0, (100, 100, 40, 100))}, TrackerConfig(coast_s=2 * DT))
     for t in range(1, 8):
         _update(tracker, *people.frame([(0, (100 + 5 * t, 100, 40, 100))]), FRAME)
     coasting = [_update(tracker, *people.frame([]), FRAME)["red"] for _ in range(2)]
@@ -281,7 +281,7 @@ def test_coasting_actor_keeps_a_predicted_box_through_missed_detections() -> Non
 
 def test_coasting_actor_takes_no_distractor_far_from_its_prediction() -> None:
     people = People(2)
-    tracker = _enrolled(people, {"red": (0, (100, 100, 40, 100))}, TrackerConfig(coast_s=0.3))
+    tracker = _enrolled(people, {"red": (0, (100, 100, 40, 100))}, TrackerConfig(coast_s=3 * DT))
     _update(tracker, *people.frame([(0, (100, 100, 40, 100))]), FRAME)
     for _ in range(3):
         obs = _update(tracker, *people.frame([(1, (300, 100, 40, 100))]), FRAME)["red"]
@@ -293,7 +293,7 @@ def test_predicted_reference_follows_a_fast_actor_that_last_box_loses() -> None:
     people = People(1)
     runs = {}
     for reference in ("last", "predicted"):
-        config = TrackerConfig(iou_reference=reference, smooth_process_noise=16000.0)  # type: ignore[arg-type]
+        config = TrackerConfig(iou_reference=reference, smooth_process_noise=16 * TUNED_FPS**3)  # type: ignore[arg-type]
         tracker = _enrolled(people, {"red": (0, (100, 100, 40, 100))}, config)
         states, x = [], 100.0
         for t in range(1, 12):  # speeding up to 28 px per update: IoU with the last box falls below 0.3
@@ -306,7 +306,7 @@ def test_predicted_reference_follows_a_fast_actor_that_last_box_loses() -> None:
 
 def test_a_found_look_holds_the_actor_for_template_s() -> None:
     people = People(1)
-    config = TrackerConfig(coast_s=0.0, template_s=0.3)
+    config = TrackerConfig(coast_s=0.0, template_s=3 * DT)
     tracker = _enrolled(people, {"red": (0, (100, 100, 40, 100))}, config)
     asked: list[str] = []
 
@@ -339,7 +339,7 @@ def _loose(**changes: object) -> TrackerConfig:
         "max_min_appearance_cost": 0.25,
         "max_avg_appearance_cost": 0.3,
         "loose_recovery_margin": 0.05,
-        "loose_recovery_s": 0.5,
+        "loose_recovery_s": 5 * DT,
     }
     return TrackerConfig(**{**fields, **changes})
 
@@ -403,3 +403,23 @@ def test_a_look_alike_that_a_tracked_actor_took_does_not_block_a_drifted_recover
         seen[enrolled_twin] = states
     assert seen[False] == ["lost"] * 8  # an unknown look-alike beside red keeps the strict gates
     assert seen[True] == ["recovering"] * 5 + ["tracked"] * 3  # the tracked twin is known not to be red
+
+
+def test_a_match_with_a_small_identity_margin_is_uncertain_and_teaches_the_gallery_nothing() -> None:
+    people = People(3, noise=0.0)
+    config = TrackerConfig(min_identity_margin=0.3)
+    red, beside = (100.0, 100.0, 40.0, 100.0), (104.0, 100.0, 40.0, 100.0)  # IoU cost 0.18 apart
+    twin = _enrolled(people, {"red": (0, red)}, config)
+    looks = np.stack([people.encode(0), people.encode(0)])  # someone who looks just like red, overlapping
+    out = _update(twin, [Detection(red, 0.9), Detection(beside, 0.9)], looks, FRAME)["red"]
+    assert out.state == "tracked"
+    assert out.uncertain
+    assert out.standing == "uncertain"
+    assert not out.visible
+    assert twin.gallery("red").live_size == 0
+    other = _enrolled(people, {"red": (0, red)}, config)
+    looks = np.stack([people.encode(0), people.encode(1)])  # a different-looking person overlapping
+    out = _update(other, [Detection(red, 0.9), Detection(beside, 0.9)], looks, FRAME)["red"]
+    assert not out.uncertain
+    assert out.visible
+    assert TrackerConfig().min_identity_margin == 0.0  # off by default: no actor is ever uncertain
