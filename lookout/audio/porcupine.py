@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import re
+from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -45,12 +46,19 @@ class PorcupineRecogniser:
                 sensitivities=[sensitivity] * len(keyword_paths),
             )
         except Exception as exc:  # pvporcupine.PorcupineError and its many subclasses
-            first = str(exc).strip().splitlines()
-            raise AudioError(f"Porcupine refused to start: {first[-1] if first else exc}") from exc
+            lines = [re.sub(r"^\[\d+\]\s+\S+\s+\S+:\s*", "", ln.strip()) for ln in str(exc).splitlines()]
+            reason = next((ln for ln in reversed(lines) if " " in ln), type(exc).__name__).rstrip(".")
+            raise AudioError(f"Porcupine refused to start: {reason}") from exc
         if self._engine.sample_rate != SAMPLE_RATE:
             raise AudioError(f"Porcupine wants {self._engine.sample_rate} Hz audio")
         self._frame = int(self._engine.frame_length)
         self._pending = np.zeros(0, dtype=np.int16)
+        self._active = set(self.phrases)
+        self.accept_all = False
+
+    def set_active(self, phrases: Iterable[str] | None) -> None:
+        """Report only `phrases` from now on (None: all); Porcupine keeps listening for every keyword."""
+        self._active = set(self.phrases) if phrases is None else {normalise_phrase(p) for p in phrases}
 
     def feed(self, block: AudioBlock) -> list[Heard]:
         """Take the next block; returns the keywords detected in it."""
@@ -60,7 +68,7 @@ class PorcupineRecogniser:
         n = len(data) - len(data) % self._frame
         for start in range(0, n, self._frame):
             index = self._engine.process(data[start : start + self._frame].tolist())
-            if index >= 0:
+            if index >= 0 and self.phrases[index] in self._active:
                 end_t = start_t + (start + self._frame) / SAMPLE_RATE
                 heard.append(Heard(t=end_t, phrase=self.phrases[index], text=self.phrases[index]))
         self._pending = data[n:]

@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import asyncio
 import logging
+import math
 import os
 import re
-from collections.abc import AsyncIterator, Mapping, Sequence
-from dataclasses import dataclass
+from collections.abc import AsyncIterator, Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass, field
 from typing import Any, Protocol
 
 import numpy as np
@@ -26,20 +27,45 @@ DEFAULT_FILLERS: tuple[str, ...] = (
 DECODER_OPTIONS: dict[str, Any] = {"beam": 1e-20, "wbeam": 1e-15, "pbeam": 1e-20}
 """PocketSphinx settings unlike its defaults: narrower beams decode ~10x faster (docs/benchmarks.md)."""
 
+DEFAULT_THRESHOLD = 0.0
+"""Confidence a phrase needs when none was calibrated for it (chosen on the tuning part of the set)."""
+
 
 @dataclass(frozen=True, slots=True)
 class Heard:
-    """A command phrase that ended an utterance at clock time `t` (s); `text` is the whole utterance."""
+    """A command phrase that ended an utterance at clock time `t` (s); `text` is the whole utterance.
+
+    `confidence` is the phrase's log-likelihood ratio against its best competitor (inf: not scored).
+    """
 
     t: float
     phrase: str
     text: str
+    confidence: float = math.inf
+
+
+@dataclass(slots=True)
+class Thresholds:
+    """The confidence each phrase needs: calibrated per phrase at rehearsal, else the default."""
+
+    default: float = DEFAULT_THRESHOLD
+    per_phrase: dict[str, float] = field(default_factory=dict)
+
+    def of(self, phrase: str) -> float:
+        """The threshold of `phrase`."""
+        return self.per_phrase.get(phrase, self.default)
 
 
 class Recogniser(Protocol):
     """Turns a stream of audio blocks into heard command phrases."""
 
     phrases: tuple[str, ...]
+    accept_all: bool
+    """When True (the trigger check), every phrase heard is returned whatever its confidence."""
+
+    def set_active(self, phrases: Iterable[str] | None) -> None:
+        """Listen only for `phrases` (a subset of `phrases`) from the next utterance on; None: all."""
+        ...
 
     def feed(self, block: AudioBlock) -> list[Heard]:
         """Take the next block; returns the commands of the utterances that ended in it."""
@@ -87,6 +113,8 @@ class PocketSphinxRecogniser:
         noise_floor: float = 20.0,
         seed: int = 0,
         decoder_options: Mapping[str, Any] | None = None,
+        thresholds: Thresholds | None = None,
+        verify: bool = True,
     ) -> None:
         self.phrases = tuple(dict.fromkeys(normalise_phrase(p) for p in phrases if normalise_phrase(p)))
         if not self.phrases:
@@ -101,12 +129,22 @@ class PocketSphinxRecogniser:
         self._check_words(self.phrases, "command phrase")
         self.fillers = tuple(f for f in (normalise_phrase(w) for w in fillers) if f)
         self._check_words(self.fillers, "filler word")
-        self.grammar = build_grammar(self.phrases, self.fillers)
-        try:
-            self._decoder.add_jsgf_string("lookout", self.grammar)
-            self._decoder.activate_search("lookout")
-        except (RuntimeError, ValueError) as exc:
-            raise AudioError(f"speech recogniser: the command grammar was refused ({exc})") from exc
+        self.thresholds = thresholds or Thresholds()
+        self.accept_all = False
+        self.candidates: list[Heard] = []
+        """Every phrase the grammar mapped an utterance to, scored, accepted or not (latest last)."""
+        self._searches: dict[tuple[str, ...], str] = {}
+        self._active = self.phrases
+        self._wanted = self.phrases
+        self.grammar = self._search(self.phrases)
+        self._decoder.activate_search(self._searches[self.phrases])
+        self._verifier = None
+        if verify:
+            from lookout.audio.verify import Verifier
+
+            self._verifier = Verifier(self.phrases, self.fillers, options)
+        self._speech: list[bytes] = []
+        self._cmn = ""
         # PocketSphinx fails on digital silence (exact zeros, as in synthetic or muted audio); a faint
         # noise floor, far below any real microphone's, makes such input decode like a real room.
         self._noise_floor = noise_floor
@@ -116,6 +154,31 @@ class PocketSphinxRecogniser:
         self._pending = b""
         self._stream_s = 0.0  # audio fed to the endpointer, in seconds
         self._clock_offset = 0.0  # clock time minus endpointer time, from the latest block
+
+    def set_active(self, phrases: Iterable[str] | None) -> None:
+        """Listen only for `phrases` from the next utterance on (None: all); unknown ones are an error."""
+        wanted = self.phrases if phrases is None else tuple(normalise_phrase(p) for p in phrases)
+        unknown = [p for p in wanted if p not in self.phrases]
+        if unknown:
+            raise AudioError(f"speech recogniser: {', '.join(map(repr, unknown))} not among its phrases")
+        self._wanted = tuple(p for p in self.phrases if p in wanted)
+
+    @property
+    def active(self) -> tuple[str, ...]:
+        """The phrases listened for now."""
+        return self._wanted
+
+    def _search(self, phrases: tuple[str, ...]) -> str:
+        """The grammar of `phrases` plus fillers, added as a search on first use; returns its text."""
+        grammar = build_grammar(phrases, self.fillers)
+        if phrases not in self._searches:
+            name = f"lookout{len(self._searches)}"
+            try:
+                self._decoder.add_jsgf_string(name, grammar)
+            except (RuntimeError, ValueError) as exc:
+                raise AudioError(f"speech recogniser: the command grammar was refused ({exc})") from exc
+            self._searches[phrases] = name
+        return grammar
 
     def feed(self, block: AudioBlock) -> list[Heard]:
         """Take the next block; returns the commands of the utterances that ended in it."""
@@ -144,6 +207,7 @@ class PocketSphinxRecogniser:
         self._pending = b""
         if speech is not None:
             self._decoder.process_raw(speech)
+            self._speech.append(speech)
         result = self._end_utterance(self._stream_s)
         return [result] if result is not None else []
 
@@ -154,21 +218,39 @@ class PocketSphinxRecogniser:
         if speech is None:
             return None
         if not was_in_speech:
-            self._decoder.start_utt()
+            self._start_utterance()
         self._decoder.process_raw(speech)
+        self._speech.append(speech)
         if self._endpointer.in_speech:
             return None
         return self._end_utterance(self._endpointer.speech_end)
+
+    def _start_utterance(self) -> None:
+        if self._wanted != self._active:  # the grammar follows the step between utterances only
+            self._active = self._wanted
+            self._search(self._active)
+            self._decoder.activate_search(self._searches[self._active])
+        self._cmn = self._decoder.get_cmn(False)
+        self._speech = []
+        self._decoder.start_utt()
 
     def _end_utterance(self, end_s: float) -> Heard | None:
         self._decoder.end_utt()
         hyp = self._decoder.hyp()
         text = hyp.hypstr if hyp is not None else ""
-        phrase = match_command(text.split(), self.phrases)
-        log.debug("utterance ending at %.2f s: %r -> %s", end_s, text, phrase)
+        phrase = match_command(text.split(), self._active)
         if phrase is None:
+            log.debug("utterance ending at %.2f s: %r -> nothing", end_s, text)
             return None
-        return Heard(t=end_s + self._clock_offset, phrase=phrase, text=text)
+        confidence = math.inf
+        if self._verifier is not None:
+            confidence = self._verifier.confidence(phrase, b"".join(self._speech), self._cmn)
+        heard = Heard(t=end_s + self._clock_offset, phrase=phrase, text=text, confidence=confidence)
+        self.candidates.append(heard)
+        accepted = self.accept_all or confidence >= self.thresholds.of(phrase)
+        log.debug("utterance ending at %.2f s: %r -> %s (%.2f, %s)", end_s, text, phrase, confidence,
+                  "accepted" if accepted else "rejected")  # fmt: skip
+        return heard if accepted else None
 
     def _check_words(self, words: Sequence[str], what: str) -> None:
         for phrase in words:
@@ -179,11 +261,15 @@ class PocketSphinxRecogniser:
                 )
 
 
-async def listen(microphone: Microphone, recogniser: Recogniser) -> AsyncIterator[Heard]:
-    """Every command heard from the microphone, decoding off the event loop."""
+async def listen(
+    microphone: Microphone, recogniser: Recogniser, accept_all: Callable[[], bool] | None = None
+) -> AsyncIterator[Heard]:
+    """Every command heard from the microphone, decoding off the event loop; while `accept_all()`, every
+    phrase heard whatever its confidence."""
     blocks = microphone.blocks()
     try:
         async for block in blocks:
+            recogniser.accept_all = accept_all() if accept_all is not None else False
             for heard in await asyncio.to_thread(recogniser.feed, block):
                 yield heard
     finally:

@@ -1,97 +1,189 @@
-"""`lookout bench speech`: command recognition over espeak-ng voices: hits, false alarms, speed, latency."""
+"""`lookout bench speech`: commands heard, near-misses and everyday talk taken for commands, latency.
+
+Runs the recogniser over the generated set (lookout/bench/speech_set.py) once with every hypothesis
+scored, then counts at the chosen threshold; `--sweep` lists other thresholds on the tuning part.
+"""
 
 from __future__ import annotations
 
 import argparse
+import asyncio
 import json
+import statistics
 import time
+from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import Any
 
 from rich.table import Table
 
 from lookout.audio.microphone import BLOCK_SAMPLES, SAMPLE_RATE, AudioBlock
-from lookout.audio.recogniser import DEFAULT_FILLERS, PocketSphinxRecogniser
-from lookout.audio.synth import synthesise_stream
+from lookout.audio.recogniser import DEFAULT_THRESHOLD, PocketSphinxRecogniser, Thresholds
 from lookout.bench import table_console
+from lookout.bench.speech_set import VOICES, Clip, Stream, build_set, load_samples, piper_python, setup_piper
+from lookout.settings import load_settings
 
-COMMANDS = ("lookout go", "lookout next", "cut to blue", "lookout stop", "lookout main", "lookout again")
-NEAR_MISSES = (
-    "look at me", "cut the glue", "the weather is nice today", "cut it out",
-    "go next to the blue car", "look out for the bus",
-)  # fmt: skip
-WARM_UP = "testing the microphone"
+LATE_S = 0.8
+"""A phrase decided this long after a clip's audio ends still belongs to it."""
 
 
-def run_stream(texts: list[str], voice: str, wpm: int, fillers: tuple[str, ...]) -> dict[str, Any]:
-    """Decode one stream (warm-up, then `texts`); per text, the phrases heard after it began."""
-    samples, ends = synthesise_stream([WARM_UP, *texts], voice, wpm)
-    recogniser = PocketSphinxRecogniser(COMMANDS, fillers=fillers)
-    heard: list[tuple[float, str, float]] = []
+@dataclass(frozen=True, slots=True)
+class Scored:
+    """A phrase the grammar heard in a clip, with its confidence and decision latency (s)."""
+
+    phrase: str
+    confidence: float
+    latency_s: float
+
+
+def decode_stream(stream: Stream, verify: bool) -> tuple[list[list[Scored]], float, float]:
+    """Per clip, the scored phrases; and the CPU time and audio length (s) of the stream."""
+    samples = load_samples(stream)
+    recogniser = PocketSphinxRecogniser(stream.phrases, thresholds=Thresholds(-float("inf")), verify=verify)
+    found: list[tuple[float, str, float, float]] = []  # (t, phrase, confidence, decided at)
     cpu = time.process_time()
     for start in range(0, len(samples), BLOCK_SAMPLES):
         block = AudioBlock(start / SAMPLE_RATE, samples[start : start + BLOCK_SAMPLES])
-        heard += [(h.t, h.phrase, block.t_end - h.t) for h in recogniser.feed(block)]
-    heard += [(h.t, h.phrase, 0.0) for h in recogniser.finish()]
+        busy = time.thread_time()  # CPU time: the machine is shared, wall time would count the others
+        heard = recogniser.feed(block)
+        spent = time.thread_time() - busy
+        found += [(h.t, h.phrase, h.confidence, block.t_end + spent) for h in heard]
+    found += [(h.t, h.phrase, h.confidence, h.t) for h in recogniser.finish()]
     cpu = time.process_time() - cpu
-    starts = [0.0, *ends[:-1]]
-    per_text = [[p for t, p, _ in heard if starts[i + 1] < t <= ends[i + 1] + 0.6] for i in range(len(texts))]
-    latency = [lat for _, _, lat in heard]
-    return {"per_text": per_text, "cpu_s": cpu, "audio_s": len(samples) / SAMPLE_RATE, "latency": latency}
+    per_clip: list[list[Scored]] = []
+    for clip in stream.clips:
+        inside = [f for f in found if clip.start_s < f[0] <= clip.end_s + LATE_S]
+        per_clip.append([Scored(p, c, at - clip.speech_end_s) for _, p, c, at in inside])
+    return per_clip, cpu, len(samples) / SAMPLE_RATE
+
+
+def count(rows: Sequence[tuple[Stream, Clip, list[Scored]]], threshold: float) -> dict[str, Any]:
+    """Commands heard, near-misses and everyday sentences taken for a command, at `threshold`."""
+    out: dict[str, Any] = {}
+    for kind in ("command", "near_miss", "everyday"):
+        mine = [(c, s) for _, c, s in rows if c.kind == kind]
+        out[kind] = [sum(_taken(c, s, threshold) for c, s in mine), len(mine)]
+    return out
+
+
+def _taken(clip: Clip, scored: list[Scored], threshold: float) -> bool:
+    """A command clip heard as itself, or another clip taken for any command, at `threshold`."""
+    return any(
+        x.confidence >= threshold and (clip.kind != "command" or x.phrase == clip.phrase) for x in scored
+    )
+
+
+def _pct(pair: list[int]) -> str:
+    return f"{pair[0]}/{pair[1]} ({100 * pair[0] / max(pair[1], 1):.1f} %)"
+
+
+async def feedback_latency(texts: Sequence[str]) -> list[float]:
+    """Seconds from an event to its speech being ready to play (espeak-ng rendering), per text."""
+    from lookout.audio.speaker import EspeakSpeaker
+
+    speaker = EspeakSpeaker()
+    out = []
+    for text in texts:
+        t0 = time.perf_counter()
+        await speaker.render(text)
+        out.append(time.perf_counter() - t0)
+    return out
 
 
 def _bench(args: argparse.Namespace) -> int:
-    fillers = tuple(args.fillers.split(",")) if args.fillers else DEFAULT_FILLERS
-    rows: list[dict[str, Any]] = []
-    for voice in args.voices.split(","):
-        for wpm in (int(w) for w in args.wpm.split(",")):
-            cmd = run_stream(list(COMMANDS), voice, wpm, fillers)
-            miss = run_stream(list(NEAR_MISSES), voice, wpm, fillers)
-            hits = sum(heard == [c] for heard, c in zip(cmd["per_text"], COMMANDS, strict=True))
-            alarms = [t for heard, t in zip(miss["per_text"], NEAR_MISSES, strict=True) if heard]
-            latency = cmd["latency"] + miss["latency"]
-            rows.append(
-                {
-                    "voice": voice,
-                    "wpm": wpm,
-                    "commands_heard": hits,
-                    "commands": len(COMMANDS),
-                    "false_alarms": len(alarms),
-                    "near_misses": len(NEAR_MISSES),
-                    "false_alarm_texts": alarms,
-                    "real_time_factor": (cmd["cpu_s"] + miss["cpu_s"]) / (cmd["audio_s"] + miss["audio_s"]),
-                    "decision_latency_s": sum(latency) / len(latency) if latency else None,
-                }
-            )
+    settings = load_settings()
+    python = piper_python()
+    if args.setup_piper:
+        setup_piper(python)
+    voices = [v for v in VOICES if not args.voices or any(n in v.name for n in args.voices.split(","))]
+    streams = build_set(settings.cache, voices, python)
+    if args.tuning_only:
+        streams = [s for s in streams if any(c.tune for c in s.clips)]
+    rows: list[tuple[Stream, Clip, list[Scored]]] = []
+    cpu = audio = 0.0
+    for stream in streams:
+        per_clip, c, a = decode_stream(stream, not args.no_verify)
+        cpu, audio = cpu + c, audio + a
+        rows += [(stream, clip, s) for clip, s in zip(stream.clips, per_clip, strict=True)]
+    threshold = args.threshold
+    report: dict[str, Any] = {
+        "threshold": threshold,
+        "verify": not args.no_verify,
+        "cpu_per_audio": cpu / audio,
+    }
+    parts = {"tuning": [r for r in rows if r[1].tune], "held-out": [r for r in rows if not r[1].tune]}
+    for part, mine in [("all", rows), *parts.items()]:
+        for group in ("natural", "espeak"):
+            report[f"{part}/{group}"] = count([r for r in mine if r[0].voice.group == group], threshold)
+        report[f"{part}/everyday-all"] = count(mine, threshold)["everyday"]
+    latencies = [x.latency_s for _, c, s in rows if c.kind == "command" for x in s if x.phrase == c.phrase]
+    if latencies:
+        ordered = sorted(latencies)
+        report["decision_latency_s"] = {"median": statistics.median(ordered),
+                                        "p90": ordered[int(0.9 * (len(ordered) - 1))]}  # fmt: skip
+    feedback = asyncio.run(feedback_latency(["heard lookout go", "Automatic. storyboard, step 1 of 4."] * 3))
+    report["feedback_latency_s"] = {"median": statistics.median(feedback), "max": max(feedback)}
+    if args.sweep:
+        sweep = {}
+        for t in args.sweep:
+            tuned = parts["tuning"]
+            sweep[str(t)] = {
+                g: count([r for r in tuned if r[0].voice.group == g], t) for g in ("espeak", "natural")
+            }
+        report["sweep_tuning"] = sweep
+    if args.misses:
+        report["errors"] = [
+            {"voice": s.voice.name, "kind": c.kind, "text": c.text,
+             "heard": [(x.phrase, round(x.confidence, 2)) for x in sc]}
+            for s, c, sc in rows
+            if (c.kind == "command") != _taken(c, sc, threshold)
+        ]  # fmt: skip
     if args.json:
-        print(json.dumps({"fillers": list(fillers), "rows": rows}))
+        print(json.dumps(report))
         return 0
-    table = Table(title=f"speech commands, fillers: {' '.join(fillers)}")
-    for column in ("voice", "wpm", "commands", "false alarms", "CPU x real time", "latency s", "alarms on"):
-        table.add_column(column)
-    for r in rows:
-        latency = "-" if r["decision_latency_s"] is None else f"{r['decision_latency_s']:.2f}"
-        table.add_row(
-            r["voice"],
-            str(r["wpm"]),
-            f"{r['commands_heard']}/{r['commands']}",
-            f"{r['false_alarms']}/{r['near_misses']}",
-            f"{r['real_time_factor']:.3f}",
-            latency,
-            "; ".join(r["false_alarm_texts"]),
-        )
-    table_console().print(table)
+    _print(report)
     return 0
+
+
+def _print(report: dict[str, Any]) -> None:
+    table = Table(title=f"speech commands at confidence >= {report['threshold']:g}")
+    for column in ("part", "voices", "commands heard", "near-misses taken", "everyday taken"):
+        table.add_column(column)
+    for part in ("tuning", "held-out", "all"):
+        for group in ("natural", "espeak"):
+            r = report[f"{part}/{group}"]
+            table.add_row(part, group, _pct(r["command"]), _pct(r["near_miss"]), _pct(r["everyday"]))
+    console = table_console()
+    console.print(table)
+    console.print(
+        f"everyday, all voices: {_pct(report['all/everyday-all'])}; CPU/audio {report['cpu_per_audio']:.3f}"
+    )
+    if "decision_latency_s" in report:
+        d = report["decision_latency_s"]
+        console.print(
+            f"command decided after end of speech: median {d['median']:.3f} s, p90 {d['p90']:.3f} s"
+        )
+    f = report["feedback_latency_s"]
+    console.print(f"spoken feedback ready after the event: median {f['median']:.3f} s, max {f['max']:.3f} s")
 
 
 def register(subparsers: Any) -> None:
     """Add `lookout bench speech`."""
-    parser = subparsers.add_parser("speech", help="speech command recognition over espeak-ng voices")
-    parser.add_argument(
-        "--voices", default="en-us,en-gb-x-rp,en-us+f3", help="espeak-ng voices, comma-separated"
+    parser = subparsers.add_parser(
+        "speech", help="speech commands: heard, near-misses, everyday talk, latency"
     )
-    parser.add_argument("--wpm", default="130,160", help="speaking rates, comma-separated")
     parser.add_argument(
-        "--fillers", default="", help="filler words, comma-separated (default: the built-in set)"
+        "--voices", default="", help="only voices whose name holds one of these (comma-separated)"
+    )
+    parser.add_argument("--threshold", type=float, default=DEFAULT_THRESHOLD, help="confidence threshold")
+    parser.add_argument(
+        "--sweep", type=float, nargs="*", help="also count these thresholds on the tuning part"
+    )
+    parser.add_argument("--no-verify", action="store_true", help="the grammar alone (no confidence check)")
+    parser.add_argument("--setup-piper", action="store_true", help="first make the Piper voice environment")
+    parser.add_argument("--misses", action="store_true", help="list every error (with --json)")
+    parser.add_argument(
+        "--tuning-only", action="store_true", help="decode only the streams of the tuning part"
     )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.set_defaults(func=_bench)

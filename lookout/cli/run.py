@@ -55,11 +55,12 @@ async def read_line() -> str:
 
 
 class TerminalOperator:
-    """Startup prompts on the terminal."""
+    """Startup answers from the terminal: Enter is the enrolment button (the prompt itself is printed and
+    said as an operator event)."""
 
     async def ask(self, prompt: str) -> str:
-        """Print `prompt`, read a line."""
-        print(f"{prompt}: ", end="", flush=True)
+        """Read a line."""
+        print("> ", end="", flush=True)
         return (await read_line()).strip()
 
 
@@ -173,7 +174,7 @@ async def _run(args: argparse.Namespace, settings: Settings) -> int:
             await _start_monitor(monitor, lo, args.monitor)
         operator = TerminalOperator() if sys.stdin.isatty() else None
         plan = StartupPlan(boxes, rehearse=args.rehearse, automatic=args.automatic)
-        startup = guided_startup(lo, plan, operator, lambda text: print(text, flush=True))
+        startup = guided_startup(lo, plan, operator, lambda text: None)  # printed and said as events
         if not await lo.supervisor.unless_shutdown(startup):
             return 1 if lo.supervisor.safe_stop_reason else 0  # a signal or a failure during startup
         if operator is not None:

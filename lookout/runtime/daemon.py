@@ -16,12 +16,20 @@ from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from types import TracebackType
 
+from lookout.audio.choose import active_phrases, build_recogniser
 from lookout.audio.microphone import Microphone
-from lookout.audio.recogniser import Recogniser, listen
+from lookout.audio.recogniser import Heard, Recogniser, listen
 from lookout.audio.speaker import Speaker, announce
 from lookout.camera.base import CameraFrame, GuideCamera
 from lookout.control.controller import Controller, ControlOutput
-from lookout.errors import CameraError, ConfigError, InferenceStalledError, LookOutError, ScriptError
+from lookout.errors import (
+    AudioError,
+    CameraError,
+    ConfigError,
+    InferenceStalledError,
+    LookOutError,
+    ScriptError,
+)
 from lookout.gimbal.interface import Gimbal, GimbalEvent, SpeedCommand
 from lookout.observations import Box, FrameObservation
 from lookout.runtime.actor_watch import ActorWatch
@@ -106,7 +114,10 @@ class LookOut:
         self._gimbal_closed = False
         self._started = False
         self._stopped = False
-        self._rehearsal: FifoChannel[str] | None = None
+        self._rehearsal: FifoChannel[Heard] | None = None
+        self.calibration: dict[str, tuple[str, float]] = {}
+        """Trigger check: per phrase, the text heard and its confidence."""
+        self._spoken = self.shared.subscribe() if speaker is not None else None  # from the first message on
         self._last_frame_t: float | None = None
         self._last_result_t: float | None = None
         self.frames_seen = 0
@@ -137,12 +148,9 @@ class LookOut:
         self._record_input("start", t)
         self._apply(self.runner.start(t))
         sup, opts = self.supervisor, self.options
-        events = self.shared.subscribe()
-        speaker = self.speaker
-        if speaker is not None:
+        events, speaker = self._spoken, self.speaker
+        if events is not None and speaker is not None:
             sup.start("speaker", lambda: announce(events, speaker), stop=events.close)
-        else:
-            events.close()
         sup.start("control", self._control_loop, critical=True)
         sup.start("telemetry", self._telemetry_loop)
         sup.start("gimbal-events", self._gimbal_events)
@@ -268,8 +276,9 @@ class LookOut:
         self._apply(self.runner.start(t))
         self.say("info", f"script {script.name} loaded; manual mode", "script")
 
-    def rehearse(self) -> FifoChannel[str]:
-        """Until it is closed, recognised phrases go to this channel instead of acting (trigger check)."""
+    def rehearse(self) -> FifoChannel[Heard]:
+        """Until it is closed, every phrase heard, with its confidence and whatever its threshold, goes to
+        this channel instead of acting (the trigger check)."""
         self._rehearsal = FifoChannel()
         return self._rehearsal
 
@@ -346,6 +355,7 @@ class LookOut:
 
     def _apply(self, out: RunnerOutput) -> None:
         self._out = out
+        self._follow_step(out)
         for fb in out.feedback:
             self.shared.emit(OperatorEvent(t=self.clock.now(), text=fb.text, source=f"script {fb.kind}"))
         if not self._safe:
@@ -499,15 +509,33 @@ class LookOut:
     async def _listen(self) -> None:
         assert self.microphone is not None
         if self.recogniser is None:
-            from lookout.audio.recogniser import PocketSphinxRecogniser
+            recogniser = await asyncio.to_thread(build_recogniser, self.settings, self.phrases)
+            self.recogniser = recogniser.recogniser
+            if recogniser.note:
+                self.say("warning", recogniser.note, "speech")
+        if self._out is not None:
+            self._follow_step(self._out)
+        try:
+            async for heard in listen(self.microphone, self.recogniser, self._rehearsing):
+                if self._rehearsing():
+                    assert self._rehearsal is not None
+                    self._rehearsal.put_nowait(heard)  # only checked, not acted on
+                    continue
+                self.say("info", f"heard {heard.phrase}", "speech")
+                self.hear(heard.phrase)
+        except AudioError as exc:  # no microphone: said once, and the take goes on without speech
+            self.microphone = None
+            self.say("warning", f"{exc}; speech commands are off (type them instead)", "speech")
 
-            self.recogniser = await asyncio.to_thread(PocketSphinxRecogniser, self.phrases)
-        async for heard in listen(self.microphone, self.recogniser):
-            if self._rehearsal is not None and not self._rehearsal.closed:
-                self._rehearsal.put_nowait(heard.phrase)  # only checked, not acted on
-                continue
-            self.say("info", f"heard {heard.phrase}", "speech")
-            self.hear(heard.phrase)
+    def _follow_step(self, out: RunnerOutput) -> None:
+        """Listen for what can happen now; a reloaded script's new phrases are not in the recogniser."""
+        recogniser = self.recogniser
+        if recogniser is not None:
+            active = active_phrases(self.script, out.script_id, out.step_index)
+            recogniser.set_active([p for p in active if p in recogniser.phrases])
+
+    def _rehearsing(self) -> bool:
+        return self._rehearsal is not None and not self._rehearsal.closed
 
     async def _watchdog(self) -> None:
         opts = self.options

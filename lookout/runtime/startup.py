@@ -7,10 +7,18 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import Protocol
 
+from lookout.audio.recogniser import Heard
 from lookout.errors import ConfigError, LookOutError
 from lookout.observations import Box
 from lookout.runtime.daemon import LookOut
 from lookout.runtime.queues import FifoChannel
+
+WEAK_MARGIN = 0.5
+"""A rehearsed phrase scoring less than this above the default threshold is weak: said, and asked again."""
+CALIBRATION_MARGIN = 0.5
+"""A phrase's threshold is its rehearsal score less this (never above the default)."""
+THRESHOLD_FLOOR = -1.5
+"""No calibrated threshold goes below this: a phrase heard only that weakly is not trusted."""
 
 
 class Operator(Protocol):
@@ -60,6 +68,7 @@ async def guided_startup(
     if unknown:
         known = ", ".join(a.id for a in lo.script.actors)
         raise ConfigError(f"--enroll names {', '.join(unknown)}: not actors of {lo.script.name} ({known})")
+    tell = _spoken(lo, tell)
     for actor in lo.script.actors:
         await _enroll(lo, actor.id, plan.boxes.get(actor.id), operator, tell)
     if plan.rehearse:
@@ -71,12 +80,27 @@ async def guided_startup(
         tell(f"manual mode: say {automatic!r} (or type go) for automatic")
 
 
+def _spoken(lo: LookOut, tell: Callable[[str], None]) -> Callable[[str], None]:
+    """`tell`, and said aloud through LookOut's speaker (in order with every other message)."""
+
+    def both(text: str) -> None:
+        tell(text)
+        lo.say("info", text, "setup")
+
+    return both
+
+
+async def _ask(operator: Operator, prompt: str, tell: Callable[[str], None]) -> str:
+    tell(prompt)
+    return await operator.ask(prompt)
+
+
 async def _enroll(
     lo: LookOut, actor: str, box: Box | None, operator: Operator | None, tell: Callable[[str], None]
 ) -> None:
     while True:
         if box is None and operator is not None:
-            await operator.ask(f"point the camera at {actor} and press Enter to enroll them")
+            await _ask(operator, f"point the camera at {actor} and press Enter to enroll them", tell)
         try:
             used = await lo.enroll(actor, box=box)
         except LookOutError as exc:
@@ -91,7 +115,8 @@ async def _enroll(
 async def rehearse_triggers(
     lo: LookOut, operator: Operator | None, tell: Callable[[str], None], timeout_s: float
 ) -> dict[str, bool]:
-    """Ask for each phrase once and confirm it was recognised; returns phrase -> recognised."""
+    """Ask for each phrase once, score it and set its threshold from the score; a weak or unheard phrase
+    is said and asked again once. Returns phrase -> recognised; scores go to `lo.calibration`."""
     if not lo.listening:
         tell("no microphone: trigger check skipped")
         return {}
@@ -99,24 +124,60 @@ async def rehearse_triggers(
     results: dict[str, bool] = {}
     try:
         for phrase in lo.phrases:
-            if operator is not None:
-                answer = await operator.ask(f"say {phrase!r} once (Enter when ready, s to skip)")
-                if answer.strip().lower() == "s":
-                    continue
-            results[phrase] = await _wait_for(heard, phrase, timeout_s)
-            tell(f"{phrase!r}: " + ("recognised" if results[phrase] else "not heard; check the microphone"))
+            for attempt in range(2):
+                if operator is not None:
+                    again = "again" if attempt else "once"
+                    answer = await _ask(
+                        operator, f"say {phrase!r} {again} (Enter when ready, s to skip)", tell
+                    )
+                    if answer.strip().lower() == "s":
+                        break
+                got = await _wait_for(heard, phrase, timeout_s)
+                results[phrase] = got is not None
+                verdict = calibrate(lo, phrase, got)
+                tell(verdict.text)
+                if not verdict.retry or operator is None:
+                    break
     finally:
         heard.close()
     return results
 
 
-async def _wait_for(heard: FifoChannel[str], phrase: str, timeout_s: float) -> bool:
-    async def until() -> None:
-        while await heard.get() != phrase:
-            pass
+@dataclass(frozen=True, slots=True)
+class Verdict:
+    """What the trigger check says about one phrase, and whether to ask for it again."""
+
+    text: str
+    retry: bool
+
+
+def calibrate(lo: LookOut, phrase: str, heard: Heard | None) -> Verdict:
+    """Store what was heard for `phrase` and its score, and set the phrase's threshold from it."""
+    thresholds = getattr(lo.recogniser, "thresholds", None)
+    lo.calibration[phrase] = (heard.text, heard.confidence) if heard is not None else ("", float("-inf"))
+    if heard is None:
+        return Verdict(f"{phrase!r}: not heard; check the microphone", True)
+    if thresholds is None or heard.confidence == float("inf"):  # a keyword engine: nothing to calibrate
+        return Verdict(f"{phrase!r}: recognised", False)
+    default = thresholds.default
+    thresholds.per_phrase[phrase] = max(min(default, heard.confidence - CALIBRATION_MARGIN), THRESHOLD_FLOOR)
+    if heard.confidence < default + WEAK_MARGIN:
+        return Verdict(
+            f"{phrase!r}: heard, but weakly (score {heard.confidence:.1f}); say it once more", True
+        )
+    return Verdict(f"{phrase!r}: recognised (score {heard.confidence:.1f})", False)
+
+
+async def _wait_for(heard: FifoChannel[Heard], phrase: str, timeout_s: float) -> Heard | None:
+    """The first hearing of `phrase` within `timeout_s`, else None."""
+
+    async def until() -> Heard:
+        while True:
+            got = await heard.get()
+            if got.phrase == phrase:
+                return got
 
     try:
-        await asyncio.wait_for(until(), timeout_s)
+        return await asyncio.wait_for(until(), timeout_s)
     except (TimeoutError, LookOutError):
-        return False
-    return True
+        return None

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterable
+
 import asyncio
 import logging
 import sys
@@ -112,9 +114,13 @@ class ScriptedRecogniser:
     """Hears `phrase` in the block whose index is in `at`."""
 
     phrases = ("lookout go",)
+    accept_all = False
 
     def __init__(self, at: set[int]) -> None:
         self.at, self.n, self.finished = at, 0, False
+
+    def set_active(self, phrases: Iterable[str] | None) -> None:
+        pass
 
     def feed(self, block: AudioBlock) -> list[Heard]:
         self.n += 1

@@ -3,16 +3,22 @@
 from __future__ import annotations
 
 import asyncio
-from collections.abc import AsyncIterator
+from collections.abc import AsyncIterator, Iterable
 
 import numpy as np
 import pytest
 
 from lookout.audio.microphone import AudioBlock
-from lookout.audio.recogniser import Heard
+from lookout.audio.recogniser import Heard, Thresholds
 from lookout.errors import ConfigError
 from lookout.runtime.clock import FakeClock
-from lookout.runtime.startup import StartupPlan, guided_startup, parse_enroll, rehearse_triggers
+from lookout.runtime.startup import (
+    CALIBRATION_MARGIN,
+    StartupPlan,
+    guided_startup,
+    parse_enroll,
+    rehearse_triggers,
+)
 from tests.unit.test_daemon_loop import PERSON, _lookout, run_for
 
 
@@ -32,12 +38,19 @@ class QueuedMicrophone:
 class EchoRecogniser:
     """Hears exactly what the microphone was told."""
 
-    def __init__(self, mic: QueuedMicrophone) -> None:
+    def __init__(self, mic: QueuedMicrophone, confidence: float = 2.0) -> None:
         self.mic = mic
         self.phrases: tuple[str, ...] = ()
+        self.accept_all = False
+        self.active: tuple[str, ...] | None = None
+        self.thresholds = Thresholds()
+        self.confidence = confidence
+
+    def set_active(self, phrases: Iterable[str] | None) -> None:
+        self.active = None if phrases is None else tuple(phrases)
 
     def feed(self, block: AudioBlock) -> list[Heard]:
-        return [Heard(block.t, self.mic.phrase, self.mic.phrase)]
+        return [Heard(block.t, self.mic.phrase, self.mic.phrase, self.confidence)]
 
     def finish(self) -> list[Heard]:
         return []
@@ -174,3 +187,70 @@ async def test_trigger_check_confirms_each_phrase_and_acts_on_none() -> None:
         assert lo.state.mode == "automatic", "after the check, phrases act again"
     assert results == {p: p != "cut to blue" for p in lo.phrases}
     assert "'cut to blue': not heard; check the microphone" in told
+
+
+class RehearsingOperator:
+    """Answers Enter to every prompt and says the phrase asked for into the microphone."""
+
+    def __init__(self, mic: QueuedMicrophone, only: set[str]) -> None:
+        self.mic, self.only = mic, only
+        self.prompts: list[str] = []
+
+    async def ask(self, prompt: str) -> str:
+        self.prompts.append(prompt)
+        phrase = prompt.split("'")[1] if prompt.startswith("say '") else ""
+        if phrase not in self.only:
+            return "s" if phrase else ""
+        self.mic.said.put_nowait(phrase)
+        return ""
+
+
+async def test_setup_is_spoken_in_order_from_the_first_message_on() -> None:
+    clock = FakeClock()
+    mic = QueuedMicrophone()
+    lo, _, speaker, _ = _lookout(clock, microphone=mic, recogniser=EchoRecogniser(mic, confidence=2.0))
+    operator = RehearsingOperator(mic, {"lookout go"})
+    async with lo:
+        task = asyncio.ensure_future(guided_startup(lo, StartupPlan(rehearse=True), operator, lambda _: None))
+        while not task.done():
+            await run_for(clock, 0.05)
+        task.result()
+        await run_for(clock, 0.1)
+    said = speaker.said
+    expected = ["Manual mode.", "LookOut ready", "point the camera at person", "enrolled person",
+                "say 'lookout go' once", "'lookout go': recognised (score 2.0)", "manual mode: say 'lookout go'"]  # fmt: skip
+    positions = [next((i for i, s in enumerate(said) if s.startswith(e)), -1) for e in expected]
+    assert -1 not in positions, f"not all said: {said}"
+    assert positions == sorted(positions), said
+
+
+async def test_a_weak_trigger_is_said_asked_again_and_its_threshold_lowered() -> None:
+    clock = FakeClock()
+    mic = QueuedMicrophone()
+    recogniser = EchoRecogniser(mic, confidence=0.1)
+    lo, _, _, _ = _lookout(clock, microphone=mic, recogniser=recogniser)
+    operator = RehearsingOperator(mic, {"lookout next"})
+    told: list[str] = []
+    async with lo:
+        check = asyncio.ensure_future(rehearse_triggers(lo, operator, told.append, 0.5))
+        while not check.done():
+            await run_for(clock, 0.05)
+        results = check.result()
+    assert results["lookout next"] is True
+    asked = [p for p in operator.prompts if "'lookout next'" in p]
+    assert [p.split("'")[2].split()[0] for p in asked] == ["once", "again"]
+    assert sum("'lookout next': heard, but weakly (score 0.1)" in t for t in told) == 2
+    assert recogniser.thresholds.per_phrase["lookout next"] == pytest.approx(0.1 - CALIBRATION_MARGIN)
+    assert lo.calibration["lookout next"] == ("lookout next", 0.1)
+
+
+async def test_the_recogniser_listens_for_a_cue_only_on_its_step() -> None:
+    clock = FakeClock()
+    mic = QueuedMicrophone()
+    recogniser = EchoRecogniser(mic)
+    lo, _, _, _ = _lookout(clock, microphone=mic, recogniser=recogniser)
+    async with lo:
+        assert recogniser.active is not None and "cut to blue" in recogniser.active  # step 1 waits for it
+        lo.command("next")
+        assert recogniser.active is not None and "cut to blue" not in recogniser.active
+        assert {"lookout go", "lookout stop", "lookout next", "lookout again"} <= set(recogniser.active)

@@ -1,0 +1,114 @@
+"""Confidence of a heard phrase: the phrase's own path against the best path that is not the phrase.
+
+The command grammar maps whatever it hears to its nearest phrase. A second decode of the same utterance
+settles whether it was the phrase: once with the phrase alone (after optional fillers), once with every
+competitor: the phrase with one word swapped for a decoy (a dictionary word a sound away), or everyday
+words alone. The confidence is the per-frame log-likelihood ratio of the two paths (x1000, in
+PocketSphinx's scaled score units): above 0 the phrase beat every competitor.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Sequence
+from typing import Any
+
+from lookout.audio.decoys import COMMON_FILLERS, decoys
+from lookout.audio.microphone import SAMPLE_RATE
+from lookout.errors import AudioError
+from lookout.script.phrases import pronunciations, word_pronunciations
+
+DECOYS_PER_WORD = 8
+MAX_FILLERS = 28
+"""PocketSphinx's grammar search loses the phrase path behind a loop of 40 or more fillers (measured)."""
+
+
+def forced_grammar(phrase: str, fillers: Sequence[str]) -> str:
+    """Optional fillers, then exactly `phrase`."""
+    return _jsgf([f"<filler> = {' | '.join(fillers)};", f"public <u> = <filler>* ( {phrase} );"])
+
+
+def competitor_grammar(phrase: str, fillers: Sequence[str], word_decoys: dict[str, tuple[str, ...]]) -> str:
+    """Optional fillers, then the phrase with one word swapped for a decoy; or fillers alone."""
+    words = phrase.split()
+    variants = []
+    for i, word in enumerate(words):
+        near = [d for d in word_decoys.get(word, ()) if d != word]
+        if near:
+            variants.append(" ".join([*words[:i], f"( {' | '.join(near)} )", *words[i + 1 :]]))
+    rules = [f"<filler> = {' | '.join(fillers)};"]
+    alternatives = " | ".join(f"( {v} )" for v in variants)
+    rules.append(
+        f"public <u> = <filler>* ( {alternatives} ) | <filler>+;" if variants else "public <u> = <filler>+;"
+    )
+    return _jsgf(rules)
+
+
+def _inside_a_phrase(word: str, phrases: Sequence[str]) -> bool:
+    """True when `word` sounds like a piece of a phrase: a loop of such fillers could spell the phrase."""
+    for sound in word_pronunciations(word):
+        n = len(sound)
+        for phrase in phrases:
+            for whole in pronunciations(phrase):
+                if any(whole[i : i + n] == sound for i in range(len(whole) - n + 1)):
+                    return True
+    return False
+
+
+def _jsgf(rules: list[str]) -> str:
+    return "\n".join(["#JSGF V1.0;", "grammar verify;", *rules]) + "\n"
+
+
+class Verifier:
+    """Scores a phrase on an utterance's audio with its own decoder (the main decoder's CMN state kept)."""
+
+    def __init__(self, phrases: Sequence[str], fillers: Sequence[str], options: dict[str, Any]) -> None:
+        import pocketsphinx
+
+        # No lattice pass: PocketSphinx's best-path rescoring can end a forced path early (partial hyp).
+        self._decoder: Any = pocketsphinx.Decoder(
+            lm=None, logfn=os.devnull, samprate=SAMPLE_RATE, **{**options, "bestpath": False}
+        )
+        known = [w for w in dict.fromkeys([*fillers, *COMMON_FILLERS]) if self._decoder.lookup_word(w)]
+        self.fillers = tuple(w for w in known if not _inside_a_phrase(w, phrases))[:MAX_FILLERS]
+        words = sorted({w for p in phrases for w in p.split()})
+        self._decoys = {w: tuple(d for d in decoys([w], DECOYS_PER_WORD) if self._decoder.lookup_word(d))
+                        for w in words}  # fmt: skip
+        self._searches: dict[str, tuple[str, str]] = {}
+        for i, phrase in enumerate(phrases):
+            names = (f"forced{i}", f"rival{i}")
+            try:
+                self._decoder.add_jsgf_string(names[0], forced_grammar(phrase, self.fillers))
+                self._decoder.add_jsgf_string(
+                    names[1], competitor_grammar(phrase, self.fillers, self._decoys)
+                )
+            except (RuntimeError, ValueError) as exc:
+                raise AudioError(
+                    f"speech recogniser: the check grammar of {phrase!r} was refused ({exc})"
+                ) from exc
+            self._searches[phrase] = names
+
+    def confidence(self, phrase: str, speech: bytes, cmn: str) -> float:
+        """The per-frame log-likelihood ratio (x1000) of `phrase` against its best competitor."""
+        forced, rival = self._searches[phrase]
+        own = self._score(forced, speech, cmn)
+        other = self._score(rival, speech, cmn)
+        if own is None:
+            return -math.inf
+        if other is None:
+            return math.inf
+        frames = max(len(speech) // (2 * SAMPLE_RATE // 100), 1)
+        return 1000.0 * (own - other) / frames
+
+    def _score(self, search: str, speech: bytes, cmn: str) -> float | None:
+        decoder = self._decoder
+        decoder.activate_search(search)
+        decoder.set_cmn(cmn)
+        decoder.start_utt()
+        decoder.process_raw(speech, full_utt=True)
+        decoder.end_utt()
+        hyp = decoder.hyp()
+        if hyp is None or hyp.score <= 0:
+            return None
+        return math.log(hyp.score)
