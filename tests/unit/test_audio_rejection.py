@@ -20,7 +20,8 @@ from lookout.settings import REPO_ROOT, AudioSettings, Settings
 
 def test_decoys_are_one_sound_away_and_never_the_word_itself() -> None:
     near = decoys(["next"], per_word=40)
-    assert near and "next" not in near
+    assert near
+    assert "next" not in near
     own = set(word_pronunciations("next"))
     for word in near:
         assert not own & set(word_pronunciations(word)), f"{word} sounds like next"
@@ -44,9 +45,11 @@ def test_thresholds_per_phrase_override_the_default() -> None:
 def test_a_cue_is_active_only_on_its_step_commands_and_calls_always() -> None:
     script = load_script(REPO_ROOT / "examples" / "user-study-park.json")
     first = active_phrases(script, "storyboard", 0)
-    assert "where is the map" in first and "follow me" not in first
+    assert "where is the map" in first
+    assert "follow me" not in first
     second = active_phrases(script, "storyboard", 1)
-    assert "follow me" in second and "where is the map" not in second
+    assert "follow me" in second
+    assert "where is the map" not in second
     for phrases in (first, second):
         assert {"lookout go", "lookout stop", "lookout storyboard", "lookout rescue"} <= set(phrases)
 
@@ -65,13 +68,16 @@ def test_a_refused_porcupine_key_falls_back_to_pocketsphinx_with_one_line(tmp_pa
     audio = AudioSettings(porcupine_access_key=SecretStr("fake-key"), porcupine_keywords=[keyword])
     chosen = build_recogniser(Settings(audio=audio), ["lookout go", "lookout stop"])
     assert isinstance(chosen.recogniser, PocketSphinxRecogniser)
-    assert chosen.note is not None and "\n" not in chosen.note
-    assert chosen.note.startswith("Porcupine") and chosen.note.endswith("using PocketSphinx instead")
+    assert chosen.note is not None
+    assert "\n" not in chosen.note
+    assert chosen.note.startswith("Porcupine")
+    assert chosen.note.endswith("using PocketSphinx instead")
 
 
 def test_porcupine_keywords_without_a_key_say_what_is_missing(tmp_path: Path) -> None:
     audio = AudioSettings(porcupine_keywords=[tmp_path / "x.ppn"])
     chosen = build_recogniser(Settings(audio=audio), ["lookout go"])
     assert isinstance(chosen.recogniser, PocketSphinxRecogniser)
-    assert chosen.note is not None and "AccessKey" in chosen.note
+    assert chosen.note is not None
+    assert "AccessKey" in chosen.note
     assert build_recogniser(Settings(), ["lookout go"]).note is None

@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterable
-
 import asyncio
 import logging
 import sys
 import wave
+from collections.abc import Iterable
 from pathlib import Path
 
 import numpy as np

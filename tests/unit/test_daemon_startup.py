@@ -217,8 +217,15 @@ async def test_setup_is_spoken_in_order_from_the_first_message_on() -> None:
         task.result()
         await run_for(clock, 0.1)
     said = speaker.said
-    expected = ["Manual mode.", "LookOut ready", "point the camera at person", "enrolled person",
-                "say 'lookout go' once", "'lookout go': recognised (score 2.0)", "manual mode: say 'lookout go'"]  # fmt: skip
+    expected = [
+        "Manual mode.",
+        "LookOut ready",
+        "point the camera at person",
+        "enrolled person",
+        "say 'lookout go' once",
+        "'lookout go': recognised (score 2.0)",
+        "manual mode: say 'lookout go'",
+    ]
     positions = [next((i for i, s in enumerate(said) if s.startswith(e)), -1) for e in expected]
     assert -1 not in positions, f"not all said: {said}"
     assert positions == sorted(positions), said
@@ -250,7 +257,9 @@ async def test_the_recogniser_listens_for_a_cue_only_on_its_step() -> None:
     recogniser = EchoRecogniser(mic)
     lo, _, _, _ = _lookout(clock, microphone=mic, recogniser=recogniser)
     async with lo:
-        assert recogniser.active is not None and "cut to blue" in recogniser.active  # step 1 waits for it
+        assert recogniser.active is not None
+        assert "cut to blue" in recogniser.active
         lo.command("next")
-        assert recogniser.active is not None and "cut to blue" not in recogniser.active
+        assert recogniser.active is not None
+        assert "cut to blue" not in recogniser.active
         assert {"lookout go", "lookout stop", "lookout next", "lookout again"} <= set(recogniser.active)
