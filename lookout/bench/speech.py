@@ -12,7 +12,9 @@ import json
 import statistics
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import asdict, dataclass
+from pathlib import Path
 from typing import Any
 
 from rich.table import Table
@@ -101,10 +103,15 @@ def _bench(args: argparse.Namespace) -> int:
         streams = [s for s in streams if any(c.tune for c in s.clips)]
     rows: list[tuple[Stream, Clip, list[Scored]]] = []
     cpu = audio = 0.0
-    for stream in streams:
-        per_clip, c, a = decode_stream(stream, not args.no_verify)
-        cpu, audio = cpu + c, audio + a
-        rows += [(stream, clip, s) for clip, s in zip(stream.clips, per_clip, strict=True)]
+    with ProcessPoolExecutor(args.jobs) as pool:
+        decoded = pool.map(decode_stream, streams, [not args.no_verify] * len(streams))
+        for stream, (per_clip, c, a) in zip(streams, decoded, strict=True):
+            cpu, audio = cpu + c, audio + a
+            rows += [(stream, clip, s) for clip, s in zip(stream.clips, per_clip, strict=True)]
+    if args.raw:
+        raw = [{"voice": s.voice.name, "group": s.voice.group, "script": s.script, **asdict(c),
+                "scored": [asdict(x) for x in sc]} for s, c, sc in rows]  # fmt: skip
+        Path(args.raw).write_text(json.dumps(raw))
     threshold = args.threshold
     report: dict[str, Any] = {
         "threshold": threshold,
@@ -185,5 +192,7 @@ def register(subparsers: Any) -> None:
     parser.add_argument(
         "--tuning-only", action="store_true", help="decode only the streams of the tuning part"
     )
+    parser.add_argument("--jobs", type=int, default=1, help="decode this many streams at once")
+    parser.add_argument("--raw", metavar="OUT", help="write every clip's scored phrases to this JSON file")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.set_defaults(func=_bench)

@@ -1,0 +1,80 @@
+"""Near-misses through the real recogniser while a step runs: espeak-ng speech rendered at test time and fed
+through the LookOut API (fake camera, detector and gimbal; fake clock) must neither move nor stop the camera.
+"""
+
+from __future__ import annotations
+
+import asyncio
+from collections.abc import AsyncIterator, Callable
+
+import numpy as np
+import pytest
+
+from lookout.audio.microphone import BLOCK_SAMPLES, SAMPLE_RATE, AudioBlock, Samples
+from lookout.audio.recogniser import PocketSphinxRecogniser
+from lookout.audio.synth import synthesise_stream
+from lookout.runtime.lookout_state import script_phrases
+from lookout.script.loader import parse_script
+from tests.integration.test_audio_speech import WARM_UP, speech_tools  # noqa: F401
+from tests.unit.test_daemon_loop import PERSON, SCRIPT, _enroll, _lookout, run_for
+
+NEAR_MISSES = ["lookout shop", "lookout neck", "cut to glue", "look at me", "the next one is blue"]
+"""A sound or a word away from `lookout stop`, `lookout next` and the step's cue `cut to blue`."""
+
+
+class GatedMicrophone:
+    """The samples as blocks once `open` is set; calls `at_mark` when the stream passes `mark_s`."""
+
+    def __init__(self, samples: Samples, mark_s: float, at_mark: Callable[[], None]) -> None:
+        self.samples, self.mark_s, self.at_mark = samples, mark_s, at_mark
+        self.open = asyncio.Event()
+        self.done = False
+
+    async def blocks(self) -> AsyncIterator[AudioBlock]:
+        await self.open.wait()
+        marked = False
+        for start in range(0, len(self.samples), BLOCK_SAMPLES):
+            t = start / SAMPLE_RATE
+            if not marked and t >= self.mark_s:
+                marked = True
+                self.at_mark()
+            yield AudioBlock(t, self.samples[start : start + BLOCK_SAMPLES])
+            await asyncio.sleep(0)
+        self.done = True
+
+
+@pytest.mark.usefixtures("speech_tools")
+async def test_near_misses_during_a_step_neither_move_nor_stop_the_camera() -> None:
+    from lookout.runtime.clock import FakeClock
+
+    samples, ends = synthesise_stream([WARM_UP, *NEAR_MISSES, "lookout stop"], "en-gb-x-rp", 160)
+    noise = np.random.default_rng(0).normal(0, 30, len(samples))
+    samples = np.clip(samples + noise, -32768, 32767).astype(np.int16)
+    script = parse_script(SCRIPT)
+    snapshots: list[tuple[str, int]] = []
+    clock = FakeClock()
+    lo_box: list[object] = []
+
+    def at_mark() -> None:
+        state = lo_box[0].state  # type: ignore[attr-defined]
+        snapshots.append((state.mode, state.step))
+
+    mic = GatedMicrophone(samples, ends[-2] + 1.0, at_mark)
+    recogniser = PocketSphinxRecogniser(script_phrases(script))
+    lo, gimbal, speaker, _ = _lookout(clock, frames=20000, microphone=mic, recogniser=recogniser)
+    lo_box.append(lo)
+    async with lo:
+        await run_for(clock, 0.2)
+        await _enroll(lo, clock, PERSON)
+        lo.command("automatic")
+        await run_for(clock, 0.5)
+        assert any(c.yaw_dps != 0 for _, c in gimbal.commands[-10:]), "following the actor before the talk"
+        mic.open.set()
+        for _ in range(3000):
+            if mic.done and lo.state.mode == "manual":
+                break
+            await run_for(clock, 0.02)
+    heard = [s for s in speaker.said if s.startswith("heard ")]
+    assert snapshots == [("automatic", 0)], f"near-misses acted: {heard}"
+    assert heard == ["heard lookout stop"], "only the real command is acted on"
+    assert lo.state.mode == "manual"
