@@ -18,7 +18,7 @@ from lookout.script.loader import parse_script
 from tests.integration.test_audio_speech import WARM_UP, speech_tools  # noqa: F401
 from tests.unit.test_daemon_loop import PERSON, SCRIPT, _enroll, _lookout, run_for
 
-NEAR_MISSES = ["lookout shop", "lookout neck", "cut to glue", "look at me", "the next one is blue"]
+NEAR_MISSES = ["lookout shop", "lookout neck", "cut the glue", "look at me", "the next one is blue"]
 """A sound or a word away from `lookout stop`, `lookout next` and the step's cue `cut to blue`."""
 
 

@@ -263,3 +263,21 @@ async def test_the_recogniser_listens_for_a_cue_only_on_its_step() -> None:
         assert recogniser.active is not None
         assert "cut to blue" not in recogniser.active
         assert {"lookout go", "lookout stop", "lookout next", "lookout again"} <= set(recogniser.active)
+
+
+async def test_no_microphone_is_one_spoken_line_and_the_take_goes_on() -> None:
+    from lookout.audio.microphone import FakeMicrophone
+    from lookout.errors import AudioError
+
+    clock = FakeClock()
+    broken = FakeMicrophone(np.zeros(0, np.int16), error=AudioError("cannot open the default input device"))
+    lo, _, speaker, _ = _lookout(clock, microphone=broken, recogniser=EchoRecogniser(QueuedMicrophone()))
+    async with lo:
+        await run_for(clock, 0.3)
+        assert not lo.listening
+        lo.command("automatic")
+        await run_for(clock, 0.1)
+        assert lo.state.mode == "automatic"
+        assert lo.supervisor.safe_stop_reason is None
+    lines = [s for s in speaker.said if "input device" in s]
+    assert lines == ["cannot open the default input device; speech commands are off (type them instead)"]
