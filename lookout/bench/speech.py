@@ -59,13 +59,55 @@ def decode_stream(stream: Stream, verify: bool) -> tuple[list[list[Scored]], flo
     return per_clip, cpu, len(samples) / SAMPLE_RATE
 
 
-def count(rows: Sequence[tuple[Stream, Clip, list[Scored]]], threshold: float) -> dict[str, Any]:
+@dataclass(frozen=True, slots=True)
+class Row:
+    """One clip of the set as decoded: its voice and voice group, and the phrases scored in it."""
+
+    voice: str
+    group: str
+    clip: Clip
+    scored: list[Scored]
+
+
+def count(rows: Sequence[Row], threshold: float) -> dict[str, Any]:
     """Commands heard, near-misses and everyday sentences taken for a command, at `threshold`."""
     out: dict[str, Any] = {}
     for kind in ("command", "near_miss", "everyday"):
-        mine = [(c, s) for _, c, s in rows if c.kind == kind]
-        out[kind] = [sum(_taken(c, s, threshold) for c, s in mine), len(mine)]
+        mine = [r for r in rows if r.clip.kind == kind]
+        out[kind] = [sum(_taken(r.clip, r.scored, threshold) for r in mine), len(mine)]
     return out
+
+
+def decode_set(streams: Sequence[Stream], verify: bool, jobs: int) -> tuple[list[Row], float, float]:
+    """Every clip of `streams` decoded (`jobs` streams at once); and the CPU time and audio length (s)."""
+    rows: list[Row] = []
+    cpu = audio = 0.0
+    with ProcessPoolExecutor(jobs) as pool:
+        decoded = pool.map(decode_stream, streams, [verify] * len(streams))
+        for stream, (per_clip, c, a) in zip(streams, decoded, strict=True):
+            cpu, audio = cpu + c, audio + a
+            v = stream.voice
+            rows += [Row(v.name, v.group, clip, s) for clip, s in zip(stream.clips, per_clip, strict=True)]
+    return rows, cpu, audio
+
+
+def save_rows(path: Path, rows: Sequence[Row], cpu: float, audio: float) -> None:
+    """Every decoded clip, to re-count later at other thresholds (`--from-raw`)."""
+    clips = [{"voice": r.voice, "group": r.group, **asdict(r.clip), "scored": [asdict(x) for x in r.scored]}
+             for r in rows]  # fmt: skip
+    path.write_text(json.dumps({"cpu_s": cpu, "audio_s": audio, "clips": clips}))
+
+
+def load_rows(path: Path) -> tuple[list[Row], float, float]:
+    """Rows saved by `save_rows` (or a bare list of clips: CPU time unknown)."""
+    data = json.loads(path.read_text())
+    clips, cpu, audio = (
+        (data, 0.0, 1.0) if isinstance(data, list) else (data["clips"], data["cpu_s"], data["audio_s"])
+    )
+    fields = set(Clip.__dataclass_fields__)
+    rows = [Row(c["voice"], c["group"], Clip(**{k: v for k, v in c.items() if k in fields}),
+                [Scored(**x) for x in c["scored"]]) for c in clips]  # fmt: skip
+    return rows, cpu, audio
 
 
 def _taken(clip: Clip, scored: list[Scored], threshold: float) -> bool:
@@ -97,33 +139,34 @@ def _bench(args: argparse.Namespace) -> int:
     python = piper_python()
     if args.setup_piper:
         setup_piper(python)
-    voices = [v for v in VOICES if not args.voices or any(n in v.name for n in args.voices.split(","))]
-    streams = build_set(settings.cache, voices, python)
-    if args.tuning_only:
-        streams = [s for s in streams if any(c.tune for c in s.clips)]
-    rows: list[tuple[Stream, Clip, list[Scored]]] = []
-    cpu = audio = 0.0
-    with ProcessPoolExecutor(args.jobs) as pool:
-        decoded = pool.map(decode_stream, streams, [not args.no_verify] * len(streams))
-        for stream, (per_clip, c, a) in zip(streams, decoded, strict=True):
-            cpu, audio = cpu + c, audio + a
-            rows += [(stream, clip, s) for clip, s in zip(stream.clips, per_clip, strict=True)]
+    if args.from_raw:
+        rows, cpu, audio = load_rows(Path(args.from_raw))
+    else:
+        voices = [v for v in VOICES if not args.voices or any(n in v.name for n in args.voices.split(","))]
+        streams = build_set(settings.cache, voices, python)
+        if args.tuning_only:
+            streams = [s for s in streams if any(c.tune for c in s.clips)]
+        rows, cpu, audio = decode_set(streams, not args.no_verify, args.jobs)
     if args.raw:
-        raw = [{"voice": s.voice.name, "group": s.voice.group, "script": s.script, **asdict(c),
-                "scored": [asdict(x) for x in sc]} for s, c, sc in rows]  # fmt: skip
-        Path(args.raw).write_text(json.dumps(raw))
+        save_rows(Path(args.raw), rows, cpu, audio)
     threshold = args.threshold
     report: dict[str, Any] = {
         "threshold": threshold,
         "verify": not args.no_verify,
         "cpu_per_audio": cpu / audio,
     }
-    parts = {"tuning": [r for r in rows if r[1].tune], "held-out": [r for r in rows if not r[1].tune]}
+    parts = {"tuning": [r for r in rows if r.clip.tune], "held-out": [r for r in rows if not r.clip.tune]}
     for part, mine in [("all", rows), *parts.items()]:
         for group in ("natural", "espeak"):
-            report[f"{part}/{group}"] = count([r for r in mine if r[0].voice.group == group], threshold)
+            report[f"{part}/{group}"] = count([r for r in mine if r.group == group], threshold)
         report[f"{part}/everyday-all"] = count(mine, threshold)["everyday"]
-    latencies = [x.latency_s for _, c, s in rows if c.kind == "command" for x in s if x.phrase == c.phrase]
+    latencies = [
+        x.latency_s
+        for r in rows
+        if r.clip.kind == "command"
+        for x in r.scored
+        if x.phrase == r.clip.phrase and x.confidence >= threshold
+    ]
     if latencies:
         ordered = sorted(latencies)
         report["decision_latency_s"] = {"median": statistics.median(ordered),
@@ -134,16 +177,14 @@ def _bench(args: argparse.Namespace) -> int:
         sweep = {}
         for t in args.sweep:
             tuned = parts["tuning"]
-            sweep[str(t)] = {
-                g: count([r for r in tuned if r[0].voice.group == g], t) for g in ("espeak", "natural")
-            }
+            sweep[str(t)] = {g: count([r for r in tuned if r.group == g], t) for g in ("espeak", "natural")}
         report["sweep_tuning"] = sweep
     if args.misses:
         report["errors"] = [
-            {"voice": s.voice.name, "kind": c.kind, "text": c.text,
-             "heard": [(x.phrase, round(x.confidence, 2)) for x in sc]}
-            for s, c, sc in rows
-            if (c.kind == "command") != _taken(c, sc, threshold)
+            {"voice": r.voice, "kind": r.clip.kind, "text": r.clip.text, "noisy": r.clip.noisy,
+             "heard": [(x.phrase, round(x.confidence, 2)) for x in r.scored]}
+            for r in rows
+            if (r.clip.kind == "command") != _taken(r.clip, r.scored, threshold)
         ]  # fmt: skip
     if args.json:
         print(json.dumps(report))
@@ -193,6 +234,7 @@ def register(subparsers: Any) -> None:
         "--tuning-only", action="store_true", help="decode only the streams of the tuning part"
     )
     parser.add_argument("--jobs", type=int, default=1, help="decode this many streams at once")
+    parser.add_argument("--from-raw", metavar="FILE", help="count a --raw file again instead of decoding")
     parser.add_argument("--raw", metavar="OUT", help="write every clip's scored phrases to this JSON file")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.set_defaults(func=_bench)
