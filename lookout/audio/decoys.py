@@ -8,7 +8,7 @@ speech; decoys catch near-misses: "lookout neck" decodes as `lookout neck` (a de
 from __future__ import annotations
 
 import functools
-from collections.abc import Iterable, Sequence
+from collections.abc import Sequence
 
 from lookout.script.phrases import Pronunciation, _dictionary, word_pronunciations
 
@@ -45,30 +45,43 @@ def _by_sound() -> dict[Pronunciation, tuple[str, ...]]:
     return {k: tuple(v) for k, v in table.items()}
 
 
-def _one_edit(phones: Pronunciation) -> Iterable[Pronunciation]:
+def _one_edit(phones: Pronunciation) -> list[list[Pronunciation]]:
+    """Every sequence one phoneme from `phones`, grouped by position: substitutions, deletion, insertions."""
     n = len(phones)
+    groups: list[list[Pronunciation]] = []
     for i in range(n + 1):
-        for p in PHONES:
-            yield (*phones[:i], p, *phones[i:])  # insertion
-            if i < n and p != phones[i]:
-                yield (*phones[:i], p, *phones[i + 1 :])  # substitution
-        if i < n and n > 1:
-            yield phones[:i] + phones[i + 1 :]  # deletion
+        group: list[Pronunciation] = []
+        if i < n:
+            group += [(*phones[:i], p, *phones[i + 1 :]) for p in PHONES if p != phones[i]]
+            if n > 1:
+                group.append((*phones[:i], *phones[i + 1 :]))
+        group += [(*phones[:i], p, *phones[i:]) for p in PHONES]
+        groups.append(group)
+    return groups
 
 
-def decoys(words: Sequence[str], per_word: int = 12) -> tuple[str, ...]:
-    """Dictionary words one phoneme from one of `words` (and sounding like none of them), shortest first."""
+def decoys(words: Sequence[str], per_word: int = 16) -> tuple[str, ...]:
+    """Per word, up to `per_word` dictionary words one phoneme away, each a different sound, taken in turn
+    from each position of the word (substitutions first); none sounds like one of `words`."""
     table = _by_sound()
-    own = set(words)
     own_sounds = {p for w in words for p in word_pronunciations(w)}
     found: list[str] = []
     for word in dict.fromkeys(words):
-        near: set[str] = set()
+        queues: list[list[str]] = []
         for sound in word_pronunciations(word):
-            for variant in _one_edit(sound):
-                if variant not in own_sounds:
-                    near.update(w for w in table.get(variant, ()) if w not in own)
-        homophones = {w for s in word_pronunciations(word) for w in table.get(s, ())}
-        chosen = sorted(near - homophones, key=lambda w: (len(w), w))[:per_word]
-        found += [w for w in chosen if w not in found]
+            for group in _one_edit(sound):
+                names = [
+                    min(table[v], key=lambda w: (len(w), w))
+                    for v in group
+                    if v in table and v not in own_sounds
+                ]
+                queues.append(names)
+        chosen: list[str] = []
+        while len(chosen) < per_word and any(queues):
+            for queue in queues:
+                if queue and len(chosen) < per_word:
+                    name = queue.pop(0)
+                    if name not in chosen and name not in found and name not in words:
+                        chosen.append(name)
+        found += chosen
     return tuple(found)

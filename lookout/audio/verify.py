@@ -19,24 +19,25 @@ from lookout.audio.microphone import SAMPLE_RATE
 from lookout.errors import AudioError
 from lookout.script.phrases import pronunciations, word_pronunciations
 
-DECOYS_PER_WORD = 8
+DECOYS_PER_WORD = 12
 MAX_FILLERS = 28
 """PocketSphinx's grammar search loses the phrase path behind a loop of 40 or more fillers (measured)."""
 
 
 def forced_grammar(phrase: str, fillers: Sequence[str]) -> str:
-    """Optional fillers, then exactly `phrase`."""
-    return _jsgf([f"<filler> = {' | '.join(fillers)};", f"public <u> = <filler>* ( {phrase} );"])
+    """An optional filler, then exactly `phrase` (a filler loop here lets the search lose the phrase)."""
+    return _jsgf([f"<filler> = {' | '.join(fillers)};", f"public <u> = [<filler>] ( {phrase} );"])
 
 
 def competitor_grammar(phrase: str, fillers: Sequence[str], word_decoys: dict[str, tuple[str, ...]]) -> str:
-    """Optional fillers, then the phrase with one word swapped for a decoy; or fillers alone."""
+    """Optional fillers, then the phrase with one or more words swapped for decoys; or fillers alone."""
     words = phrase.split()
+    near = [[d for d in word_decoys.get(w, ()) if d != w] for w in words]
+    either = [f"( {' | '.join([w, *n])} )" if n else w for w, n in zip(words, near, strict=True)]
     variants = []
-    for i, word in enumerate(words):
-        near = [d for d in word_decoys.get(word, ()) if d != word]
-        if near:
-            variants.append(" ".join([*words[:i], f"( {' | '.join(near)} )", *words[i + 1 :]]))
+    for i, decoys_i in enumerate(near):
+        if decoys_i:  # the first swapped word is word i; any word after it may be swapped too
+            variants.append(" ".join([*words[:i], f"( {' | '.join(decoys_i)} )", *either[i + 1 :]]))
     rules = [f"<filler> = {' | '.join(fillers)};"]
     alternatives = " | ".join(f"( {v} )" for v in variants)
     rules.append(

@@ -25,12 +25,13 @@ def test_decoys_are_one_sound_away_and_never_the_word_itself() -> None:
     own = set(word_pronunciations("next"))
     for word in near:
         assert not own & set(word_pronunciations(word)), f"{word} sounds like next"
-    assert "neck" in near or "nec" in near
+    assert "nest" in near
 
 
 def test_the_competitor_grammar_swaps_one_word_for_a_decoy_or_has_fillers_alone() -> None:
     grammar = competitor_grammar("lookout next", ["the", "a"], {"next": ("neck", "text"), "lookout": ()})
     assert "( lookout ( neck | text ) )" in grammar
+    assert "( ( neck | text ) )" not in grammar
     assert "<filler>+" in grammar
     assert "( lookout next )" not in grammar
     assert "( lookout next )" in forced_grammar("lookout next", ["the"])
