@@ -142,7 +142,10 @@ def _bench(args: argparse.Namespace) -> int:
     if args.from_raw:
         rows, cpu, audio = load_rows(Path(args.from_raw))
     else:
-        voices = [v for v in VOICES if not args.voices or any(n in v.name for n in args.voices.split(","))]
+        wanted = [n.strip() for n in args.voices.split(",") if n.strip()]
+        voices = [
+            v for v in VOICES if not wanted or any(v.name == n or v.name.startswith(n + " ") for n in wanted)
+        ]
         streams = build_set(settings.cache, voices, python)
         if args.tuning_only:
             streams = [s for s in streams if any(c.tune for c in s.clips)]
@@ -221,7 +224,9 @@ def register(subparsers: Any) -> None:
         "speech", help="speech commands: heard, near-misses, everyday talk, latency"
     )
     parser.add_argument(
-        "--voices", default="", help="only voices whose name holds one of these (comma-separated)"
+        "--voices",
+        default="",
+        help="only these voices, comma-separated: a name (`piper joe x1`) or its start (`espeak en-us`)",
     )
     parser.add_argument("--threshold", type=float, default=DEFAULT_THRESHOLD, help="confidence threshold")
     parser.add_argument(
