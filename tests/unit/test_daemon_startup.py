@@ -12,6 +12,7 @@ from lookout.audio.microphone import AudioBlock
 from lookout.audio.recogniser import Heard, Thresholds
 from lookout.errors import ConfigError
 from lookout.runtime.clock import FakeClock
+from lookout.runtime.lookout_state import script_phrases
 from lookout.runtime.startup import (
     CALIBRATION_MARGIN,
     StartupPlan,
@@ -19,7 +20,8 @@ from lookout.runtime.startup import (
     parse_enroll,
     rehearse_triggers,
 )
-from tests.unit.test_daemon_loop import PERSON, _lookout, run_for
+from lookout.script.loader import parse_script
+from tests.unit.test_daemon_loop import PERSON, SCRIPT, _lookout, run_for
 
 
 class QueuedMicrophone:
@@ -255,6 +257,7 @@ async def test_the_recogniser_listens_for_a_cue_only_on_its_step() -> None:
     clock = FakeClock()
     mic = QueuedMicrophone()
     recogniser = EchoRecogniser(mic)
+    recogniser.phrases = script_phrases(parse_script(SCRIPT))
     lo, _, _, _ = _lookout(clock, microphone=mic, recogniser=recogniser)
     async with lo:
         assert recogniser.active is not None
