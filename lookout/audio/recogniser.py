@@ -27,7 +27,7 @@ DEFAULT_FILLERS: tuple[str, ...] = (
 DECODER_OPTIONS: dict[str, Any] = {"beam": 1e-20, "wbeam": 1e-15, "pbeam": 1e-20}
 """PocketSphinx settings unlike its defaults: narrower beams decode ~10x faster (docs/benchmarks.md)."""
 
-DEFAULT_THRESHOLD = 0.0
+DEFAULT_THRESHOLD = 0.2
 """Confidence a phrase needs when none was calibrated for it (chosen on the tuning part of the set)."""
 
 

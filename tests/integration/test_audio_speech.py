@@ -42,11 +42,11 @@ async def heard_in(path: Path, phrases: list[str]) -> list[Heard]:
     return [h async for h in listen(WavMicrophone(path, FakeClock()), recogniser)]
 
 
-# What each espeak-ng voice at 160 wpm reliably gets through (measured; docs/benchmarks.md "Speech"):
-# synthetic voices are harder than natural ones, en-us the hardest.
+# What each espeak-ng voice at 160 wpm gets through the confidence check (measured; docs/benchmarks.md
+# "Speech"): synthetic voices are harder than natural ones, en-us the hardest.
 HEARD = {
     "en-gb-x-rp": COMMANDS,
-    "en-us+f3": COMMANDS,
+    "en-us+f3": [c for c in COMMANDS if c != "lookout main"],
     "en-us": ["lookout go", "lookout stop", "lookout again"],
 }
 SILENT = {

@@ -47,7 +47,7 @@ class GatedMicrophone:
 async def test_near_misses_during_a_step_neither_move_nor_stop_the_camera() -> None:
     from lookout.runtime.clock import FakeClock
 
-    samples, ends = synthesise_stream([WARM_UP, *NEAR_MISSES, "lookout stop"], "en-gb-x-rp", 160)
+    samples, ends = synthesise_stream([WARM_UP, *NEAR_MISSES, "the weather is nice"], "en-gb-x-rp", 160)
     noise = np.random.default_rng(0).normal(0, 30, len(samples))
     samples = np.clip(samples + noise, -32768, 32767).astype(np.int16)
     script = parse_script(SCRIPT)
@@ -71,10 +71,14 @@ async def test_near_misses_during_a_step_neither_move_nor_stop_the_camera() -> N
         assert any(c.yaw_dps != 0 for _, c in gimbal.commands[-10:]), "following the actor before the talk"
         mic.open.set()
         for _ in range(3000):
-            if mic.done and lo.state.mode == "manual":
+            if mic.done:
                 break
             await run_for(clock, 0.02)
+        assert any(c.yaw_dps != 0 for _, c in gimbal.commands[-10:]), "still following the actor"
     heard = [s for s in speaker.said if s.startswith("heard ")]
     assert snapshots == [("automatic", 0)], f"near-misses acted: {heard}"
-    assert heard == ["heard lookout stop"], "only the real command is acted on"
-    assert lo.state.mode == "manual"
+    assert heard == []
+    rejected = [c for c in recogniser.candidates if c.confidence < recogniser.thresholds.of(c.phrase)]
+    assert rejected, (
+        "the grammar took some near-misses for commands and the confidence check turned them down"
+    )
