@@ -47,6 +47,7 @@ HOLD_S = {"unplug": 1.5, "noise": 1.0, "camera_stall": 2.0, "inference_stall": 2
 """How long each fault lasts."""
 NEEDS_ZERO = frozenset({"unplug", "noise", "camera_stall", "inference_stall"})
 """Faults that take control away: the board must come to zero speed. A refused reload must change nothing."""
+LINK_FAULTS = frozenset({"unplug", "noise"})
 STALLS = frozenset({"camera_stall", "inference_stall"})
 """Faults the daemon can only see as data that stops coming: it sends the last controller output until
 DaemonOptions.command_ttl_s after the last tracking result."""
@@ -100,6 +101,8 @@ class FaultRecord:
     zero_ms: float | None = None  # injection to every target speed zero at the board, for good
     first_zero_ms: float | None = None  # injection to the first sample with every target speed zero
     after_stale_ms: float | None = None  # stalls: zero after the last controller output went stale
+    after_last_control_ms: float | None = None  # link faults: zero after the injection or, if later, the
+    # last CONTROL the board took during the fault
     stopped_ms: float | None = None  # injection to every actual speed below 1 deg/s
     peak_after_zero_dps: float = 0.0  # the largest target speed between zero and the fault's end
     recovered_s: float | None = None  # fault cleared to the loop running again (holds gone, data flowing)
@@ -198,16 +201,17 @@ async def _recovered(run: _Run, since: float) -> float | None:
     return None
 
 
-async def _inject(run: _Run, kind: str, index: int) -> tuple[float, str]:
-    """Inject fault `kind`, hold it for HOLD_S, clear it; returns when it cleared and a note."""
-    hold, note = HOLD_S[kind], ""
+async def _inject(run: _Run, kind: str, index: int) -> tuple[float | None, float, str]:
+    """Inject fault `kind`, hold it for HOLD_S, clear it; returns when the board saw it begin (link
+    faults), when it cleared, and a note."""
+    hold, note, began = HOLD_S[kind], "", None
     if kind == "unplug":
-        await run.board.ask("unplug")
+        began = await run.board.ask("unplug")
         await asyncio.sleep(hold)
         cleared = time.perf_counter()
         await run.board.ask("replug")
     elif kind == "noise":
-        await run.board.ask("noise", hold)
+        began = await run.board.ask("noise", hold)
         cleared = time.perf_counter()
     elif kind == "camera_stall":
         run.camera.stall()
@@ -233,7 +237,7 @@ async def _inject(run: _Run, kind: str, index: int) -> tuple[float, str]:
             note += "; the running script changed"
         await asyncio.sleep(hold)
         cleared = time.perf_counter()
-    return cleared, note
+    return began, cleared, note
 
 
 async def _fault(run: _Run, kind: str, index: int, t0: float) -> FaultRecord:
@@ -241,7 +245,8 @@ async def _fault(run: _Run, kind: str, index: int, t0: float) -> FaultRecord:
     start, board = time.perf_counter(), run.board
     record = FaultRecord(index, kind, start - t0, kind in NEEDS_ZERO, before, automatic_by=how)
     record.result_age_ms = (start - run.results[-1]) * 1e3 if run.results else None
-    cleared, record.note = await _inject(run, kind, index)
+    began, cleared, record.note = await _inject(run, kind, index)
+    start = began or start
     await asyncio.sleep(0.01)  # the monitor's next sample
     zero = await board.ask("settled", start, cleared)
     first = await board.ask("first", start, cleared)
@@ -251,6 +256,11 @@ async def _fault(run: _Run, kind: str, index: int, t0: float) -> FaultRecord:
     record.stopped_ms = None if stopped is None else (stopped - start) * 1e3
     if first is not None:
         record.peak_after_zero_dps = await board.ask("peak", first, cleared)
+    if zero is not None and kind in LINK_FAULTS:
+        # A frame that noise left whole is a real command: the board rightly obeys it; its own timeout
+        # counts from the last one it took.
+        heard = await board.ask("last_control", start, zero)
+        record.after_last_control_ms = (zero - max(start, heard or start)) * 1e3
     if zero is not None and kind in STALLS:
         fresh = max((t for t in run.results if t <= zero), default=start)  # the daemon's last fresh data
         record.after_stale_ms = (zero - fresh - run.lo.options.command_ttl_s) * 1e3

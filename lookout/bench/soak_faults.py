@@ -23,8 +23,8 @@ from lookout.observations import Box, Detection
 from lookout.runtime.clock import Clock
 from lookout.vision.base import Detector, Frame
 
-Sample = tuple[float, float, float]
-"""(perf_counter time, largest |target speed| of any axis, largest |actual speed|), deg/s."""
+Sample = tuple[float, float, float, int]
+"""(perf_counter time, largest |target speed| of any axis, largest |actual speed| (deg/s), CONTROLs taken)."""
 
 
 class BoardMonitor:
@@ -48,7 +48,7 @@ class BoardMonitor:
 
     def now(self) -> Sample:
         """The newest sample."""
-        return self.samples[-1] if self.samples else (time.perf_counter(), 0.0, 0.0)
+        return self.samples[-1] if self.samples else (time.perf_counter(), 0.0, 0.0, 0)
 
     def controls(self) -> int:
         """CONTROL frames the board has taken so far."""
@@ -58,7 +58,7 @@ class BoardMonitor:
     def first(self, since: float, until: float, actual_below: float | None = None) -> float | None:
         """The first sample time in [since, until] with every target speed zero (or, given `actual_below`,
         every actual speed below it)."""
-        for t, target, actual in list(self.samples):
+        for t, target, actual, _ in list(self.samples):
             if since <= t <= until and (target == 0.0 if actual_below is None else actual < actual_below):
                 return t
         return None
@@ -67,10 +67,21 @@ class BoardMonitor:
         """When every target speed came to zero for good in [since, until]: the start of the zero run that
         lasts to `until` (None when the board still turned at the end)."""
         start: float | None = None
-        for t, target, _ in list(self.samples):
+        for t, target, _, _ in list(self.samples):
             if since <= t <= until:
                 start = (start if start is not None else t) if target == 0.0 else None
         return start
+
+    def last_control(self, since: float, until: float) -> float | None:
+        """When the board last took a CONTROL in [since, until] (the sample that first counted it)."""
+        last, count = None, None
+        for t, _, _, controls in list(self.samples):
+            if t > until:
+                break
+            if since <= t and count is not None and controls > count:
+                last = t
+            count = controls
+        return last
 
     def peak_target(self, since: float, until: float) -> float:
         """The largest |target speed| sampled in [since, until]."""
@@ -82,7 +93,8 @@ class BoardMonitor:
                 emulator = self.server.emulator
                 target = max(abs(v) for v in emulator.target_speeds)
                 actual = max(abs(v) for v in emulator.joint_speeds)
-            self.samples.append((time.perf_counter(), target, actual))
+                controls = emulator.stats.controls
+            self.samples.append((time.perf_counter(), target, actual, controls))
             time.sleep(self.period_s)
 
 
@@ -171,14 +183,21 @@ def _board_main(conn: Connection, link: str, seed: int) -> None:
     monitor = BoardMonitor(server)
     monitor.start()
     rng = random.Random(seed)
-    calls: dict[str, Callable[..., Any]] = {
-        "unplug": server.unplug,
+
+    def timed(action: Callable[[], Any]) -> float:
+        started = time.perf_counter()
+        action()
+        return started
+
+    calls: dict[str, Callable[..., Any]] = {  # faults answer when they began, on the board's side
+        "unplug": lambda: timed(server.unplug),
         "replug": server.replug,
-        "noise": lambda seconds: line_noise(server, seconds, rng),
+        "noise": lambda seconds: timed(lambda: line_noise(server, seconds, rng)),
         "now": monitor.now,
         "first": monitor.first,
         "settled": monitor.settled,
         "peak": monitor.peak_target,
+        "last_control": monitor.last_control,
         "controls": monitor.controls,
     }
     conn.send(server.path)

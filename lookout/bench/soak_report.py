@@ -11,6 +11,7 @@ from rich.table import Table
 
 RSS_BUDGET_MB = 10.0
 STALL_KINDS = frozenset({"camera_stall", "inference_stall"})
+STATS = ("zero_ms", "first_zero_ms", "after_last_control_ms", "after_stale_ms", "stopped_ms", "recovered_s")
 WARM_UP_S = 60.0
 Rss = tuple[float, float | None, float | None]
 
@@ -42,11 +43,14 @@ def _stats(values: list[float]) -> dict[str, float | None]:
 
 
 def _late(f: dict[str, Any], budget_s: float) -> bool:
-    """A fault that takes control away whose board did not come to zero within the budget: from the
-    injection, or for a stall from when the last controller output went stale."""
+    """A fault that takes control away whose board did not come to zero within the budget: for a link
+    fault from the injection or the last CONTROL the board took during it, whichever is later; for a
+    stall from when the last controller output went stale."""
     if not f["needs_zero"]:
         return False
-    measured = f["after_stale_ms"] if f["kind"] in STALL_KINDS else f["zero_ms"]
+    measured = (
+        f["after_stale_ms"] if f["kind"] in STALL_KINDS else f.get("after_last_control_ms", f["zero_ms"])
+    )
     return measured is None or measured > budget_s * 1e3
 
 
@@ -59,12 +63,12 @@ def _by_kind(faults: list[dict[str, Any]], budget_s: float) -> dict[str, dict[st
         k["count"] += 1
         k["recovered"] += f["recovered_s"] is not None
         k["late"] += _late(f, budget_s)
-        for name in ("zero_ms", "first_zero_ms", "after_stale_ms", "stopped_ms", "recovered_s"):
-            if f[name] is not None:
+        for name in STATS:
+            if f.get(name) is not None:
                 k.setdefault(name, []).append(f[name])
     for k in kinds.values():
         k["never_zero"] = k["count"] - len(k.get("zero_ms", []))
-        for name in ("zero_ms", "first_zero_ms", "after_stale_ms", "stopped_ms", "recovered_s"):
+        for name in STATS:
             k[name] = _stats(k.get(name, []))
     return kinds
 
@@ -146,11 +150,12 @@ def print_report(result: dict[str, Any]) -> None:
     """The soak's result as rich tables."""
     console = Console()
     table = Table(title=f"faults ({result['faults_injected']} in {result['elapsed_s'] / 60:.1f} min)")
-    for col in ("fault", "n", "recovered", "zero ms from injection min/med/max", "stalls: ms after stale max",
-                "late", "stopped ms max"):  # fmt: skip
+    for col in ("fault", "n", "recovered", "zero ms from injection min/med/max",
+                "ms after last CONTROL or stale, max", "late", "stopped ms max"):  # fmt: skip
         table.add_column(col, justify="left" if col == "fault" else "right")
     for kind, k in result["by_kind"].items():
-        z, st, stop = k["zero_ms"], k["after_stale_ms"], k["stopped_ms"]
+        z, stop = k["zero_ms"], k["stopped_ms"]
+        st = k["after_stale_ms"] if kind in STALL_KINDS else k["after_last_control_ms"]
         table.add_row(
             kind, str(k["count"]), str(k["recovered"]),
             f"{_ms(z['min'])}/{_ms(z['median'])}/{_ms(z['max'])}" if k["needs_zero"] else "not needed",
