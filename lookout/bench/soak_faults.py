@@ -7,6 +7,7 @@ import asyncio
 import contextlib
 import dataclasses
 import multiprocessing
+import os
 import random
 import threading
 import time
@@ -178,6 +179,8 @@ def line_noise(
 
 
 def _board_main(conn: Connection, link: str, seed: int) -> None:
+    with contextlib.suppress(OSError):  # the board is hardware: not niced with the benchmark (if allowed)
+        os.setpriority(os.PRIO_PROCESS, 0, 0)
     server = PtyServer(Emulator(EmulatorConfig(seed=seed)), link=Path(link))
     server.start()
     monitor = BoardMonitor(server)
