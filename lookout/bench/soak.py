@@ -108,6 +108,7 @@ class FaultRecord:
     recovered_s: float | None = None  # fault cleared to the loop running again (holds gone, data flowing)
     automatic_by: str = "already"  # how automatic mode came back before this fault: voice, command
     note: str = ""
+    board_gap_ms: float = 0.0  # the longest the board monitor went without a sample before zero
     result_age_ms: float | None = None  # since the last tracking result, at injection
     window: tuple[float, float] = (0.0, 0.0)  # perf_counter span from injection to recovery
 
@@ -256,6 +257,7 @@ async def _fault(run: _Run, kind: str, index: int, t0: float) -> FaultRecord:
     record.stopped_ms = None if stopped is None else (stopped - start) * 1e3
     if first is not None:
         record.peak_after_zero_dps = await board.ask("peak", first, cleared)
+    record.board_gap_ms = await board.ask("gap", start, zero if zero is not None else cleared) * 1e3
     if zero is not None and kind in LINK_FAULTS:
         # A frame that noise left whole is a real command: the board rightly obeys it; its own timeout
         # counts from the last one it took.

@@ -6,6 +6,7 @@ from __future__ import annotations
 import asyncio
 import contextlib
 import dataclasses
+import itertools
 import multiprocessing
 import os
 import random
@@ -83,6 +84,12 @@ class BoardMonitor:
                 last = t
             count = controls
         return last
+
+    def largest_gap(self, since: float, until: float) -> float:
+        """The longest time between two samples in [since, until]: how long the board process was
+        not running at all (a starved emulator steps late, so its timeout shows late too)."""
+        times = [s[0] for s in list(self.samples) if since <= s[0] <= until]
+        return max((b - a for a, b in itertools.pairwise(times)), default=0.0)
 
     def peak_target(self, since: float, until: float) -> float:
         """The largest |target speed| sampled in [since, until]."""
@@ -201,6 +208,7 @@ def _board_main(conn: Connection, link: str, seed: int) -> None:
         "settled": monitor.settled,
         "peak": monitor.peak_target,
         "last_control": monitor.last_control,
+        "gap": monitor.largest_gap,
         "controls": monitor.controls,
     }
     conn.send(server.path)
