@@ -28,7 +28,7 @@ from lookout.observations import Box
 from lookout.vision.base import Frame
 from lookout.vision.build import model_file
 from lookout.vision.detector import YoloDetector
-from lookout.vision.factory import DETECTOR_MODEL
+from lookout.vision.factory import DETECTOR_MODEL, precise
 from lookout.vision.roi import plan_rois
 
 SEQUENCES = ("otb/Skating1", "otb/Subway", "otb/Crossing", "otb/Human3_f0001-0199", "uav123_10fps/group3_2")
@@ -165,8 +165,9 @@ def bench(args: argparse.Namespace) -> int:
     if not root.is_dir():
         raise DataError(f"{root}: footage folder not found (set --data or LOOKOUT_DATA)")
     threads = args.threads or settings.vision.threads
+    precision = args.precision or settings.vision.precision
     detector = YoloDetector(
-        model_file(settings, DETECTOR_MODEL),
+        model_file(settings, precise(DETECTOR_MODEL, precision)),
         threads=threads,
         score_threshold=settings.vision.score_threshold,
         spinning=args.spinning,
@@ -201,6 +202,7 @@ def bench(args: argparse.Namespace) -> int:
             "cpu_ms_mean": round(statistics.fmean(cpu), 2),
         }
     report = {
+        "precision": precision,
         "threads": threads,
         "spinning": args.spinning,
         "every": args.every,
@@ -218,7 +220,7 @@ def _print_table(report: dict[str, Any]) -> None:
     seqs = [s.split("/")[-1] for s in SEQUENCES]
     table = Table(
         title=f"Detector recall at IoU 0.5, every {report['every']}th visible frame, "
-        f"{report['threads']} threads"
+        f"{report['precision']}, {report['threads']} threads"
     )
     table.add_column("configuration")
     for s in seqs:
@@ -249,5 +251,8 @@ def register(subparsers: Any) -> None:
     parser.add_argument("--every", type=int, default=5, help="use every N-th visible frame")
     parser.add_argument("--threads", type=int, default=None, help="onnxruntime threads (default: settings)")
     parser.add_argument("--spinning", action="store_true", help="let onnxruntime threads spin")
+    parser.add_argument(
+        "--precision", choices=("fp32", "int8"), default=None, help="detector model (default: settings)"
+    )
     parser.add_argument("--configs", default=None, help="comma-separated configuration names (default: all)")
     parser.set_defaults(func=bench)

@@ -15,6 +15,7 @@ from typing import Any
 import cv2
 import numpy as np
 
+from lookout.bench.floor import PASSES, Floor
 from lookout.bench.metrics import score_frame
 from lookout.cli.config import settings_from_args
 from lookout.errors import DataError
@@ -142,8 +143,12 @@ def _recall(
     return out
 
 
-def _speed(args: argparse.Namespace, detector: RoiDetector, embedder: Embedder, root: Path) -> dict[str, Any]:
-    """Per-stage latency and throughput on the first frames of the speed sequence at BENCH_SIZE."""
+def _speed(
+    args: argparse.Namespace, detector: RoiDetector, embedder: Embedder, root: Path, floor_model: Path
+) -> dict[str, Any]:
+    """Per-stage latency and throughput on the first frames of the speed sequence at BENCH_SIZE, and
+    the pipelined frame time against the floor (one fp32 416 x 416 detector pass, timed half just
+    before and half just after the pipelined run)."""
     footage = Footage.open(root / SPEED_SEQUENCE)
     raw = [f for _, f in zip(range(args.frames + 1), footage.frames(), strict=False)]
     frames, sx, sy = _resized(raw, BENCH_SIZE)
@@ -166,8 +171,18 @@ def _speed(args: argparse.Namespace, detector: RoiDetector, embedder: Embedder, 
 
     pipe = _pipeline(args, detector, embedder)
     _enroll_actors(pipe, frames[0], first, args.actors)
+    floor = Floor(floor_model, args.threads, frames[0], args.spinning)
+    floor.sample(PASSES // 2)
     fps = asyncio.run(_pipelined_fps(pipe, frames[1:], footage.fps))
+    floor.sample(PASSES - PASSES // 2, warm_up=1)
+    frame_ms, sync_ms = 1e3 / fps, 1e3 / fps_sync
     return {
+        "floor_ms": round(floor.ms, 2),
+        "frame_ms": round(frame_ms, 2),
+        "frame_ratio": round(frame_ms / floor.ms, 3),
+        "frame_sync_ms": round(sync_ms, 2),
+        "frame_sync_ratio": round(sync_ms / floor.ms, 3),
+        "floor_range_ms": [round(min(floor.samples_ms), 2), round(max(floor.samples_ms), 2)],
         "fps": round(fps, 2),
         "fps_sync": round(fps_sync, 2),
         "cpu_ms_per_frame": round(cpu_ms, 2),
@@ -192,9 +207,14 @@ def _pixels(plan: DetectionPlan, inputs: tuple[int, int]) -> int:
 
 
 def _run(args: argparse.Namespace) -> int:
-    from lookout.vision.factory import load_detector, load_embedder
+    from lookout.vision.build import model_file
+    from lookout.vision.factory import DETECTOR_MODEL, load_detector, load_embedder
 
     settings = settings_from_args(args)
+    chosen = {"precision": args.precision, "threads": args.threads, "embedder_threads": args.embedder_threads}
+    vision = settings.vision.model_copy(update={k: v for k, v in chosen.items() if v is not None})
+    settings = settings.model_copy(update={"vision": vision})
+    args.threads, args.spinning = vision.threads, vision.spinning
     args.roi_scale = settings.vision.roi_scale
     args.inputs = (settings.vision.detector_input, settings.vision.roi_input)
     if args.budget is None:
@@ -202,9 +222,13 @@ def _run(args: argparse.Namespace) -> int:
     args.embedder = args.embedder or settings.vision.embedder
     root = Path(args.data) if args.data else settings.data / "tracking"
     detector, embedder = load_detector(settings), load_embedder(settings, args.embedder)
-    result: dict[str, Any] = {} if args.no_speed else _speed(args, detector, embedder, root)
+    floor_model = model_file(settings, DETECTOR_MODEL)
+    result: dict[str, Any] = {} if args.no_speed else _speed(args, detector, embedder, root, floor_model)
     result.update(
         {
+            "precision": vision.precision,
+            "threads": vision.threads,
+            "embedder_threads": vision.embedder_threads or vision.threads,
             "embedder": args.embedder,
             "rois": not args.no_rois,
             "full_frame_every": args.full_frame_every,
@@ -245,6 +269,15 @@ def register(subparsers: Any) -> None:
         choices=("histogram", "cnn", "fused"),
         default=None,
         help="appearance embedder (default: settings); the tracker's appearance gates follow it",
+    )
+    parser.add_argument(
+        "--precision", choices=("fp32", "int8"), default=None, help="models (default: settings)"
+    )
+    parser.add_argument(
+        "--threads", type=int, default=None, metavar="N", help="detector intra-op threads (default: settings)"
+    )
+    parser.add_argument(
+        "--embedder-threads", type=int, default=None, metavar="N", help="CNN embedder intra-op threads"
     )
     parser.add_argument("--no-rois", action="store_true", help="full-frame detector pass only")
     parser.add_argument("--full-frame-every", type=int, default=1, metavar="K")

@@ -107,10 +107,10 @@ class YoloDetector:
         scores: list[FloatArray] = []
         labels: list[npt.NDArray[np.int64]] = []
         if full_frame:
-            blob, place = self._letterbox(frame, None, self.input_size, square=False)
+            blob, place = self.letterbox(frame, None, self.input_size, square=False)
             self._collect(self._run(blob[None]), blob.shape[1], [place], frame, boxes, scores, labels)
         if rois:
-            batch = [self._letterbox(frame, roi, self.roi_input_size, square=True) for roi in rois]
+            batch = [self.letterbox(frame, roi, self.roi_input_size, square=True) for roi in rois]
             blobs = np.stack([b for b, _ in batch])
             self._collect(
                 self._run(blobs), blobs.shape[2], [p for _, p in batch], frame, boxes, scores, labels
@@ -123,9 +123,11 @@ class YoloDetector:
         outputs = self.session.run(None, {self._input_name: blobs})
         return [np.asarray(o, dtype=np.float32) for o in outputs]
 
-    def _letterbox(
+    def letterbox(
         self, frame: Frame, roi: Box | None, size: int, square: bool
     ) -> tuple[FloatArray, _Placement]:
+        """The network input of one pass: `roi` (None: the frame) scaled to `size` on its long side,
+        padded to a square or to the stride, RGB in [0, 1]; and where it came from."""
         fh, fw = frame.shape[:2]
         if roi is None:
             x0, y0, x1, y1 = 0, 0, fw, fh

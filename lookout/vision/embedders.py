@@ -66,14 +66,18 @@ class CnnEmbedder:
         """One unit row per box."""
         if not boxes:
             return np.zeros((0, self.dim), np.float32)
-        h, w = self.input_size
-        crops = [cv2.resize(crop(frame, b), (w, h), interpolation=cv2.INTER_AREA) for b in boxes]
-        blob = np.stack(crops)[..., ::-1].transpose(0, 3, 1, 2).astype(np.float32) * np.float32(1 / 255)
+        blob = self.blob(frame, boxes)
         out = [
             np.asarray(self.session.run(None, {self._input: blob[i : i + self.max_batch]})[0], np.float32)
             for i in range(0, len(blob), self.max_batch)
         ]
         return unit_rows(np.concatenate(out))
+
+    def blob(self, frame: Frame, boxes: Sequence[Box]) -> FloatArray:
+        """The network input of `boxes`: each crop resized to `input_size`, RGB in [0, 1], NCHW."""
+        h, w = self.input_size
+        crops = [cv2.resize(crop(frame, b), (w, h), interpolation=cv2.INTER_AREA) for b in boxes]
+        return np.stack(crops)[..., ::-1].transpose(0, 3, 1, 2).astype(np.float32) * np.float32(1 / 255)
 
 
 class HistogramEmbedder:

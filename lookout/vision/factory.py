@@ -15,11 +15,16 @@ FUSED_WEIGHTS = (0.5, 0.5)
 """(histogram, CNN) weights of the fused embedder, chosen by `lookout bench embed`."""
 
 
+def precise(model: str, precision: str) -> str:
+    """The name of `model`'s build at `precision` (fp32: the converted model itself)."""
+    return model if precision == "fp32" else f"{model}-{precision}"
+
+
 def load_detector(settings: Settings) -> YoloDetector:
     """The tiny-YOLOv3 detector with the vision settings; ModelError when the model is not built."""
     v = settings.vision
     return YoloDetector(
-        model_file(settings, DETECTOR_MODEL),
+        model_file(settings, precise(DETECTOR_MODEL, v.precision)),
         input_size=v.detector_input,
         roi_input_size=v.roi_input,
         threads=v.threads,
@@ -38,5 +43,6 @@ def load_embedder(settings: Settings, kind: str | None = None) -> Embedder:
         raise ConfigError(f"vision.embedder: unknown embedder {kind!r} (histogram, cnn or fused)")
     if kind == "histogram":
         return HistogramEmbedder()
-    cnn = CnnEmbedder(model_file(settings, EMBEDDER_MODEL), v.embedder_input, v.threads, v.spinning)
+    path = model_file(settings, precise(EMBEDDER_MODEL, v.embedder_precision))
+    cnn = CnnEmbedder(path, v.embedder_input, v.embedder_threads or v.threads, v.spinning)
     return cnn if kind == "cnn" else FusedEmbedder([HistogramEmbedder(), cnn], FUSED_WEIGHTS)

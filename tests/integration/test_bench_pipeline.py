@@ -30,5 +30,11 @@ def test_speed_run_reports_its_stages_and_stays_within_the_budget(
     for stage in ("fps", "fps_sync", "detect_ms", "embed_ms", "associate_ms", "associate_20_ms"):
         assert out[stage] > 0, stage
     assert 0 < out["full_frame_share"] <= 1
+    # the floor (one fp32 416 x 416 pass) is timed in the same run, and the frame is measured against it
+    assert out["floor_ms"] > 0
+    assert out["frame_ms"] == pytest.approx(1e3 / out["fps"], rel=0.01)
+    assert out["frame_ratio"] == pytest.approx(out["frame_ms"] / out["floor_ms"], rel=0.01)
+    assert out["floor_range_ms"][0] <= out["floor_ms"] <= out["floor_range_ms"][1]
+    assert out["precision"] == "fp32"
     # the budget may spend at most one saved-up full pass beyond its average
     assert out["detector_pixels_mean"] <= BUDGET + FULL_PASS / frames
