@@ -97,7 +97,6 @@ class VisionSettings(BaseModel):
         "fp32",
         description="detector model: fp32, or int8 (static quantization, built by `lookout models build`)",
     )
-    embedder_precision: Literal["fp32", "int8"] = Field("fp32", description="CNN embedder model")
     spinning: bool = Field(False, description="let onnxruntime threads spin while waiting for work")
     detector_input: int = Field(416, ge=32, multiple_of=32, description="full-frame pass input (long side)")
     roi_input: int = Field(224, ge=32, multiple_of=32, description="region-of-interest pass input side")

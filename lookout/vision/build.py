@@ -134,8 +134,8 @@ def load_quantized(path: Path) -> tuple[Calibration | None, list[QuantizedSource
         raise ModelBuildError(
             f"{path}: [calibration] or a [[quantized]] entry lacks or mistypes {exc}"
         ) from exc
-    if any(q.calibrator not in ("detector", "embedder") for q in out):
-        raise ModelBuildError(f"{path}: a [[quantized]] entry has an unknown calibrator (detector, embedder)")
+    if any(q.calibrator != "detector" for q in out):
+        raise ModelBuildError(f"{path}: a [[quantized]] entry has an unknown calibrator (detector)")
     return calibration, out
 
 

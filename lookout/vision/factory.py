@@ -43,6 +43,6 @@ def load_embedder(settings: Settings, kind: str | None = None) -> Embedder:
         raise ConfigError(f"vision.embedder: unknown embedder {kind!r} (histogram, cnn or fused)")
     if kind == "histogram":
         return HistogramEmbedder()
-    path = model_file(settings, precise(EMBEDDER_MODEL, v.embedder_precision))
+    path = model_file(settings, EMBEDDER_MODEL)
     cnn = CnnEmbedder(path, v.embedder_input, v.embedder_threads or v.threads, v.spinning)
     return cnn if kind == "cnn" else FusedEmbedder([HistogramEmbedder(), cnn], FUSED_WEIGHTS)

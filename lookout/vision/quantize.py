@@ -22,16 +22,15 @@ from lookout.errors import ModelBuildError
 from lookout.observations import Box, Detection
 from lookout.vision.base import Frame
 from lookout.vision.detector import YoloDetector
-from lookout.vision.embedders import CnnEmbedder
 from lookout.vision.roi import ROI_SCALE, square_around
 
-Calibrator = Literal["detector", "embedder"]
+Calibrator = Literal["detector"]
 FloatArray = npt.NDArray[np.float32]
 
 ROI_INPUT = 224
 """Side of the ROI passes the detector's calibration includes (the default vision.roi_input)."""
 PEOPLE_PER_FRAME = 4
-"""The highest-scoring people of a calibration frame whose ROI crops (and embedder crops) calibrate."""
+"""The highest-scoring people of a calibration frame whose ROI crops calibrate."""
 SAME_DETECTION_IOU = 0.5
 """An fp32 and an int8 detection of one label overlapping this much are the same detection."""
 MATCH_IOU = 0.9
@@ -74,11 +73,9 @@ class Agreement:
     """How the int8 model's outputs compare with fp32's on the check frames."""
 
     share: float
-    """Detector: of the fp32 detections it also finds, the share whose boxes match (IoU >= 0.9);
-    embedder: the share of crops whose two encodings have cosine >= 0.98."""
+    """Of the fp32 detections the int8 model also finds, the share whose boxes match (IoU >= 0.9)."""
     found: float
-    """Detector: share of fp32 detections the int8 model also finds (IoU >= 0.5, same label);
-    embedder: the lowest cosine."""
+    """The share of fp32 detections the int8 model also finds (IoU >= 0.5, same label)."""
     count: int
 
 
@@ -121,18 +118,6 @@ def detector_batches(detector: YoloDetector, frames: Sequence[Frame]) -> list[Fl
         rois = [square_around(b, size, ROI_SCALE) for b in people(detector, frame)]
         if rois:
             out.append(np.stack([detector.letterbox(frame, r, ROI_INPUT, square=True)[0] for r in rois]))
-    return out
-
-
-def embedder_batches(
-    detector: YoloDetector, embedder: CnnEmbedder, frames: Sequence[Frame]
-) -> list[FloatArray]:
-    """One batch of person crops per frame, as the embedder feeds them."""
-    out = []
-    for frame in frames:
-        boxes = people(detector, frame)
-        if boxes:
-            out.append(embedder.blob(frame, boxes))
     return out
 
 
@@ -280,20 +265,6 @@ def paired_ious(a: Sequence[Detection], b: Sequence[Detection]) -> list[float]:
     return out
 
 
-def embedder_agreement(
-    detector: YoloDetector, fp32: CnnEmbedder, int8: CnnEmbedder, frames: Sequence[Frame]
-) -> Agreement:
-    """Cosine between the two models' encodings of the same person crops."""
-    cosines: list[float] = []
-    for frame in frames:
-        boxes = people(detector, frame)
-        if boxes:
-            cosines += np.sum(fp32.embed(frame, boxes) * int8.embed(frame, boxes), axis=1).tolist()
-    if not cosines:
-        return Agreement(0.0, 0.0, 0)
-    return Agreement(float(np.mean(np.array(cosines) >= 0.98)), float(min(cosines)), len(cosines))
-
-
 def quantize_and_check(
     q: QuantizedSource, fp32: Path, people_model: Path, video: Path, every: int, output: Path, threads: int
 ) -> Agreement:
@@ -302,18 +273,13 @@ def quantize_and_check(
     calibrate, check = decode_frames(video, every)
     finder = YoloDetector(people_model, threads=threads)
     partial = output.with_name(output.name + ".part")
-    if q.calibrator == "detector":
-        quantize_model(fp32, partial, detector_batches(finder, calibrate), q.options)
-        agreement = detector_agreement(finder, YoloDetector(partial, threads=threads), check)
-    else:
-        embedder = CnnEmbedder(fp32, threads=threads)
-        quantize_model(fp32, partial, embedder_batches(finder, embedder, calibrate), q.options)
-        agreement = embedder_agreement(finder, embedder, CnnEmbedder(partial, threads=threads), check)
+    quantize_model(fp32, partial, detector_batches(finder, calibrate), q.options)
+    agreement = detector_agreement(finder, YoloDetector(partial, threads=threads), check)
     if agreement.share < q.min_agreement:
         partial.unlink(missing_ok=True)
         raise ModelBuildError(
             f"{q.name}: int8 agrees with fp32 on {agreement.share:.3f} of {agreement.count} check "
-            f"{'detections' if q.calibrator == 'detector' else 'crops'}, below {q.min_agreement}"
+            f"detections, below {q.min_agreement}"
         )
     partial.replace(output)
     return agreement
