@@ -167,7 +167,8 @@ def load_perception(settings: Settings) -> tuple[dict[str, object], Callable[[],
 
     v = settings.vision
     identity: dict[str, object] = {"vision": v.model_dump(mode="json")}
-    models = [factory.DETECTOR_MODEL] + ([factory.EMBEDDER_MODEL] if v.embedder != "histogram" else [])
+    detector = factory.precise(factory.DETECTOR_MODEL, v.precision)
+    models = [detector] + ([factory.EMBEDDER_MODEL] if v.embedder != "histogram" else [])
     for model in models:
         identity[model] = build.sha256_file(build.model_file(settings, model))
 
