@@ -7,6 +7,12 @@ min(1, sum of weights). Pan, bank, shake and hold add or replace speeds; then ve
 previous behavior, a speed low-pass, and the speed, acceleration and joint limits. The `standard`
 ablation skips every filter, ramp, fade, low-pass and the acceleration limit.
 
+`update` folds in a new frame; `tick` evaluates the same control law between frames, at the gimbal's
+80 Hz: each augmented point is the leniency filter's state (a constant-position model, so its prediction
+is the same world direction) turned by the gimbal's measured rotation since it was last seen, the required
+points glide on, the weights ramp on, and the PID, fade, low-pass and limits run at the tick's dt. The
+`standard` ablation has no prediction: its tick repeats the last frame's speeds.
+
 Sign convention (as SimpleBGC and the simulator's virtual camera): positive yaw turns the view right (+x on
 screen), positive pitch turns it down (+y), so a positive screen error gives a positive speed. Joint angles
 are assumed to grow with the camera-frame speed of the same axis (small-angle approximation).
@@ -22,7 +28,7 @@ from lookout.control.config import ControllerConfig
 from lookout.control.geometry import angle_error, rotate_point, screen_angle
 from lookout.control.leniency import LeniencyFilter
 from lookout.control.limits import clamp_speed, joint_soft_stop, slew
-from lookout.control.motions import BankDriver, PanDriver, Shake, wrap_deg
+from lookout.control.motions import BankDriver, PanDriver, Shake, lateral_acceleration, wrap_deg
 from lookout.control.pid import Pid
 from lookout.control.procrustes import weighted_mean, weighted_translation
 from lookout.control.request import ControlRequest, FramingTarget, RequestKind
@@ -50,6 +56,7 @@ class ControllerDebug:
     error_deg: Point = (0.0, 0.0)  # (yaw, pitch) turn that T^c asks for
     confidence: float = 0.0  # min(1, sum of weights): scales the framing speed
     fade: float = 1.0  # 0 at a behavior change, 1 once the new behavior's speed is fully in
+    scale: Point = (1.0, 1.0)  # S_z: the star camera's frame as a centred fraction of the guide frame
 
 
 @dataclass(frozen=True, slots=True)
@@ -68,6 +75,7 @@ class _Step:
     dt: float
     turn: Point  # camera (yaw, pitch) turn since the previous update, deg
     jump: bool  # required points may jump now (behavior or zoom change): no target velocity
+    frame_dt: float | None  # time since the previous frame for a new frame, None between frames
 
 
 @dataclass(slots=True)
@@ -81,10 +89,12 @@ class _Actor:
     visible: bool = False
     tracked: Point | None = None
     rate: Point = (0.0, 0.0)  # smoothed world angular velocity of the augmented point (deg/s)
+    frame_target: Point = (0.5, 0.5)  # the target as the last frame's request gave it
+    target_velocity: Point = (0.0, 0.0)  # of the required point (a path), screen fractions per second
 
 
 class Controller:
-    """Pure synchronous controller; call `update` once per guide-camera frame."""
+    """Pure synchronous controller: `update` once per guide-camera frame, `tick` at the gimbal rate."""
 
     def __init__(self, config: ControllerConfig | None = None, seed: int = 0) -> None:
         self.config = config if config is not None else ControllerConfig()
@@ -101,11 +111,14 @@ class Controller:
     def reset(self) -> None:
         """Forget everything: the next update starts from rest, as after manual mode."""
         self._actors: dict[str, _Actor] = {}
-        self._last_t: float | None = None
+        self._last_t: float | None = None  # time of the previous evaluation (frame or tick)
+        self._frame_t: float | None = None  # time of the previous frame
         self._request: ControlRequest | None = None
+        self._observation: FrameObservation | None = None
+        self._last: ControlOutput | None = None
         self._output: Speeds = (0.0, 0.0, 0.0)
         self._angles: Speeds = (0.0, 0.0, 0.0)  # dead-reckoned (yaw, pitch, roll) without telemetry
-        self._seen_angles: Speeds | None = None  # camera angles at the previous update
+        self._seen_angles: Speeds | None = None  # camera angles at the previous evaluation
         self._fade_from: Speeds = (0.0, 0.0, 0.0)
         self._fade_start = 0.0
         self._pan: PanDriver | None = None
@@ -120,36 +133,64 @@ class Controller:
         observation: FrameObservation,
         telemetry: Telemetry | None = None,
         behavior_changed: bool = False,
+        now: float | None = None,
     ) -> ControlOutput:
-        """Speeds for time `t` (s); `behavior_changed` marks the first instant of a new behavior.
+        """Speeds after the frame observed at time `t` (s); `behavior_changed` marks a new behavior's start.
 
-        Without the flag a change is still seen when the kind, the framed actors or a per-behavior
-        setting (zoom, shake, bank gain, transition) differ from the previous request.
-
-        A None request (manual mode) gives zero speed with `release` set and resets the controller.
+        `now` is when the law is evaluated (default `t`): the clock `tick` runs on, later than the
+        frame's own time by the tracker's latency. Without the flag a change is still seen when the kind,
+        the framed actors or a per-behavior setting (zoom, shake, bank gain, transition) differ from the
+        previous request. A None request (manual mode) gives zero speed with `release` set and resets.
         """
         if request is None:
             self.reset()
             return ControlOutput(SpeedCommand(), release=True, debug=ControllerDebug())
+        frame_dt = 0.0 if self._frame_t is None else _clamped(t - self._frame_t, self.config.max_dt_s)
+        if self._frame_t is None or t > self._frame_t:
+            self._frame_t = t
+        self._observation = observation
+        return self._evaluate(t if now is None else now, request, telemetry, behavior_changed, frame_dt)
+
+    def tick(self, t: float, telemetry: Telemetry | None = None) -> ControlOutput | None:
+        """Speeds at time `t` between frames, from the last frame's request and observation and the
+        gimbal's rotation since; None before the first frame (or after manual mode)."""
+        if self._request is None or self._last is None:
+            return None
+        if not self.full:
+            return self._last
+        return self._evaluate(t, self._request, telemetry, False, None)
+
+    def _evaluate(
+        self,
+        t: float,
+        request: ControlRequest,
+        telemetry: Telemetry | None,
+        behavior_changed: bool,
+        frame_dt: float | None,
+    ) -> ControlOutput:
         if telemetry is not None and not all(
             math.isfinite(v) for v in (*telemetry.imu_angles, *telemetry.joint_angles, *telemetry.acc)
         ):
             telemetry = None  # a corrupt sample: dead-reckon this once rather than steer by NaN
-        dt = 0.0 if self._last_t is None else min(max(t - self._last_t, 0.0), self.config.max_dt_s)
-        self._last_t = t
-        angles = self._camera_angles(telemetry)
+        first = self._last_t is None
+        dt = 0.0 if self._last_t is None else _clamped(t - self._last_t, self.config.max_dt_s)
+        if self._last_t is None or t > self._last_t:
+            self._last_t = t
+        angles = self._camera_angles(telemetry, dt)
         changed = behavior_changed or _new_behavior(self._request, request)
         if changed:
             self._begin_behavior(t, request, angles)
         self._request = request
         if telemetry is not None:
-            self._bank.observe(telemetry.acc[0], dt)
+            roll, pitch, _ = telemetry.imu_angles
+            self._bank.observe(lateral_acceleration(telemetry.acc, roll, pitch), dt)
 
         turn = (0.0, 0.0)
         if self._seen_angles is not None:
             turn = (wrap_deg(angles[0] - self._seen_angles[0]), angles[1] - self._seen_angles[1])
         self._seen_angles = angles
-        yaw, pitch, debug = self._framing(request, observation, dt, changed, turn)
+        assert self._observation is not None
+        yaw, pitch, debug = self._framing(request, self._observation, dt, frame_dt, changed, turn, first)
         if request.kind == "pan" and self._pan is not None:
             yaw, pitch = self._pan.speeds((angles[0], angles[1]))
         elif request.kind == "hold":
@@ -167,7 +208,7 @@ class Controller:
                 fade * new + (1.0 - fade) * old
                 for new, old in zip((yaw, pitch, roll), self._fade_from, strict=True)
             )
-            alpha = dt / (self.config.speed_smoothing_s + dt)
+            alpha = dt / (self.config.speed_smoothing_s + dt) if dt > 0.0 else 0.0
             yaw, pitch, roll = (
                 old + alpha * (new - old) for new, old in zip((yaw, pitch, roll), self._output, strict=True)
             )
@@ -179,13 +220,14 @@ class Controller:
             yaw, pitch, roll = (v if math.isfinite(v) else 0.0 for v in (yaw, pitch, roll))
         out = self._limit((yaw, pitch, roll), telemetry, dt)
         self._output = out
-        self._angles = (angles[0] + out[0] * dt, angles[1] + out[1] * dt, angles[2] + out[2] * dt)
+        self._angles = angles
         debug = replace(debug, kind=request.kind, fade=fade)
-        return ControlOutput(SpeedCommand(out[0], out[1], out[2]), release=False, debug=debug)
+        self._last = ControlOutput(SpeedCommand(out[0], out[1], out[2]), release=False, debug=debug)
+        return self._last
 
-    def _camera_angles(self, telemetry: Telemetry | None) -> Speeds:
-        if telemetry is None:
-            return self._angles
+    def _camera_angles(self, telemetry: Telemetry | None, dt: float) -> Speeds:
+        if telemetry is None:  # dead-reckon from the speeds sent since the previous evaluation
+            return tuple(a + s * dt for a, s in zip(self._angles, self._output, strict=True))  # type: ignore[return-value]
         roll, pitch, yaw = telemetry.imu_angles
         return (yaw, pitch, roll)
 
@@ -205,21 +247,29 @@ class Controller:
             actor.ramp_s = request.transition_s
 
     def _framing(
-        self, request: ControlRequest, observation: FrameObservation, dt: float, changed: bool, turn: Point
+        self,
+        request: ControlRequest,
+        observation: FrameObservation,
+        dt: float,
+        frame_dt: float | None,
+        changed: bool,
+        turn: Point,
+        first: bool,
     ) -> tuple[float, float, ControllerDebug]:
         cfg = self.config
         level = nearest_level(request.zoom, cfg.zoom_levels)
         scale = zoom_scale(cfg.guide, cfg.star_camera, level) if cfg.scale_required_for_zoom else (1.0, 1.0)
-        step = _Step(scale, request.transition_s, dt, turn, jump=changed or level != self._level)
+        step = _Step(scale, request.transition_s, dt, turn, changed or level != self._level, frame_dt)
         self._level = level
         members = (
             {target.actor: target for target in request.targets} if request.kind in ("frame", "bank") else {}
         )
-        at_rest = dt == 0.0  # first update: the speed fade alone keeps the start smooth
         for actor_id in members:
             if actor_id not in self._actors:
                 seen = observation.actor(actor_id).visible
-                ramp = WeightRamp(binary=cfg.ablation != "none", weight=1.0 if at_rest and seen else 0.0)
+                # Only the very first evaluation may start at full weight (the speed fade alone keeps
+                # that start smooth); a repeated or backward timestamp later must not skip the ramp.
+                ramp = WeightRamp(binary=cfg.ablation != "none", weight=1.0 if first and seen else 0.0)
                 ramp_s = request.transition_s if changed else cfg.appear_s
                 self._actors[actor_id] = _Actor(ramp, ramp_s=ramp_s, visible=seen)
         tracked: dict[str, Point] = {}
@@ -283,29 +333,37 @@ class Controller:
             error=error,
             error_deg=error_deg,
             confidence=confidence,
+            scale=scale,
         )
         return yaw, pitch, debug
 
     def _update_points(self, actor: _Actor, target: FramingTarget | None, step: _Step) -> None:
-        velocity = (0.0, 0.0)
-        if target is not None:
+        if target is not None and step.frame_dt is not None:
             new = scale_point(target.at, step.scale)
-            if actor.member and not step.jump and step.dt > 0.0:
-                velocity = ((new[0] - actor.target[0]) / step.dt, (new[1] - actor.target[1]) / step.dt)
-            actor.target = new
-        actor.member = target is not None
+            velocity = (0.0, 0.0)
+            if actor.member and not step.jump and step.frame_dt > 0.0:
+                old = actor.frame_target
+                velocity = ((new[0] - old[0]) / step.frame_dt, (new[1] - old[1]) / step.frame_dt)
+            actor.target = actor.frame_target = new
+            actor.target_velocity = velocity
+        if step.frame_dt is not None:
+            actor.member = target is not None
         if not self.full:
             actor.required = RequiredPointFilter(actor.target)  # raw: no glide
             return
         if actor.required is None:
             actor.required = RequiredPointFilter(actor.target)
         else:
-            actor.required.update(actor.target, step.transition_s, step.dt, velocity)
+            # Between frames a path's target moves on at its last velocity.
+            since = 0.0 if step.frame_dt is not None else step.dt
+            v = actor.target_velocity if actor.member else (0.0, 0.0)
+            actor.target = (actor.target[0] + v[0] * since, actor.target[1] + v[1] * since)
+            actor.required.update(actor.target, step.transition_s, step.dt, v)
         if actor.leniency is not None and self.config.compensate_camera_rotation and step.turn != (0.0, 0.0):
             half = self.config.guide.half_tangents()
             actor.leniency.move_to(rotate_point(actor.leniency.point, step.turn, half))
-        if not actor.visible or actor.tracked is None:
-            return  # the augmented point holds while the actor is not seen
+        if step.frame_dt is None or not actor.visible or actor.tracked is None:
+            return  # between frames, and while the actor is not seen, the augmented point holds
         if actor.leniency is None or actor.weight.weight <= 0.0:
             radii = target.leniency if target is not None else (0.05, 0.05)
             cfg = self.config
@@ -317,13 +375,13 @@ class Controller:
         if target is not None:
             actor.leniency.set_radii(target.leniency)
         before = actor.leniency.point
-        after = actor.leniency.update(actor.tracked, step.dt)
-        if step.dt > 0.0:
+        after = actor.leniency.update(actor.tracked, step.frame_dt)
+        if step.frame_dt > 0.0:
             # The augmented point's own angular velocity (camera turn removed above), low-passed.
             half = self.config.guide.half_tangents()
-            alpha = step.dt / (self.config.feedforward_tau_s + step.dt)
+            alpha = step.frame_dt / (self.config.feedforward_tau_s + step.frame_dt)
             rate = [
-                r + alpha * ((screen_angle(a, k) - screen_angle(b, k)) / step.dt - r)
+                r + alpha * ((screen_angle(a, k) - screen_angle(b, k)) / step.frame_dt - r)
                 for r, a, b, k in zip(actor.rate, after, before, half, strict=True)
             ]
             actor.rate = (rate[0], rate[1])
@@ -357,6 +415,11 @@ class Controller:
             value = joint_soft_stop(value, joint, limits)
             out.append(0.0 if abs(value) < cfg.stop_below_dps else value)
         return (out[0], out[1], out[2])
+
+
+def _clamped(dt: float, most: float) -> float:
+    """A time step in [0, most]: a repeated or backward timestamp counts as no time."""
+    return min(max(dt, 0.0), most)
 
 
 def _new_behavior(previous: ControlRequest | None, request: ControlRequest) -> bool:

@@ -15,18 +15,29 @@ def wrap_deg(angle: float) -> float:
 
 
 class PanDriver:
-    """Turns the camera by a pan's (yaw, pitch) from where it started, on a trapezoidal speed profile."""
+    """Turns the camera by a pan's signed (yaw, pitch) from where it started, on a trapezoidal profile.
+
+    The yaw goal is not wrapped: 180 turns right by 180, -270 left by 270 and 360 makes a full turn.
+    The camera's yaw is unwrapped from the (possibly wrapped) angles it is given, call by call.
+    """
 
     def __init__(self, motion: PanMotion, start: tuple[float, float], accel_dps2: float, settle_gain: float):
+        self._yaw = start[0]  # unwrapped yaw of the camera
+        self._seen_yaw = start[0]
         self.goal = (start[0] + motion.yaw_deg, start[1] + motion.pitch_deg)
         self._speed = motion.speed_dps
         self._accel = accel_dps2
         self._settle_gain = settle_gain
 
+    def remaining(self, current: tuple[float, float]) -> tuple[float, float]:
+        """(yaw, pitch) still to turn, signed, with the camera at `current` (yaw may be wrapped)."""
+        self._yaw += wrap_deg(current[0] - self._seen_yaw)
+        self._seen_yaw = current[0]
+        return (self.goal[0] - self._yaw, self.goal[1] - current[1])
+
     def speeds(self, current: tuple[float, float]) -> tuple[float, float]:
         """(yaw, pitch) speed in deg/s from the current camera angles; both axes arrive together."""
-        ry = wrap_deg(self.goal[0] - current[0])
-        rp = self.goal[1] - current[1]
+        ry, rp = self.remaining(current)
         dist = math.hypot(ry, rp)
         if dist < 1e-3:
             return (0.0, 0.0)
@@ -35,17 +46,32 @@ class PanDriver:
         return (speed * ry / dist, speed * rp / dist)
 
 
+GRAVITY_AXIS = 1
+"""Telemetry.acc follows SimpleBGC's axis order (roll, pitch, yaw): index 1 is the pitch axis, the camera's
+horizontal (lateral) axis, the one the paper's bank reads."""
+
+
+def lateral_acceleration(acc: tuple[float, float, float], roll_deg: float, pitch_deg: float) -> float:
+    """Acceleration along the camera's horizontal axis (g) with gravity removed using the IMU attitude.
+
+    At rest the IMU reads gravity as (-sin pitch, sin roll cos pitch, cos roll cos pitch) on the roll,
+    pitch and yaw axes (the emulator's model); what remains on the pitch axis is the operator's turn.
+    """
+    roll, pitch = math.radians(roll_deg), math.radians(pitch_deg)
+    return acc[GRAVITY_AXIS] - math.sin(roll) * math.cos(pitch)
+
+
 class BankDriver:
-    """Roll toward an angle proportional to the smoothed lateral (camera x) IMU acceleration."""
+    """Roll toward an angle proportional to the smoothed lateral IMU acceleration (gravity removed)."""
 
     def __init__(self, smoothing_s: float) -> None:
         self._tau = smoothing_s
         self.lateral_g = 0.0
 
-    def observe(self, acc_x_g: float, dt: float) -> float:
-        """Fold in one lateral acceleration sample (g); returns the smoothed value."""
-        alpha = dt / (self._tau + dt)
-        self.lateral_g += alpha * (acc_x_g - self.lateral_g)
+    def observe(self, lateral_g: float, dt: float) -> float:
+        """Fold in one lateral acceleration sample (g, gravity removed); returns the smoothed value."""
+        alpha = dt / (self._tau + dt) if dt > 0.0 else 0.0
+        self.lateral_g += alpha * (lateral_g - self.lateral_g)
         return self.lateral_g
 
     def target_roll(self, gain: float, deg_per_g: float, max_deg: float) -> float:

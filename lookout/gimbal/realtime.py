@@ -237,9 +237,14 @@ def parse_angles(payload: bytes) -> Angles:
 
 
 def to_telemetry(data: RealtimeData, t: float, signs: Vec3 = (1.0, 1.0, 1.0)) -> Telemetry:
-    """A Telemetry sample at host time `t` in LookOut's signs (board signs times `signs`)."""
+    """A Telemetry sample at host time `t` in LookOut's signs (board signs times `signs`).
+
+    Every triplet is in the board's axis order (roll, pitch, yaw), so the accelerometer's components
+    along each axis flip with that axis's sign too."""
 
     def signed(v: Vec3) -> Vec3:
         return (v[0] * signs[0], v[1] * signs[1], v[2] * signs[2])
 
-    return Telemetry(t, signed(data.imu_angles), signed(data.frame_cam_angles), signed(data.gyro), data.acc)
+    return Telemetry(
+        t, signed(data.imu_angles), signed(data.frame_cam_angles), signed(data.gyro), signed(data.acc)
+    )

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -200,11 +202,54 @@ def test_bank_rolls_with_lateral_acceleration() -> None:
     roll, outs = 0.0, []
     for k in range(100):
         t = k * DT
-        tel = Telemetry(t, (roll, 0.0, 0.0), (roll, 0.0, 0.0), acc=(0.4, 0.0, 1.0))
+        r = math.radians(roll)  # gravity on the pitch (lateral) axis as the camera rolls, plus the turn
+        tel = Telemetry(t, (roll, 0.0, 0.0), (roll, 0.0, 0.0), acc=(0.0, math.sin(r) + 0.4, math.cos(r)))
         outs.append(c.update(t, bank, obs(t), tel))
         roll += outs[-1].speed.roll_dps * DT
     assert roll == pytest.approx(0.5 * 40.0 * 0.4, abs=0.3)
     assert np.all(speeds(outs)[:, :2] == 0.0)
+
+
+def test_bank_holds_level_with_the_camera_pitched_and_no_turn() -> None:
+    """Gravity alone (camera pitched 30 deg, still) is no turn: bank must not roll."""
+    c = Controller()
+    bank = ControlRequest(kind="bank", bank_gain=1.0)
+    roll = 0.0
+    for k in range(100):
+        t = k * DT
+        r, p = math.radians(roll), math.radians(30.0)
+        acc = (-math.sin(p), math.sin(r) * math.cos(p), math.cos(r) * math.cos(p))  # the emulator's model
+        out = c.update(t, bank, obs(t), Telemetry(t, (roll, 30.0, 0.0), (roll, 30.0, 0.0), acc=acc))
+        roll += out.speed.roll_dps * DT
+    assert abs(roll) < 0.1
+
+
+@pytest.mark.parametrize(("yaw_deg", "start"), [(180.0, 10.0), (-270.0, 10.0), (360.0, -170.0)])
+def test_pan_turns_the_signed_angle_without_wrapping(yaw_deg: float, start: float) -> None:
+    """180 turns right by 180, -270 left by 270, 360 a full turn; the IMU yaw it reads wraps at 180."""
+    c = Controller()
+    pan = ControlRequest(kind="pan", pan=PanMotion(yaw_deg=yaw_deg, pitch_deg=0.0, speed_dps=60.0))
+    turned, first = 0.0, None
+    for k in range(300):
+        t = k * DT
+        wrapped = (start + turned + 180.0) % 360.0 - 180.0
+        out = c.update(t, pan, obs(t), Telemetry(t, (0.0, 0.0, wrapped), (0.0, 0.0, wrapped)))
+        if first is None and out.speed.yaw_dps != 0.0:
+            first = out.speed.yaw_dps
+        turned += out.speed.yaw_dps * DT
+    assert first is not None
+    assert math.copysign(1.0, first) == math.copysign(1.0, yaw_deg)
+    assert turned == pytest.approx(yaw_deg, abs=0.5)
+
+
+def test_a_repeated_timestamp_does_not_skip_the_weight_ramp() -> None:
+    c = Controller()
+    c.update(0.0, frame(("a", (0.5, 0.5))), obs(0.0, a=(0.5, 0.5)))
+    c.update(0.1, frame(("a", (0.5, 0.5))), obs(0.1, a=(0.5, 0.5)))
+    both = frame(("a", (0.5, 0.5)), ("b", (0.5, 0.5)))
+    for t in (0.1, 0.05):  # the same timestamp again, then one from the past
+        out = c.update(t, both, obs(t, a=(0.5, 0.5), b=(0.6, 0.5)))
+        assert out.debug.weights["b"] == 0.0
 
 
 def test_shake_is_seeded_and_adds_motion() -> None:

@@ -370,3 +370,15 @@ def test_fuzz_every_frame_is_delivered_as_soon_as_its_last_byte_arrives() -> Non
             pos = min(len(data), pos + step)
             due = [f for end, f in ends if end <= pos]
             assert _is_subsequence(due, got), f"a frame ending by byte {pos} was held back"
+
+def test_telemetry_applies_axis_signs_to_every_triplet_including_acc() -> None:
+    data = rt.RealtimeData(
+        imu_angles=(1.0, 2.0, 3.0),
+        frame_cam_angles=(4.0, 5.0, 6.0),
+        gyro=(7.0, 8.0, 9.0),
+        acc=(0.1, 0.2, 0.9),
+    )
+    tel = rt.to_telemetry(data, 1.5, (1.0, -1.0, -1.0))
+    assert tel.imu_angles == (1.0, -2.0, -3.0)
+    assert tel.gyro == (7.0, -8.0, -9.0)
+    assert tel.acc == pytest.approx((0.1, -0.2, -0.9))

@@ -61,15 +61,38 @@ def test_frame_rejects_the_same_actor_twice() -> None:
     ],
 )
 def test_path_point_moves_in_proportion_to_arc_length(elapsed: float, expected: tuple[float, float]) -> None:
-    path = PathBehavior(actor="red", points=((0.0, 0.0), (1.0, 0.0), (1.0, 1.0)), duration_s=4.0)
-    assert path.point_at(elapsed) == pytest.approx(expected)
+    for pace in ("per_point", "constant_speed"):  # equal segments: both paces agree
+        path = PathBehavior(
+            actor="red", points=((0.0, 0.0), (1.0, 0.0), (1.0, 1.0)), duration_s=4.0, pace=pace
+        )
+        assert path.point_at(elapsed) == pytest.approx(expected)
+
+
+def test_path_spacing_sets_the_speed() -> None:
+    """The paper: the distance between successive points says how fast the camera moves there."""
+    path = PathBehavior(actor="red", points=((0.1, 0.5), (0.2, 0.5), (0.9, 0.5)), duration_s=2.0)
+    assert path.point_at(0.5) == pytest.approx((0.15, 0.5))
+    assert path.point_at(1.0) == pytest.approx((0.2, 0.5))
+    assert path.point_at(1.5) == pytest.approx((0.55, 0.5))
+    slow = (path.point_at(0.6)[0] - path.point_at(0.4)[0]) / 0.2
+    fast = (path.point_at(1.6)[0] - path.point_at(1.4)[0]) / 0.2
+    assert fast == pytest.approx(7.0 * slow)  # the second gap is 7x the first, in the same time
+    even = PathBehavior(
+        actor="red", points=((0.1, 0.5), (0.2, 0.5), (0.9, 0.5)), duration_s=2.0, pace="constant_speed"
+    )
+    assert even.point_at(0.5) == pytest.approx((0.3, 0.5))
 
 
 def test_path_with_repeated_points_and_its_request() -> None:
     path = PathBehavior(
-        actor="red", points=((0.2, 0.2), (0.2, 0.2), (0.6, 0.2)), duration_s=2.0, leniency=(0.1, 0.1)
+        actor="red",
+        points=((0.2, 0.2), (0.2, 0.2), (0.6, 0.2)),
+        duration_s=2.0,
+        leniency=(0.1, 0.1),
+        pace="constant_speed",
     )
     assert path.point_at(1.0) == pytest.approx((0.4, 0.2))
+    assert path.model_copy(update={"pace": "per_point"}).point_at(1.5) == pytest.approx((0.4, 0.2))
     request = path.request(1.0)
     assert request.kind == "frame"
     assert request.targets[0].actor == "red"
