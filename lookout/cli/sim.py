@@ -15,10 +15,12 @@ from rich.table import Table
 from lookout.cli.config import settings_from_args
 from lookout.cli.script import EXIT_INVALID
 from lookout.errors import ConfigError, ScriptError
+from lookout.runtime.startup import parse_enroll
 from lookout.script.loader import load_script
 from lookout.sim.footage import Footage, SequenceFootage, VideoFootage
 from lookout.sim.report import ProgressLog, RunReport
 from lookout.sim.session import Ablation, RunOutput, SimOptions, simulate
+from lookout.sim.speech import parse_say
 
 
 def parse_size(text: str) -> tuple[int, int]:
@@ -33,10 +35,10 @@ def parse_size(text: str) -> tuple[int, int]:
 
 
 def add_sim_options(
-    parser: argparse.ArgumentParser, crop: tuple[int, int] = (640, 360), hfov_deg: float = 90.0
+    parser: argparse.ArgumentParser, crop: tuple[int, int] | None = None, hfov_deg: float = 90.0
 ) -> None:
     """The options `lookout sim` and `lookout demo` share."""
-    shown = f"{crop[0]}x{crop[1]}"
+    shown = f"{crop[0]}x{crop[1]}" if crop is not None else "16:9, half the footage's width, inside it"
     parser.add_argument("--crop", type=parse_size, default=crop, help=f"guide crop size WxH ({shown})")
     parser.add_argument(
         "--world-hfov", type=float, default=hfov_deg, help=f"field of view of the footage ({hfov_deg:g} deg)"
@@ -45,6 +47,16 @@ def add_sim_options(
     parser.add_argument("--limit", type=int, default=None, help="simulate at most this many frames")
     parser.add_argument("--compare", action="store_true", help="also run standard control for the plots")
     parser.add_argument("--no-video", action="store_true", help="skip the annotated video")
+    parser.add_argument("--enroll", action="append", default=[], metavar="ACTOR=X,Y,W,H",
+                        help="enroll an actor from this footage-pixel box on the first frame (repeatable); "
+                        "others come from the ground truth (first actor) or walk in (a detection of "
+                        "their kind)")  # fmt: skip
+    parser.add_argument("--say", action="append", default=[], metavar="SECONDS=PHRASE",
+                        help="speak this phrase (espeak-ng) at this time, heard by the recogniser "
+                        "(repeatable)")  # fmt: skip
+    parser.add_argument("--wav", type=Path, default=None, help="16 kHz mono WAV heard from t = 0")
+    parser.add_argument("--free-yaw", action="store_true",
+                        help="let the gimbal turn past the world's edge (the crop stops there)")  # fmt: skip
 
 
 def open_footage(sequence: Path | None, video: Path | None, fps: float | None) -> Footage:
@@ -68,6 +80,10 @@ def run_simulation(
     options = SimOptions(
         crop_size=args.crop,
         world_hfov_deg=args.world_hfov,
+        free_yaw=args.free_yaw,
+        enroll=parse_enroll(args.enroll),
+        say=parse_say(args.say),
+        wav=args.wav,
         ablate=ablate,
         compare=args.compare,
         realtime_pty=args.realtime_pty,
@@ -98,7 +114,7 @@ def summary_table(runs: list[RunOutput]) -> Table:
     table = Table(title="closed-loop rehearsal")
     columns = ["run", "actor", "tracked", "in ellipse"]
     columns += ["in frame*", "in leniency*", "err mean*", "err p95*"] if truth else []
-    for column in (*columns, "jerk rms", "peak acc"):
+    for column in (*columns, "jerk rms", "jerk 80Hz", "peak acc"):
         table.add_column(column, justify="right")
     for run in runs:
         cam = run.metrics["camera"]
@@ -113,7 +129,8 @@ def summary_table(runs: list[RunOutput]) -> Table:
                      f"{m['framing_error_mean']:.3f}", f"{m['framing_error_p95']:.3f}"]
                     if m else ["no truth"] * 4
                 )  # fmt: skip
-            row += [f"{cam['jerk_rms_dps3']:.1f}", f"{cam['transition_peak_accel_dps2']:.1f}"]
+            ticks = run.metrics["camera_ticks"]["jerk_rms_dps3"]
+            row += [f"{cam['jerk_rms_dps3']:.1f}", f"{ticks:.1f}", f"{cam['transition_peak_accel_dps2']:.1f}"]
             table.add_row(*row)
     if truth:
         table.caption = "* against the footage's ground truth"

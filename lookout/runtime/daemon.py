@@ -372,8 +372,13 @@ class LookOut:
         if self._safe or manual or self._holds or self._command is None:
             return ZERO, release
         made, output = self._command
-        if self.clock.now() - made > self.options.command_ttl_s:
+        now = self.clock.now()
+        if now - made > self.options.command_ttl_s:
             return ZERO, release
+        # The control law runs on every tick between frames, turning with the gimbal's measured rotation.
+        ticked = self.controller.tick(now, self.gimbal.latest())
+        if ticked is not None:
+            output = ticked
         return output.speed, release or output.release
 
     def _send(self, speed: SpeedCommand, release: bool) -> None:
@@ -486,7 +491,12 @@ class LookOut:
         self._apply(out)
         telemetry = self.gimbal.latest()
         output = self.controller.update(
-            observation.t, out.request, observation, telemetry, behavior_changed=bool(out.transitions)
+            observation.t,
+            out.request,
+            observation,
+            telemetry,
+            behavior_changed=bool(out.transitions),
+            now=self.clock.now(),
         )
         if out.mode == "automatic":
             self._command = (self.clock.now(), output)

@@ -6,6 +6,7 @@ import asyncio
 import contextlib
 import math
 import threading
+from collections.abc import Callable
 
 from lookout.gimbal import commands as c
 from lookout.gimbal import realtime as rt
@@ -23,6 +24,9 @@ TICK_HZ = 80.0
 MAX_COMMAND_AGE_S = 0.5
 """The real-time gimbal repeats a frame's speeds for at most this long, as the daemon's control task does."""
 Limits = tuple[float, float]
+TickHook = Callable[[float, Telemetry], SpeedCommand | None]
+"""Called before each control tick after the first of an advance with (seconds since the advance began,
+the newest telemetry); a command it returns is held from that tick on (the 80 Hz control law)."""
 
 
 def emulator_config(start: tuple[float, float], yaw_limits: Limits, pitch_limits: Limits) -> EmulatorConfig:
@@ -71,11 +75,15 @@ class SteppedGimbal:
         """The newest telemetry sample."""
         return self._latest
 
-    async def advance(self, seconds: float) -> list[Telemetry]:
+    async def advance(self, seconds: float, on_tick: TickHook | None = None) -> list[Telemetry]:
         """Run round(seconds * hz) control ticks; one telemetry sample per tick."""
         await asyncio.sleep(0)  # yield once a frame: Ctrl-C (the task's cancellation) lands here
         samples: list[Telemetry] = []
-        for _ in range(max(1, round(seconds / self.period))):
+        for k in range(max(1, round(seconds / self.period))):
+            if on_tick is not None and k > 0:
+                command = on_tick(k * self.period, self._latest)
+                if command is not None:
+                    self.set_speed(command)
             decision = self.core.tick(self.t, self._latest)
             control = c.build_control(c.Control.speeds(*decision.speeds))
             self.emulator.feed(encode(Frame(Cmd.CONTROL, control)) + _TELEMETRY_REQUEST)
@@ -108,7 +116,9 @@ class PtyGimbal:
     def __init__(self, config: EmulatorConfig, limits: MotionLimits) -> None:
         self.server = PtyServer(Emulator(config))
         self.clock = MonotonicClock()
-        self.driver = SimpleBGCGimbal("", DriverConfig(limits=limits, loop="thread"), self.clock)
+        # Telemetry at every 80 Hz tick, as the docs say telemetry.jsonl has it.
+        driver = DriverConfig(limits=limits, loop="thread", telemetry_hz=TICK_HZ)
+        self.driver = SimpleBGCGimbal("", driver, self.clock)
         self._start: float | None = None
         self._frames = 0
         self._samples: list[Telemetry] = []
@@ -146,15 +156,27 @@ class PtyGimbal:
             return Telemetry(0.0, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
         return self._rebased(sample)
 
-    async def advance(self, seconds: float) -> list[Telemetry]:
-        """Sleep to the next frame boundary after now (frames that fell behind are skipped by the caller).
+    async def advance(self, seconds: float, on_tick: TickHook | None = None) -> list[Telemetry]:
+        """Sleep to the next frame boundary after now (frames that fell behind are skipped by the caller),
+        calling `on_tick` on the 80 Hz tick boundaries on the way.
 
         The clock restarts after the first frame, so warm-up and enrollment do not count as lateness.
         """
         if self._frames == 0:
             self._start = self.clock.now() - seconds
+        began = (self._frames) * seconds
         self._frames = max(self._frames + 1, math.ceil(self.elapsed() / seconds))
-        await asyncio.sleep(max(0.0, self._frames * seconds - self.elapsed()))
+        end = self._frames * seconds
+        tick = 1.0 / TICK_HZ
+        if on_tick is not None:
+            k = max(1, math.ceil((self.elapsed() - began) / tick))
+            while began + k * tick < end - 0.5 * tick:
+                await asyncio.sleep(max(0.0, began + k * tick - self.elapsed()))
+                command = on_tick(self.elapsed() - began, self.latest())
+                if command is not None:
+                    self.set_speed(command)
+                k = max(k + 1, math.ceil((self.elapsed() - began) / tick))
+        await asyncio.sleep(max(0.0, end - self.elapsed()))
         samples, self._samples = self._samples, []
         return samples
 

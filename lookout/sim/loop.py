@@ -7,6 +7,7 @@ from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
+from lookout.audio.recogniser import Heard
 from lookout.control.request import ControlRequest
 from lookout.errors import DataError
 from lookout.gimbal.interface import SpeedCommand, Telemetry
@@ -42,6 +43,18 @@ class RequestSource(Protocol):
         """A short description of the current behavior and the cue it waits on."""
         ...
 
+    def hear(self, t: float, phrase: str) -> None:
+        """A phrase the recogniser heard at time `t`."""
+        ...
+
+
+class HeardSource(Protocol):
+    """The rehearsal's speech: what the recogniser has heard by each sim time."""
+
+    def heard_until(self, t: float) -> list[Heard]:
+        """Phrases whose utterances ended by `t`, each once."""
+        ...
+
 
 class ControlOutputLike(Protocol):
     """What the controller returns each frame: the speeds and its inner state for the debug overlay."""
@@ -54,13 +67,16 @@ class ControlOutputLike(Protocol):
 
 
 class FramingController(Protocol):
-    """The controller: one update per frame."""
+    """The controller: one update per frame (and, if it has `tick`, one evaluation per gimbal tick)."""
 
     def update(
         self, t: float, request: ControlRequest, observation: FrameObservation, telemetry: Telemetry
     ) -> ControlOutputLike:
         """Speeds for now from the request, the tracker's observation and the gimbal telemetry."""
         ...
+
+
+TickHook = Callable[[float, Telemetry], SpeedCommand | None]
 
 
 class SimGimbal(Protocol):
@@ -74,13 +90,15 @@ class SimGimbal(Protocol):
         """The newest telemetry sample."""
         ...
 
-    async def advance(self, seconds: float) -> list[Telemetry]:
-        """Let `seconds` pass; the telemetry samples produced meanwhile, oldest first."""
+    async def advance(self, seconds: float, on_tick: TickHook | None = None) -> list[Telemetry]:
+        """Let `seconds` pass, calling `on_tick(seconds since, telemetry)` at each control tick after the
+        first (a returned command is held from then on); the telemetry produced meanwhile, oldest first."""
         ...
 
 
-Enroller = Callable[[WorldFrame, Frame, CropView], Mapping[str, Box]]
-"""Given a world frame, its crop and the crop placement, the actors to enroll now (crop-pixel boxes)."""
+Enroller = Callable[[WorldFrame, Frame, CropView, Mapping[str, Box | None]], Mapping[str, Box]]
+"""Given a world frame, its crop, the crop placement and the actors enrolled so far with their latest
+boxes, the actors to enroll now (crop-pixel boxes)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -108,6 +126,8 @@ class SimResult:
 
     records: list[FrameRecord] = field(default_factory=list)
     ticks: list[tuple[Telemetry, SpeedCommand]] = field(default_factory=list)
+    enrolled: list[str] = field(default_factory=list)
+    heard: list[Heard] = field(default_factory=list)
 
 
 def yaw_pitch(telemetry: Telemetry) -> tuple[float, float]:
@@ -127,13 +147,15 @@ async def run_loop(
     truth_actor: str | None = None,
     on_frame: Callable[[FrameContext], None] | None = None,
     result: SimResult | None = None,
+    speech: HeardSource | None = None,
 ) -> SimResult:
     """Run the loop once per world frame, 1/fps of sim time apart; the truth box is `truth_actor`'s.
 
     `result`, when given, is filled in as the loop goes, so the caller keeps it when the loop is cancelled.
     """
     result = result if result is not None else SimResult()
-    enrolled: list[str] = []
+    enrolled = result.enrolled
+    known: dict[str, Box | None] = {}
     previous_behavior: str | None = None
     period = 1.0 / fps
     first: int | None = None
@@ -143,7 +165,7 @@ async def run_loop(
         telemetry = gimbal.latest()
         view = camera.view(*yaw_pitch(telemetry))
         image = camera.crop(world.image, view)
-        for actor, box in enroller(world, image, view).items():
+        for actor, box in enroller(world, image, view, known).items():
             if actor in enrolled:
                 continue
             try:
@@ -152,7 +174,13 @@ async def run_loop(
                 log.info("frame %d: cannot enroll %s yet: %s", world.index, actor, exc)
                 continue
             enrolled.append(actor)
+            known[actor] = box
         observation = pipeline.process(image, t)
+        known.update({a: observation.actor(a).box for a in enrolled})
+        for heard in speech.heard_until(t) if speech is not None else ():
+            log.info("t %.2f s: heard %r", t, heard.phrase)
+            result.heard.append(heard)
+            runner.hear(t, heard.phrase)
         request = runner.request(t, observation, telemetry)
         output = controller.update(t, request, observation, telemetry)
         gimbal.set_speed(output.speed)
@@ -188,6 +216,22 @@ async def run_loop(
                     tuple(enrolled),
                 )
             )
-        for sample in await gimbal.advance(period):
-            result.ticks.append((sample, output.speed))
+        between = _BetweenFrames(controller, t, output.speed)
+        samples = await gimbal.advance(period, between)
+        for k, sample in enumerate(samples):
+            result.ticks.append((sample, between.held[min(k, len(between.held) - 1)]))
     return result
+
+
+class _BetweenFrames:
+    """The controller's `tick` (if it has one) at each gimbal tick after a frame; the speed each tick held."""
+
+    def __init__(self, controller: FramingController, t: float, first: SpeedCommand) -> None:
+        self._tick = getattr(controller, "tick", None)
+        self._t = t
+        self.held = [first]
+
+    def __call__(self, since: float, sample: Telemetry) -> SpeedCommand | None:
+        out = self._tick(self._t + since, sample) if self._tick is not None else None
+        self.held.append(self.held[-1] if out is None else out.speed)
+        return None if out is None else out.speed

@@ -18,7 +18,8 @@ METRICS_NOTE = (
     "current behavior (in_leniency, framing_error); errors are fractions of the crop diagonal; "
     "camera figures "
     "are the magnitude of the (yaw, pitch) IMU angle derivatives by finite differences at the frame rate, "
-    "from the telemetry sample each frame was taken with; telemetry.jsonl has every 80 Hz gimbal tick"
+    "from the telemetry sample each frame was taken with; camera_ticks are the same figures from every "
+    "80 Hz gimbal tick (telemetry.jsonl)"
 )
 
 
@@ -28,10 +29,17 @@ def metrics_document(
     """The metrics.json content: per-actor framing (when there is ground truth) and camera motion."""
     times = [r.t for r in result.records]
     angles = [r.camera_deg for r in result.records]
-    camera = camera_metrics(times, angles, transition_windows(result.records))
+    windows = transition_windows(result.records)
+    camera = camera_metrics(times, angles, windows)
+    ticks = camera_metrics(
+        [sample.t for sample, _ in result.ticks],
+        [(sample.imu_angles[2], sample.imu_angles[1]) for sample, _ in result.ticks],
+        windows,
+    )
     document: dict[str, Any] = {
         "actors": {actor: asdict(actor_metrics(result.records, actor)) for actor in actors},
         "camera": asdict(camera),
+        "camera_ticks": asdict(ticks),
         "frames": len(result.records),
         "note": METRICS_NOTE,
     }

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -11,6 +12,7 @@ from lookout.control.controller import Controller, ControllerDebug
 from lookout.control.request import ControlRequest
 from lookout.gimbal.interface import Telemetry
 from lookout.observations import Box, FrameObservation
+from lookout.runtime.lookout_state import script_phrases
 from lookout.script.loader import load_script
 from lookout.script.model import ScriptFile
 from lookout.script.runner import Feedback, RunnerOutput, ScriptRunner
@@ -19,6 +21,7 @@ from lookout.sim.camera import VirtualCamera
 from lookout.sim.gimbals import PtyGimbal, SteppedGimbal, emulator_config, motion_limits
 from lookout.sim.render import ActorDebug
 from lookout.sim.session import Ablation, Parts, SimOptions
+from lookout.sim.speech import build_speech
 from lookout.tracking.pipeline import TrackingPipeline
 from lookout.vision.base import Frame
 
@@ -29,13 +32,14 @@ WORLD_EDGE_SOFT_ZONE_DEG = 2.0
 class PipelineAdapter:
     """The tracking pipeline as the loop calls it: enroll from a box, then one observation per frame."""
 
-    def __init__(self, pipeline: TrackingPipeline) -> None:
+    def __init__(self, pipeline: TrackingPipeline, kinds: Mapping[str, str] | None = None) -> None:
         self.pipeline = pipeline
+        self.kinds = dict(kinds or {})
 
     def enroll(self, actor: str, frame: Frame, box: Box, t: float) -> None:
-        """Enroll `actor` from the detection that best fits `box` (the box itself when none fits) in the
-        frame of sim time `t`."""
-        self.pipeline.enroll(frame, actor, box=box, t=t)
+        """Enroll `actor` from the detection of its kind that best fits `box` (the box itself when none
+        fits) in the frame of sim time `t`."""
+        self.pipeline.enroll(frame, actor, box=box, t=t, kind=self.kinds.get(actor, "person"))
 
     def process(self, frame: Frame, t: float) -> FrameObservation:
         """Track the frame of sim time `t`."""
@@ -58,6 +62,10 @@ class RunnerAdapter:
         self._last = self._keep(self.runner.observe(observation))
         return self._last.request or ControlRequest("hold")
 
+    def hear(self, t: float, phrase: str) -> None:
+        """A phrase heard at `t`: a command, a call phrase or the current step's speech cue."""
+        self._last = self._keep(self.runner.hear(t, phrase))
+
     def status(self) -> tuple[str, str]:
         """('main 1/3: frame walker', 'cue: 20 seconds')."""
         out = self._last
@@ -73,8 +81,13 @@ class RunnerAdapter:
         return out
 
 
-def controller_config(ablate: Ablation, camera: VirtualCamera) -> ControllerConfig:
-    """The controller for this variant, with the guide camera's field of view and the world edge as joints."""
+FREE_YAW_DEG = 3600.0
+"""Yaw joint range (+-) when the gimbal may turn past the world's edge: no limit a script can reach."""
+
+
+def controller_config(ablate: Ablation, camera: VirtualCamera, free_yaw: bool = False) -> ControllerConfig:
+    """The controller for this variant, with the guide camera's field of view and the world edge as joints
+    (on yaw only without `free_yaw`)."""
     cw, ch = camera.crop_size
     f = camera.focal_px
     guide = CameraIntrinsics(
@@ -88,7 +101,7 @@ def controller_config(ablate: Ablation, camera: VirtualCamera) -> ControllerConf
         yaw=AxisLimits(
             max_speed_dps=base.yaw.max_speed_dps,
             max_accel_dps2=base.yaw.max_accel_dps2,
-            joint_range_deg=(yaw_lo, yaw_hi),
+            joint_range_deg=None if free_yaw else (yaw_lo, yaw_hi),
             soft_zone_deg=WORLD_EDGE_SOFT_ZONE_DEG,
         ),
         pitch=AxisLimits(
@@ -141,6 +154,8 @@ class RealPartsFactory:
             detector, load_embedder(self.settings), budget=pass_budget(self.settings.vision)
         )
         (yaw_lo, yaw_hi), (pitch_lo, pitch_hi) = camera.angle_limits()
+        if options.free_yaw:
+            yaw_lo, yaw_hi = -FREE_YAW_DEG, FREE_YAW_DEG
         emulated = emulator_config(start, (yaw_lo, yaw_hi), (pitch_lo, pitch_hi))
         limits = motion_limits((yaw_lo, yaw_hi), (pitch_lo, pitch_hi))
         gimbal: SteppedGimbal | PtyGimbal
@@ -150,12 +165,15 @@ class RealPartsFactory:
         else:
             gimbal = SteppedGimbal(emulated, limits, watchdog_s=max(0.25, 2.5 / fps))
         return Parts(
-            pipeline=PipelineAdapter(pipeline),
+            pipeline=PipelineAdapter(pipeline, {a.id: a.kind for a in self.script.actors}),
             runner=RunnerAdapter(self.script),
-            controller=Controller(controller_config(ablate, camera)),
+            controller=Controller(controller_config(ablate, camera, options.free_yaw)),
             gimbal=gimbal,
             detector=detector,
-            actors=tuple(a.id for a in self.script.actors),
+            actors=tuple((a.id, a.kind) for a in self.script.actors),
             read_debug=read_debug,
             close=gimbal.close,
+            speech=build_speech(
+                script_phrases(self.script), options.say, options.wav, self.settings.audio.voice
+            ),
         )

@@ -8,14 +8,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
-from lookout.errors import ConfigError
 from lookout.observations import Box
-from lookout.sim.camera import CropView, VirtualCamera
+from lookout.sim.camera import VirtualCamera
+from lookout.sim.enroll import Enroller, plan_enrollment, unenrolled_error
 from lookout.sim.footage import Footage, SequenceFootage, WorldFrame
 from lookout.sim.loop import (
     FrameContext,
     FramePipeline,
     FramingController,
+    HeardSource,
     RequestSource,
     SimGimbal,
     SimResult,
@@ -25,22 +26,24 @@ from lookout.sim.outputs import FrameLog, TelemetryLog, metrics_document, write_
 from lookout.sim.plots import SpeedTrace, plot_leniency_curves, plot_speed_traces
 from lookout.sim.render import ActorDebug, VideoRenderer
 from lookout.sim.report import ProgressLog, RunReport
-from lookout.vision.base import Detector, Frame
+from lookout.sim.speech import Said
+from lookout.vision.base import Detector
 
 Ablation = Literal["full", "standard", "binary-weights"]
 METRICS_EVERY = 50
 """metrics.json is rewritten (atomically) every this many frames while a run goes, and at its end."""
-ENROLL_MIN_SCORE = 0.5
-ENROLL_MIN_HEIGHT = 0.08
-ENROLL_MARGIN = 0.02
 
 
 @dataclass(frozen=True, slots=True)
 class SimOptions:
-    """How to run: crop geometry, controller variant, gimbal path, and which outputs."""
+    """How to run: crop geometry, controller variant, gimbal path, enrollment, speech, and which outputs."""
 
-    crop_size: tuple[int, int] = (640, 360)
+    crop_size: tuple[int, int] | None = None  # None: default_crop of the footage
     world_hfov_deg: float = 90.0
+    free_yaw: bool = False  # True: the gimbal may turn past the world's edge (the crop stays at it)
+    enroll: Mapping[str, Box] = field(default_factory=dict)  # world boxes on the first simulated frame
+    say: tuple[Said, ...] = ()
+    wav: Path | None = None
     ablate: Ablation = "full"
     compare: bool = False
     realtime_pty: bool = False
@@ -58,9 +61,10 @@ class Parts:
     controller: FramingController
     gimbal: SimGimbal
     detector: Detector
-    actors: tuple[str, ...]
+    actors: tuple[tuple[str, str], ...]  # (id, kind) of every script actor
     read_debug: Callable[[Any], dict[str, ActorDebug]]
     close: Callable[[], Any] = field(default=lambda: None)
+    speech: HeardSource | None = None
 
 
 PartsFactory = Callable[[Ablation, tuple[float, float], VirtualCamera, SimOptions, float], Awaitable[Parts]]
@@ -87,7 +91,8 @@ async def simulate(
 ) -> list[RunOutput]:
     """Run the requested variant (and with `compare` the other one of full/standard) and write outputs;
     `progress` is shown after every frame."""
-    camera = VirtualCamera(footage.size, options.world_hfov_deg, options.crop_size)
+    crop = options.crop_size if options.crop_size is not None else default_crop(footage.size)
+    camera = VirtualCamera(footage.size, options.world_hfov_deg, crop)
     first = await _run_variant(
         footage, camera, options.ablate, out_dir, options, factory, options.video, progress
     )
@@ -116,12 +121,11 @@ async def _run_variant(
     progress: ProgressLog | None = None,
 ) -> RunOutput:
     _make_folder(out_dir)
-    start_index, start_angles, enroller = _start(footage, camera)
+    start_index, start_angles = _start(footage, camera, options.enroll)
     parts = await factory(ablate, start_angles, camera, options, footage.fps)
-    if not parts.actors:
-        raise ConfigError("the script enrolls no actor")
-    actor = parts.actors[0]
-    enroll = enroller if enroller is not None else _walk_in_enroller(parts.detector)
+    plan = plan_enrollment(parts.actors, options.enroll, footage.annotated)
+    enroll = Enroller(plan, camera, parts.detector, start_index)
+    actor = plan.truth_actor
     files: dict[str, Path] = {}
     log = FrameLog(out_dir / "frames.jsonl")
     files["frames"] = log.path
@@ -137,12 +141,13 @@ async def _run_variant(
         "fps": footage.fps,
         "gimbal": "pty" if options.realtime_pty else "in-process",
     }
-    truth_actors = (actor,) if footage.annotated else ()
+    truth_actors = (actor,) if actor is not None else ()
     total = footage.count - start_index if options.limit is None else min(options.limit, footage.count)
     report = RunReport(ablate, max(0, total) or None, footage.fps)
 
     def write_metrics(state: str) -> dict[str, Any]:
-        summary = {"state": state, "summary": report.as_dict()}
+        heard = [{"t": round(h.t, 3), "phrase": h.phrase} for h in result.heard]
+        summary = {"state": state, "summary": report.as_dict(), "heard": heard}
         document = metrics_document(result, truth_actors, {**extra, **summary})
         write_json(out_dir / "metrics.json", document)
         return document
@@ -172,10 +177,11 @@ async def _run_variant(
             parts.runner,
             parts.controller,
             parts.gimbal,
-            lambda w, crop, view: enroll(actor, w, crop, view),
-            truth_actor=actor if footage.annotated else None,
+            enroll,
+            truth_actor=actor,
             on_frame=on_frame,
             result=result,
+            speech=parts.speech,
         )
     except (asyncio.CancelledError, KeyboardInterrupt):
         write_metrics("interrupted")  # what was done so far, then stop
@@ -191,54 +197,38 @@ async def _run_variant(
         files["video"] = renderer.path
     metrics = write_metrics("finished")
     files["metrics"] = out_dir / "metrics.json"
+    missing = [a for a, _ in parts.actors if a not in result.enrolled]
+    if missing:
+        raise unenrolled_error(missing, plan)
     return RunOutput(ablate, result, metrics, files, report)
 
 
-EnrollRule = Callable[[str, WorldFrame, Frame, CropView], Mapping[str, Box]]
+def default_crop(world: tuple[int, int]) -> tuple[int, int]:
+    """The guide crop when none is given: 16:9, half the footage's width, and inside the footage."""
+    ww, wh = world
+    w = ww // 2
+    h = round(w * 9 / 16)
+    if h > wh:
+        h = wh
+        w = min(ww, round(h * 16 / 9))
+    return max(2, w - w % 2), max(2, h - h % 2)
 
 
-def _start(footage: Footage, camera: VirtualCamera) -> tuple[int, tuple[float, float], EnrollRule | None]:
-    """First frame, starting (yaw, pitch) and enrollment rule: the first annotated box when there is one."""
-    if not isinstance(footage, SequenceFootage):
-        return 0, (0.0, 0.0), None
-    index, box = footage.first_truth()
-    x, y, w, h = box
+def _start(
+    footage: Footage, camera: VirtualCamera, boxes: Mapping[str, Box]
+) -> tuple[int, tuple[float, float]]:
+    """First frame and starting (yaw, pitch): on the first annotated box, else on the given boxes' centre."""
+    index, centres = 0, [(x + w / 2.0, y + h / 2.0) for x, y, w, h in boxes.values()]
+    if isinstance(footage, SequenceFootage):
+        index, (x, y, w, h) = footage.first_truth()
+        centres = [(x + w / 2.0, y + h / 2.0)]
+    if not centres:
+        return index, (0.0, 0.0)
     (yaw_lo, yaw_hi), (pitch_lo, pitch_hi) = camera.angle_limits()
-    yaw, pitch = camera.angles_for(x + w / 2.0, y + h / 2.0)
-    start = (min(max(yaw, yaw_lo), yaw_hi), min(max(pitch, pitch_lo), pitch_hi))
-
-    def from_truth(actor: str, world: WorldFrame, crop: Frame, view: CropView) -> Mapping[str, Box]:
-        if world.index < index or world.truth is None:
-            return {}
-        return {actor: camera.world_to_crop(world.truth, view)}
-
-    return index, start, from_truth
-
-
-def _walk_in_enroller(detector: Detector) -> EnrollRule:
-    """Enroll the first person seen wholly inside the frame, tall enough and confidently detected."""
-    done = False
-
-    def rule(actor: str, world: WorldFrame, crop: Frame, view: CropView) -> Mapping[str, Box]:
-        nonlocal done
-        if done:
-            return {}
-        h, w = crop.shape[:2]
-        for det in sorted(detector.detect(crop), key=lambda d: -d.score):
-            x, y, bw, bh = det.box
-            inside = (
-                x > ENROLL_MARGIN * w
-                and y > ENROLL_MARGIN * h
-                and x + bw < (1 - ENROLL_MARGIN) * w
-                and y + bh < (1 - ENROLL_MARGIN) * h
-            )
-            tall = bh >= ENROLL_MIN_HEIGHT * h
-            if det.label == "person" and det.score >= ENROLL_MIN_SCORE and tall and inside:
-                done = True
-                return {actor: det.box}
-        return {}
-
-    return rule
+    cx = sum(c[0] for c in centres) / len(centres)
+    cy = sum(c[1] for c in centres) / len(centres)
+    yaw, pitch = camera.angles_for(cx, cy)
+    return index, (min(max(yaw, yaw_lo), yaw_hi), min(max(pitch, pitch_lo), pitch_hi))
 
 
 def _paced(

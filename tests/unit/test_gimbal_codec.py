@@ -371,6 +371,7 @@ def test_fuzz_every_frame_is_delivered_as_soon_as_its_last_byte_arrives() -> Non
             due = [f for end, f in ends if end <= pos]
             assert _is_subsequence(due, got), f"a frame ending by byte {pos} was held back"
 
+
 def test_telemetry_applies_axis_signs_to_every_triplet_including_acc() -> None:
     data = rt.RealtimeData(
         imu_angles=(1.0, 2.0, 3.0),

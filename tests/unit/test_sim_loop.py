@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -12,7 +12,7 @@ from lookout.gimbal.interface import SpeedCommand, Telemetry
 from lookout.observations import ActorObservation, Box, FrameObservation, tracked_point
 from lookout.sim.camera import CropView, VirtualCamera
 from lookout.sim.footage import WorldFrame
-from lookout.sim.loop import run_loop
+from lookout.sim.loop import TickHook, run_loop
 from lookout.sim.metrics import actor_metrics
 from lookout.vision.base import Frame
 
@@ -57,6 +57,9 @@ class FixedRunner:
     def status(self) -> tuple[str, str]:
         return "frame a", "none"
 
+    def hear(self, t: float, phrase: str) -> None:
+        pass
+
 
 @dataclass
 class Out:
@@ -88,9 +91,12 @@ class IdealGimbal:
     def latest(self) -> Telemetry:
         return Telemetry(self.t, self.angles, self.angles)
 
-    async def advance(self, seconds: float) -> list[Telemetry]:
+    async def advance(self, seconds: float, on_tick: TickHook | None = None) -> list[Telemetry]:
         out = []
-        for _ in range(8):
+        for k in range(8):
+            command = on_tick(k * seconds / 8, self.latest()) if on_tick is not None and k > 0 else None
+            if command is not None:
+                self.cmd = command
             self.t += seconds / 8
             r, p, y = self.angles
             self.angles = (r, p + self.cmd.pitch_dps * seconds / 8, y + self.cmd.yaw_dps * seconds / 8)
@@ -101,7 +107,9 @@ class IdealGimbal:
 async def test_loop_follows_a_walking_actor() -> None:
     camera = VirtualCamera(WORLD, 90.0, (640, 360))
 
-    def enroller(world: WorldFrame, crop: Frame, view: CropView) -> dict[str, Box]:
+    def enroller(
+        world: WorldFrame, crop: Frame, view: CropView, known: Mapping[str, Box | None]
+    ) -> dict[str, Box]:
         assert world.truth is not None
         return {"a": camera.world_to_crop(world.truth, view)}
 

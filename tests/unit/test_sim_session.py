@@ -73,7 +73,7 @@ async def _factory(
         Controller(controller_config(ablate, camera)),
         gimbal,
         NoDetector(),
-        ("person",),
+        (("person", "person"),),
         read_debug,
     )
 
