@@ -6,7 +6,15 @@ import os
 from pathlib import Path
 from typing import Any, Literal
 
-from pydantic import BaseModel, Field, SecretStr, ValidationError, ValidationInfo, field_validator
+from pydantic import (
+    BaseModel,
+    Field,
+    SecretStr,
+    ValidationError,
+    ValidationInfo,
+    field_validator,
+    model_validator,
+)
 from pydantic_settings import (
     BaseSettings,
     PydanticBaseSettingsSource,
@@ -136,6 +144,28 @@ class CameraSettings(BaseModel):
     fps: float | None = Field(None, gt=0, description="requested rate; replays default to 30 or the file's")
     width: int | None = Field(None, gt=0)
     height: int | None = Field(None, gt=0)
+    hfov_deg: float = Field(
+        90.0, gt=0, lt=180, description="horizontal field of view (the paper's guide camera: 90 deg)"
+    )
+    focal_px: float | None = Field(
+        None, gt=0, description="focal length in pixels (`lookout camera calibrate`); overrides hfov_deg"
+    )
+    focal_width: int | None = Field(None, gt=0, description="frame width at which focal_px was measured")
+    # The vertical field of view follows from the frames the camera delivers (square pixels).
+
+    @model_validator(mode="after")
+    def _focal_with_width(self) -> CameraSettings:
+        if (self.focal_px is None) != (self.focal_width is None):
+            raise ValueError("camera.focal_px and camera.focal_width go together (lookout camera calibrate)")
+        return self
+
+
+class ControlSettings(BaseModel):
+    """The controller."""
+
+    controller: Literal["full", "standard", "binary-weights"] = Field(
+        "full", description="full, or an ablation: standard (raw points to PID) or binary-weights"
+    )
 
 
 def _data_home() -> Path:
@@ -166,6 +196,7 @@ class Settings(BaseSettings):
     audio: AudioSettings = AudioSettings()
     camera: CameraSettings = CameraSettings()
     take: TakeSettings = TakeSettings()
+    control: ControlSettings = ControlSettings()
 
     @classmethod
     def settings_customise_sources(

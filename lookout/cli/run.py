@@ -219,8 +219,18 @@ async def _typed_commands(lo: LookOut) -> None:
             print(f"unknown command {line!r}; type go, stop, next, again or quit", flush=True)
 
 
+def run_settings(args: argparse.Namespace) -> Settings:
+    """The settings for `run`: the file and environment, with --controller over control.controller."""
+    settings: Settings = settings_from_args(args)
+    if args.controller is not None:
+        settings = settings.model_copy(
+            update={"control": settings.control.model_copy(update={"controller": args.controller})}
+        )
+    return settings
+
+
 def _run_cmd(args: argparse.Namespace) -> int:
-    return asyncio.run(_run(args, settings_from_args(args)))
+    return asyncio.run(_run(args, run_settings(args)))
 
 
 def register(subparsers: Any) -> None:
@@ -255,4 +265,6 @@ def register(subparsers: Any) -> None:
     take.add_argument("--no-take", action="store_true", help="write no take log")
     p.add_argument("--monitor", metavar="[HOST:]PORT", help="serve the live monitor page here (default host"
                    " 127.0.0.1; any other host needs the token printed at start)")  # fmt: skip
+    p.add_argument("--controller", choices=["full", "standard", "binary-weights"], default=None,
+                   help="controller or ablation (default: setting control.controller)")  # fmt: skip
     p.set_defaults(func=_run_cmd)

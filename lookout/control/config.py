@@ -16,18 +16,33 @@ class _Frozen(BaseModel):
     model_config = ConfigDict(frozen=True, extra="forbid")
 
 
+GUIDE_FRAME = (1280, 720)
+"""The paper's guide camera frame (90 deg horizontal field of view at 1280x720, 60 Hz)."""
+
+
 class CameraIntrinsics(_Frozen):
-    """A pinhole camera's full fields of view at zoom 1.0, in degrees."""
+    """A pinhole camera's fields of view at zoom 1.0, in degrees; with no vertical one, square pixels give
+    it from the frame's aspect ratio (the camera's own frame size where one is known)."""
 
-    hfov_deg: float = Field(60.0, gt=0.0, lt=180.0)
-    vfov_deg: float = Field(34.0, gt=0.0, lt=180.0)
+    hfov_deg: float = Field(90.0, gt=0.0, lt=180.0)
+    vfov_deg: float | None = Field(None, gt=0.0, lt=180.0)
 
-    def half_tangents(self, zoom: float = 1.0) -> tuple[float, float]:
-        """tan(fov / 2) per axis at sensor zoom `zoom`."""
-        return (
-            math.tan(math.radians(self.hfov_deg) / 2.0) / zoom,
-            math.tan(math.radians(self.vfov_deg) / 2.0) / zoom,
-        )
+    @classmethod
+    def from_focal(cls, focal_px: float, width_px: int) -> CameraIntrinsics:
+        """A camera with focal length `focal_px` at frame width `width_px` (square pixels)."""
+        return cls(hfov_deg=math.degrees(2.0 * math.atan(width_px / 2.0 / focal_px)))
+
+    def half_tangents(
+        self, zoom: float = 1.0, frame_size: tuple[int, int] | None = None
+    ) -> tuple[float, float]:
+        """tan(fov / 2) per axis at sensor zoom `zoom` for frames of `frame_size` (w, h)."""
+        tx = math.tan(math.radians(self.hfov_deg) / 2.0)
+        if self.vfov_deg is not None:
+            ty = math.tan(math.radians(self.vfov_deg) / 2.0)
+        else:
+            w, h = frame_size if frame_size is not None and frame_size[0] > 0 else GUIDE_FRAME
+            ty = tx * h / w
+        return (tx / zoom, ty / zoom)
 
 
 class PidGains(_Frozen):
@@ -61,6 +76,7 @@ class ControllerConfig(_Frozen):
     ablation: Ablation = "none"
     guide: CameraIntrinsics = CameraIntrinsics()
     star: CameraIntrinsics | None = None  # None: the star camera sees what the guide camera sees
+    star_frame: tuple[int, int] | None = None  # the star camera's frame size (its aspect); None: the guide's
     zoom_levels: tuple[float, ...] = (1.0, 1.5, 2.0)
     scale_required_for_zoom: bool = True  # False: required points stay in guide space at any zoom
 

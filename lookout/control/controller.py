@@ -123,6 +123,7 @@ class Controller:
         self._fade_start = 0.0
         self._pan: PanDriver | None = None
         self._level = 1.0  # zoom level of the previous update
+        self._frame_size: tuple[int, int] | None = None  # the guide camera's, from its frames
         for pid in self._pid:
             pid.reset()
 
@@ -258,7 +259,12 @@ class Controller:
     ) -> tuple[float, float, ControllerDebug]:
         cfg = self.config
         level = nearest_level(request.zoom, cfg.zoom_levels)
-        scale = zoom_scale(cfg.guide, cfg.star_camera, level) if cfg.scale_required_for_zoom else (1.0, 1.0)
+        self._frame_size = observation.frame_size
+        scale = (
+            zoom_scale(cfg.guide, cfg.star_camera, level, observation.frame_size, cfg.star_frame)
+            if cfg.scale_required_for_zoom
+            else (1.0, 1.0)
+        )
         step = _Step(scale, request.transition_s, dt, turn, changed or level != self._level, frame_dt)
         self._level = level
         members = (
@@ -312,7 +318,7 @@ class Controller:
                 pid.reset()
         else:
             centre = weighted_mean([required[i] for i in ids], [weights[i] for i in ids])
-            tx, ty = cfg.guide.half_tangents()
+            tx, ty = self._half()
             error_deg = (
                 angle_error(centre[0] + error[0], centre[0], tx),
                 angle_error(centre[1] + error[1], centre[1], ty),
@@ -360,7 +366,7 @@ class Controller:
             actor.target = (actor.target[0] + v[0] * since, actor.target[1] + v[1] * since)
             actor.required.update(actor.target, step.transition_s, step.dt, v)
         if actor.leniency is not None and self.config.compensate_camera_rotation and step.turn != (0.0, 0.0):
-            half = self.config.guide.half_tangents()
+            half = self._half()
             actor.leniency.move_to(rotate_point(actor.leniency.point, step.turn, half))
         if step.frame_dt is None or not actor.visible or actor.tracked is None:
             return  # between frames, and while the actor is not seen, the augmented point holds
@@ -378,13 +384,17 @@ class Controller:
         after = actor.leniency.update(actor.tracked, step.frame_dt)
         if step.frame_dt > 0.0:
             # The augmented point's own angular velocity (camera turn removed above), low-passed.
-            half = self.config.guide.half_tangents()
+            half = self._half()
             alpha = step.frame_dt / (self.config.feedforward_tau_s + step.frame_dt)
             rate = [
                 r + alpha * ((screen_angle(a, k) - screen_angle(b, k)) / step.frame_dt - r)
                 for r, a, b, k in zip(actor.rate, after, before, half, strict=True)
             ]
             actor.rate = (rate[0], rate[1])
+
+    def _half(self) -> Point:
+        """The guide camera's half tangents for the frames it delivers."""
+        return self.config.guide.half_tangents(1.0, self._frame_size)
 
     def _augmented_point(self, actor: _Actor) -> Point | None:
         if not self.full:

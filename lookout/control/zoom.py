@@ -12,10 +12,16 @@ def nearest_level(zoom: float, levels: Sequence[float]) -> float:
     return min(levels, key=lambda level: abs(level - zoom))
 
 
-def zoom_scale(guide: CameraIntrinsics, star: CameraIntrinsics, zoom: float) -> tuple[float, float]:
+def zoom_scale(
+    guide: CameraIntrinsics,
+    star: CameraIntrinsics,
+    zoom: float,
+    guide_frame: tuple[int, int] | None = None,
+    star_frame: tuple[int, int] | None = None,
+) -> tuple[float, float]:
     """(s_x, s_y): the star camera's frame at `zoom` as a centred fraction of the guide camera's frame."""
-    gx, gy = guide.half_tangents()
-    sx, sy = star.half_tangents(zoom)
+    gx, gy = guide.half_tangents(1.0, guide_frame)
+    sx, sy = star.half_tangents(zoom, star_frame if star_frame is not None else guide_frame)
     return (sx / gx, sy / gy)
 
 

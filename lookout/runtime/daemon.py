@@ -22,6 +22,7 @@ from lookout.audio.recogniser import Heard, Recogniser, listen
 from lookout.audio.speaker import Speaker, announce
 from lookout.camera.base import CameraFrame, GuideCamera
 from lookout.control.controller import Controller, ControlOutput
+from lookout.control.from_settings import controller_config
 from lookout.errors import (
     AudioError,
     CameraError,
@@ -93,7 +94,7 @@ class LookOut:
         self.microphone, self.speaker, self.recogniser = microphone, speaker, recogniser
         self.clock: Clock = clock or MonotonicClock()
         self.options = options or DaemonOptions()
-        self.controller = controller or Controller()
+        self.controller = controller or Controller(controller_config(settings))
         self._detector, self._embedder, self._tracker = detector, embedder, tracker
         self._on_frame = on_frame
         self._watch = ActorWatch()

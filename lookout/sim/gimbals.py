@@ -61,6 +61,7 @@ class SteppedGimbal:
         self.emulator.feed(_TELEMETRY_REQUEST)
         self.emulator.step(2.0 * config.latency_s)
         self._latest = self._read_telemetry(Telemetry(0.0, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)))
+        self._exact: list[tuple[float, float, float]] = []
 
     @property
     def t(self) -> float:
@@ -90,7 +91,15 @@ class SteppedGimbal:
             self.emulator.step(self.period)
             self._latest = self._read_telemetry(self._latest)
             samples.append(self._latest)
+            frame, joints = self.emulator.config.frame_angles, self.emulator.joint_angles
+            self._exact.append((self.t, frame[2] + joints[2], frame[1] + joints[1]))
         return samples
+
+    def exact_angles(self) -> list[tuple[float, float, float]]:
+        """(t, yaw, pitch) of the emulated camera at each tick since the last call, unquantized (the
+        telemetry's 20-bit angles step by 0.00034 deg, which alone reads as ~250 deg/s^3 jerk at 80 Hz)."""
+        out, self._exact = self._exact, []
+        return out
 
     async def close(self) -> None:
         """Nothing to release in process."""

@@ -128,6 +128,7 @@ class SimResult:
     ticks: list[tuple[Telemetry, SpeedCommand]] = field(default_factory=list)
     enrolled: list[str] = field(default_factory=list)
     heard: list[Heard] = field(default_factory=list)
+    exact: list[tuple[float, float, float]] = field(default_factory=list)  # (t, yaw, pitch) per tick
 
 
 def yaw_pitch(telemetry: Telemetry) -> tuple[float, float]:
@@ -220,6 +221,9 @@ async def run_loop(
         samples = await gimbal.advance(period, between)
         for k, sample in enumerate(samples):
             result.ticks.append((sample, between.held[min(k, len(between.held) - 1)]))
+        exact = getattr(gimbal, "exact_angles", None)
+        if exact is not None:
+            result.exact.extend(exact())
     return result
 
 

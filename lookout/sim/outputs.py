@@ -18,8 +18,8 @@ METRICS_NOTE = (
     "current behavior (in_leniency, framing_error); errors are fractions of the crop diagonal; "
     "camera figures "
     "are the magnitude of the (yaw, pitch) IMU angle derivatives by finite differences at the frame rate, "
-    "from the telemetry sample each frame was taken with; camera_ticks are the same figures from every "
-    "80 Hz gimbal tick (telemetry.jsonl)"
+    "from the telemetry sample each frame was taken with; camera_ticks are the same figures at every "
+    "80 Hz gimbal tick, from the emulated camera's exact angles in process (telemetry.jsonl on the pty)"
 )
 
 
@@ -31,11 +31,14 @@ def metrics_document(
     angles = [r.camera_deg for r in result.records]
     windows = transition_windows(result.records)
     camera = camera_metrics(times, angles, windows)
-    ticks = camera_metrics(
-        [sample.t for sample, _ in result.ticks],
-        [(sample.imu_angles[2], sample.imu_angles[1]) for sample, _ in result.ticks],
-        windows,
-    )
+    if result.exact:  # the emulated camera's own angles: telemetry quantization would swamp 80 Hz jerk
+        ticks = camera_metrics([e[0] for e in result.exact], [(e[1], e[2]) for e in result.exact], windows)
+    else:
+        ticks = camera_metrics(
+            [sample.t for sample, _ in result.ticks],
+            [(sample.imu_angles[2], sample.imu_angles[1]) for sample, _ in result.ticks],
+            windows,
+        )
     document: dict[str, Any] = {
         "actors": {actor: asdict(actor_metrics(result.records, actor)) for actor in actors},
         "camera": asdict(camera),
