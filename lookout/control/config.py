@@ -88,8 +88,9 @@ class ControllerConfig(_Frozen):
     # smooths the actor's own motion and not the camera's; its lag then stays out of the control loop.
     compensate_camera_rotation: bool = True
     # Feed-forward of the augmented points' own angular velocity (needs the rotation compensation).
-    feedforward: float = Field(1.0, ge=0.0)
+    feedforward: float = Field(0.0, ge=0.0)  # off: differentiating noisy tracks costs jerk (benchmarks.md)
     feedforward_tau_s: float = Field(1.0, gt=0.0)
+    feedforward_max_dps: float = Field(1e9, gt=0.0)  # clip on each rate sample (an actor's own speed)
 
     # Weight ramps on visibility; a change of behavior membership ramps over the request's transition_s.
     appear_s: float = Field(1.0, gt=0.0)
@@ -116,6 +117,7 @@ class ControllerConfig(_Frozen):
     shake_rms_dps: float = Field(4.0, ge=0.0)
 
     speed_smoothing_s: float = Field(0.1, gt=0.0)  # first-order low-pass on the commanded speed
+    framing_smoothing_s: float = Field(0.5, gt=0.0)  # first-order low-pass on the framing speed only
     stop_below_dps: float = Field(0.01, ge=0.0)  # smaller speeds are sent as exactly zero
     max_dt_s: float = Field(0.5, gt=0.0)  # a longer gap between updates counts as this long
 

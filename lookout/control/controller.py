@@ -34,7 +34,7 @@ from lookout.control.procrustes import weighted_mean, weighted_translation
 from lookout.control.request import ControlRequest, FramingTarget, RequestKind
 from lookout.control.required import RequiredPointFilter
 from lookout.control.weights import WeightRamp, smoothstep
-from lookout.control.zoom import nearest_level, scale_point, zoom_scale
+from lookout.control.zoom import AutoZoom, nearest_level, scale_point, scale_radii, zoom_scale
 from lookout.gimbal.interface import SpeedCommand, Telemetry
 from lookout.observations import FrameObservation, tracked_point
 
@@ -57,6 +57,7 @@ class ControllerDebug:
     confidence: float = 0.0  # min(1, sum of weights): scales the framing speed
     fade: float = 1.0  # 0 at a behavior change, 1 once the new behavior's speed is fully in
     scale: Point = (1.0, 1.0)  # S_z: the star camera's frame as a centred fraction of the guide frame
+    zoom: float = 1.0  # the star camera's zoom level now (automatic zoom's choice, or the request's)
 
 
 @dataclass(frozen=True, slots=True)
@@ -101,6 +102,7 @@ class Controller:
         self._shake = Shake(seed)
         self._pid = (Pid(self.config.pid_yaw), Pid(self.config.pid_pitch))
         self._bank = BankDriver(self.config.bank_smoothing_s)
+        self._auto_zoom = AutoZoom(self.config.zoom_levels)
         self.reset()
 
     @property
@@ -122,8 +124,10 @@ class Controller:
         self._fade_from: Speeds = (0.0, 0.0, 0.0)
         self._fade_start = 0.0
         self._pan: PanDriver | None = None
+        self._framing_speed: Point = (0.0, 0.0)  # (yaw, pitch) deg/s, low-passed
         self._level = 1.0  # zoom level of the previous update
         self._frame_size: tuple[int, int] | None = None  # the guide camera's, from its frames
+        self.scale: Point = (1.0, 1.0)  # S_z in use: cues judge the star frame with it
         for pid in self._pid:
             pid.reset()
 
@@ -191,7 +195,14 @@ class Controller:
             turn = (wrap_deg(angles[0] - self._seen_angles[0]), angles[1] - self._seen_angles[1])
         self._seen_angles = angles
         assert self._observation is not None
-        yaw, pitch, debug = self._framing(request, self._observation, dt, frame_dt, changed, turn, first)
+        yaw, pitch, debug = self._framing(t, request, self._observation, dt, frame_dt, changed, turn, first)
+        if self.full and request.kind in ("frame", "bank"):
+            # The framing speed follows noisy 10-30 Hz tracks: a low-pass over a few frames keeps their
+            # steps out of the motion (planned motions, pan and bank, need no such filter).
+            a = dt / (self.config.framing_smoothing_s + dt) if dt > 0.0 else 0.0
+            old = self._framing_speed
+            self._framing_speed = (old[0] + a * (yaw - old[0]), old[1] + a * (pitch - old[1]))
+            yaw, pitch = self._framing_speed
         if request.kind == "pan" and self._pan is not None:
             yaw, pitch = self._pan.speeds((angles[0], angles[1]))
         elif request.kind == "hold":
@@ -239,7 +250,10 @@ class Controller:
         if previous is None or previous.kind not in ("frame", "bank"):
             for pid in self._pid:
                 pid.reset()
+        if previous is None or previous.kind not in ("frame", "bank"):
+            self._framing_speed = (self._output[0], self._output[1])
         self._pan = None
+        self._auto_zoom.reset(nearest_level(request.zoom, self.config.zoom_levels))
         if request.kind == "pan" and request.pan is not None:
             self._pan = PanDriver(
                 request.pan, (angles[0], angles[1]), self.config.pan_accel_dps2, self.config.pan_settle_gain
@@ -249,6 +263,7 @@ class Controller:
 
     def _framing(
         self,
+        t: float,
         request: ControlRequest,
         observation: FrameObservation,
         dt: float,
@@ -258,18 +273,21 @@ class Controller:
         first: bool,
     ) -> tuple[float, float, ControllerDebug]:
         cfg = self.config
-        level = nearest_level(request.zoom, cfg.zoom_levels)
         self._frame_size = observation.frame_size
-        scale = (
-            zoom_scale(cfg.guide, cfg.star_camera, level, observation.frame_size, cfg.star_frame)
-            if cfg.scale_required_for_zoom
-            else (1.0, 1.0)
-        )
-        step = _Step(scale, request.transition_s, dt, turn, changed or level != self._level, frame_dt)
-        self._level = level
         members = (
             {target.actor: target for target in request.targets} if request.kind in ("frame", "bank") else {}
         )
+        level = nearest_level(request.zoom, cfg.zoom_levels)
+        if request.zoom_height is not None:
+            heights = [
+                box[3] / observation.frame_size[1]
+                for a in members
+                if (box := observation.actor(a).visible_box) is not None
+            ]
+            level = self._auto_zoom.update(t, heights, request.zoom_height, lambda z: self._scale(z)[1])
+        scale = self.scale = self._scale(level)
+        step = _Step(scale, request.transition_s, dt, turn, changed or level != self._level, frame_dt)
+        self._level = level
         for actor_id in members:
             if actor_id not in self._actors:
                 seen = observation.actor(actor_id).visible
@@ -340,6 +358,7 @@ class Controller:
             error_deg=error_deg,
             confidence=confidence,
             scale=scale,
+            zoom=level,
         )
         return yaw, pitch, debug
 
@@ -371,7 +390,7 @@ class Controller:
         if step.frame_dt is None or not actor.visible or actor.tracked is None:
             return  # between frames, and while the actor is not seen, the augmented point holds
         if actor.leniency is None or actor.weight.weight <= 0.0:
-            radii = target.leniency if target is not None else (0.05, 0.05)
+            radii = scale_radii(target.leniency if target is not None else (0.05, 0.05), step.scale)
             cfg = self.config
             actor.leniency = LeniencyFilter(
                 actor.tracked, radii, cfg.eta, cfg.measurement_variance, cfg.leniency_reference_hz
@@ -379,18 +398,26 @@ class Controller:
             actor.rate = (0.0, 0.0)
             return
         if target is not None:
-            actor.leniency.set_radii(target.leniency)
+            actor.leniency.set_radii(scale_radii(target.leniency, step.scale))
         before = actor.leniency.point
         after = actor.leniency.update(actor.tracked, step.frame_dt)
         if step.frame_dt > 0.0:
             # The augmented point's own angular velocity (camera turn removed above), low-passed.
             half = self._half()
             alpha = step.frame_dt / (self.config.feedforward_tau_s + step.frame_dt)
+            most = self.config.feedforward_max_dps  # a faster apparent move is a tracker jump
             rate = [
-                r + alpha * ((screen_angle(a, k) - screen_angle(b, k)) / step.frame_dt - r)
+                r + alpha * (_clip((screen_angle(a, k) - screen_angle(b, k)) / step.frame_dt, most) - r)
                 for r, a, b, k in zip(actor.rate, after, before, half, strict=True)
             ]
             actor.rate = (rate[0], rate[1])
+
+    def _scale(self, level: float) -> Point:
+        """S_z at zoom `level` for the guide camera's frames (1 when points stay in guide space)."""
+        cfg = self.config
+        if not cfg.scale_required_for_zoom:
+            return (1.0, 1.0)
+        return zoom_scale(cfg.guide, cfg.star_camera, level, self._frame_size, cfg.star_frame)
 
     def _half(self) -> Point:
         """The guide camera's half tangents for the frames it delivers."""
@@ -427,6 +454,10 @@ class Controller:
         return (out[0], out[1], out[2])
 
 
+def _clip(value: float, most: float) -> float:
+    return max(-most, min(most, value))
+
+
 def _clamped(dt: float, most: float) -> float:
     """A time step in [0, most]: a repeated or backward timestamp counts as no time."""
     return min(max(dt, 0.0), most)
@@ -439,6 +470,7 @@ def _new_behavior(previous: ControlRequest | None, request: ControlRequest) -> b
     return (
         previous.kind != request.kind
         or [t.actor for t in previous.targets] != [t.actor for t in request.targets]
-        or (previous.zoom, previous.shake, previous.bank_gain, previous.transition_s, previous.pan)
-        != (request.zoom, request.shake, request.bank_gain, request.transition_s, request.pan)
+        or (previous.zoom, previous.zoom_height, previous.shake, previous.bank_gain, previous.transition_s)
+        != (request.zoom, request.zoom_height, request.shake, request.bank_gain, request.transition_s)
+        or previous.pan != request.pan
     )

@@ -12,7 +12,8 @@ RequestKind = Literal["frame", "pan", "bank", "hold"]
 class FramingTarget:
     """Frame `actor` with its tracked point at required point `at`, lenient within radii `leniency`.
 
-    Both are screen fractions of the guide camera (x right, y down); leniency is (r_x, r_y).
+    Both are fractions of the star camera's frame at the request's zoom (x right, y down), as the script
+    gives them; the controller maps them into the guide camera's frame with S_z. Leniency is (r_x, r_y).
     """
 
     actor: str
@@ -40,3 +41,4 @@ class ControlRequest:
     zoom: float = 1.0
     shake: float = 0.0
     transition_s: float = 1.0
+    zoom_height: float | None = None  # automatic zoom: the framed actors this tall in the star frame

@@ -87,7 +87,7 @@ def test_zoom_scales_required_points_about_the_centre() -> None:
 def test_weights_ramp_on_appearance_and_disappearance() -> None:
     c, cfg = Controller(), ControllerConfig()
     request = frame(("a", (0.5, 0.5)))
-    points = [None] * 3 + [(0.6, 0.5)] * 15 + [None] * 20
+    points = [None] * 3 + [(0.6, 0.5)] * 15 + [None] * 60  # the framing low-pass tails off over ~3 s
     outs = [c.update(k * DT, request, obs(k * DT, a=p)) for k, p in enumerate(points)]
     w = np.array([o.debug.weights.get("a", 0.0) for o in outs])
     assert w[2] == 0.0

@@ -17,14 +17,19 @@ def test_full_control_is_smooth_and_keeps_the_actor_framed(fps: float, seed: int
     standard = run_loop("standard", seed=seed, fps=fps)
     assert full.in_frame_ratio >= 0.98
     assert full.jerk_rms <= 0.2 * standard.jerk_rms
-    # Leniency lets a walking actor lead by up to about its radius: bounded, not free.
-    assert full.framing_error_p95(AT) <= 1.5 * standard.framing_error_p95(AT)
+    # Leniency lets a walking actor lead by up to about its radius: bounded, not free. The bound was 1.5x
+    # while the controller fed the actor's own motion forward; that feed-forward is off by default now
+    # (on real tracks it turns tracker jumps into jerk, docs/benchmarks.md) and the framing speed is
+    # low-passed over 0.5 s, so this ideal-camera harness sees up to 1.8x (jerk 0.02x, not 0.07x).
+    assert full.framing_error_p95(AT) <= 2.0 * standard.framing_error_p95(AT)
 
 
 def test_smaller_leniency_frames_tighter() -> None:
     standard = run_loop("standard", fps=10.0)
     tight = run_loop("none", fps=10.0, leniency=(0.03, 0.03))
-    assert tight.framing_error_p95(AT) <= 1.5 * standard.framing_error_p95(AT)
+    loose = run_loop("none", fps=10.0, leniency=(0.08, 0.08))
+    assert tight.framing_error_p95(AT) < loose.framing_error_p95(AT)
+    assert tight.framing_error_p95(AT) <= 2.0 * standard.framing_error_p95(AT)
     assert tight.jerk_rms <= 0.2 * standard.jerk_rms
 
 
