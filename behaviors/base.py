@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-from typing import Annotated, Any
+from typing import Annotated, Any, Literal
 
-from pydantic import AfterValidator, ConfigDict, Field
+from pydantic import ConfigDict, Field, PlainValidator, WithJsonSchema
 
 from lookout.control.request import ControlRequest, RequestKind
 from lookout.script.fields import ScriptPart, require_type
@@ -13,14 +13,23 @@ ZOOM_LEVELS = (1.0, 1.5, 2.0)
 """The star camera's attainable zoom levels (paper, Camera Zoom)."""
 
 
-def _check_zoom(zoom: float) -> float:
-    if zoom not in ZOOM_LEVELS:
+def _check_zoom(zoom: object) -> float | str:
+    if zoom == "auto":
+        return "auto"
+    if isinstance(zoom, bool) or not isinstance(zoom, int | float) or zoom not in ZOOM_LEVELS:
         levels = ", ".join(f"{level:g}" for level in ZOOM_LEVELS)
-        raise ValueError(f"zoom {zoom:g} is not a zoom level; use one of {levels}")
-    return zoom
+        raise ValueError(f"zoom {zoom!r} is not a zoom level; use one of {levels} or auto")
+    return float(zoom)
 
 
-Zoom = Annotated[float, AfterValidator(_check_zoom), Field(json_schema_extra={"enum": list(ZOOM_LEVELS)})]
+Zoom = Annotated[
+    float | Literal["auto"],
+    PlainValidator(_check_zoom),
+    WithJsonSchema(
+        {"anyOf": [{"type": "number", "enum": list(ZOOM_LEVELS)}, {"type": "string", "const": "auto"}]}
+    ),
+]
+"""A zoom level, or "auto": the level that keeps the framed actors `zoom_height` tall (one error path)."""
 
 
 class Behavior(ScriptPart):
@@ -29,7 +38,13 @@ class Behavior(ScriptPart):
     model_config = ConfigDict(json_schema_extra=require_type)
 
     type: str
-    zoom: Zoom = Field(1.0, description="Star camera zoom level")
+    zoom: Zoom = Field(
+        1.0,
+        description="Star camera zoom level, or auto: the level keeping the framed actors zoom_height tall",
+    )
+    zoom_height: float = Field(
+        0.4, gt=0.0, le=1.0, description="With zoom auto: framed actors' height, fraction of the star frame"
+    )
     shake: float = Field(0.0, ge=0.0, le=1.0, description="Intentional shake, 0 (none) to 1")
     transition_s: float = Field(
         1.0, ge=0.0, le=30.0, description="Seconds the controller blends into this behavior"
@@ -48,6 +63,12 @@ class Behavior(ScriptPart):
         return self.type
 
     def _request(self, kind: RequestKind, **fields: Any) -> ControlRequest:
+        auto = self.zoom == "auto"
         return ControlRequest(
-            kind=kind, zoom=self.zoom, shake=self.shake, transition_s=self.transition_s, **fields
+            kind=kind,
+            zoom=ZOOM_LEVELS[0] if self.zoom == "auto" else self.zoom,
+            zoom_height=self.zoom_height if auto else None,
+            shake=self.shake,
+            transition_s=self.transition_s,
+            **fields,
         )

@@ -21,8 +21,10 @@ from lookout.audio.microphone import Microphone
 from lookout.audio.recogniser import Heard, Recogniser, listen
 from lookout.audio.speaker import Speaker, announce
 from lookout.camera.base import CameraFrame, GuideCamera
+from lookout.camera.zoom import LoggingZoom, ZoomControl
 from lookout.control.controller import Controller, ControlOutput
 from lookout.control.from_settings import controller_config
+from lookout.control.zoom import star_view
 from lookout.errors import (
     AudioError,
     CameraError,
@@ -87,6 +89,7 @@ class LookOut:
         options: DaemonOptions | None = None,
         on_frame: FrameHook | None = None,
         take: TakeRecorder | None = None,
+        zoom: ZoomControl | None = None,
     ) -> None:
         self.settings = settings
         self.script = script_file if isinstance(script_file, ScriptFile) else load_script(script_file)
@@ -95,6 +98,8 @@ class LookOut:
         self.clock: Clock = clock or MonotonicClock()
         self.options = options or DaemonOptions()
         self.controller = controller or Controller(controller_config(settings))
+        self.zoom: ZoomControl = zoom or LoggingZoom()
+        self._zoom_wanted: asyncio.Queue[float] = asyncio.Queue()
         self._detector, self._embedder, self._tracker = detector, embedder, tracker
         self._on_frame = on_frame
         self._watch = ActorWatch()
@@ -102,7 +107,8 @@ class LookOut:
         self.shared = SharedState()
         # Shutdown and restart deadlines are real-world safety limits: always on the real clock.
         self.supervisor = Supervisor(MonotonicClock(), safe_stop=self._safe_stop, on_event=self.shared.emit)
-        self.runner = ScriptRunner(self.script)
+        # Cues judge positions and sizes in the star camera's frame at the zoom in use (docs/scripts.md).
+        self.runner = ScriptRunner(self.script, lambda obs: star_view(obs, self.controller.scale))
         self._actors = {a.id: a for a in self.script.actors}
         self._frames: LatestChannel[CameraFrame] = LatestChannel(1)
         self._executor = ThreadPoolExecutor(max_workers=2, thread_name_prefix="lookout-perception")
@@ -163,6 +169,7 @@ class LookOut:
         if self.microphone is not None:
             sup.start("speech", self._listen, restart=RestartPolicy(2, 1.0))
         sup.start("watchdog", self._watchdog, critical=True)
+        sup.start("zoom", self._zoom_loop, restart=RestartPolicy(2, 1.0))
         self.say(
             "info",
             f"LookOut ready: {self.script.name}, manual mode; say "
@@ -501,6 +508,8 @@ class LookOut:
         )
         if out.mode == "automatic":
             self._command = (self.clock.now(), output)
+            if output.debug.zoom != self.zoom.level:
+                self._zoom_wanted.put_nowait(output.debug.zoom)
         if self.take is not None:
             take, clock_t, holds = self.take, self.clock.now(), tuple(sorted(self._holds))
             sent = out.mode == "automatic" and not self._holds and not self._safe
@@ -516,6 +525,14 @@ class LookOut:
                 log.error("frame hook failed", exc_info=exc)
                 self._on_frame = None
                 self.say("warning", f"debug output stopped: {exc}", "debug")
+
+    async def _zoom_loop(self) -> None:
+        while True:
+            level = await self._zoom_wanted.get()
+            while not self._zoom_wanted.empty():  # only the newest level matters
+                level = self._zoom_wanted.get_nowait()
+            if level != self.zoom.level:
+                await self.zoom.set_level(level)
 
     async def _listen(self) -> None:
         assert self.microphone is not None

@@ -23,6 +23,7 @@ Semantics (the paper's, made exact):
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Literal
 
@@ -81,8 +82,15 @@ class RunnerOutput:
 class ScriptRunner:
     """Runs the scripts of one validated script file; feed it inputs in time order."""
 
-    def __init__(self, script_file: ScriptFile) -> None:
+    def __init__(
+        self,
+        script_file: ScriptFile,
+        frame_of_reference: Callable[[FrameObservation], FrameObservation] | None = None,
+    ) -> None:
+        """`frame_of_reference` re-expresses each observation in the frame the script's screen geometry
+        is given in (the star camera's, at its zoom) before cues judge it; None: as observed."""
         self._file = script_file
+        self._frame_of_reference = frame_of_reference
         commands = script_file.commands
         self._commands: dict[str, CommandName] = {commands.phrase(name): name for name in COMMAND_NAMES}
         self._calls = {s.call_phrase: s.id for s in script_file.scripts if s.call_phrase}
@@ -108,6 +116,8 @@ class ScriptRunner:
     def observe(self, observation: FrameObservation) -> RunnerOutput:
         """Feed one frame's tracker observations; condition and time cues are judged on them."""
         t = self._begin(observation.t)
+        if self._frame_of_reference is not None:
+            observation = self._frame_of_reference(observation)
         self._judge(CueInput(t, observation=observation))
         return self._output(t)
 

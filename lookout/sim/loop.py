@@ -8,7 +8,8 @@ from dataclasses import dataclass, field
 from typing import Any, Protocol
 
 from lookout.audio.recogniser import Heard
-from lookout.control.request import ControlRequest
+from lookout.control.request import ControlRequest, FramingTarget
+from lookout.control.zoom import scale_point, scale_radii
 from lookout.errors import DataError
 from lookout.gimbal.interface import SpeedCommand, Telemetry
 from lookout.observations import Box, FrameObservation
@@ -192,7 +193,7 @@ async def run_loop(
                 t=t,
                 crop_size=camera.crop_size,
                 truth={truth_actor: truth} if truth_actor else {},
-                targets=request.targets if request.kind == "frame" else (),
+                targets=_in_guide_frame(request, getattr(output.debug, "scale", (1.0, 1.0))),
                 camera_deg=yaw_pitch(telemetry),
                 behavior_started=behavior != previous_behavior,
                 transition_s=request.transition_s,
@@ -239,3 +240,13 @@ class _BetweenFrames:
         out = self._tick(self._t + since, sample) if self._tick is not None else None
         self.held.append(self.held[-1] if out is None else out.speed)
         return None if out is None else out.speed
+
+
+def _in_guide_frame(request: ControlRequest, scale: tuple[float, float]) -> tuple[FramingTarget, ...]:
+    """The request's framing targets (star-frame fractions) in the guide crop's fractions, for metrics."""
+    if request.kind != "frame":
+        return ()
+    return tuple(
+        FramingTarget(t.actor, scale_point(t.at, scale), scale_radii(t.leniency, scale))
+        for t in request.targets
+    )

@@ -114,6 +114,7 @@ class FrameLog:
                 },
                 "truth": context.truth,
                 "command": [context.command.yaw_dps, context.command.pitch_dps, context.command.roll_dps],
+                "zoom": getattr(context.debug, "zoom", 1.0),
             }
         )
 

@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
 from lookout.control.config import AxisLimits, CameraIntrinsics, ControllerConfig
 from lookout.control.controller import Controller, ControllerDebug
 from lookout.control.request import ControlRequest
+from lookout.control.zoom import star_view
 from lookout.gimbal.interface import Telemetry
 from lookout.observations import Box, FrameObservation
 from lookout.runtime.lookout_state import script_phrases
@@ -50,9 +51,13 @@ class PipelineAdapter:
 class RunnerAdapter:
     """The script runner in automatic mode from t = 0, fed each frame's observation."""
 
-    def __init__(self, script: ScriptFile) -> None:
+    def __init__(
+        self,
+        script: ScriptFile,
+        frame_of_reference: Callable[[FrameObservation], FrameObservation] | None = None,
+    ) -> None:
         self.script = script
-        self.runner = ScriptRunner(script)
+        self.runner = ScriptRunner(script, frame_of_reference)
         self.feedback: list[Feedback] = []
         self._last = self._keep(self.runner.start(0.0))
         self._last = self._keep(self.runner.command(0.0, "automatic"))
@@ -164,10 +169,11 @@ class RealPartsFactory:
             await gimbal.open()
         else:
             gimbal = SteppedGimbal(emulated, limits, watchdog_s=max(0.25, 2.5 / fps))
+        controller = Controller(controller_config(ablate, camera, options.free_yaw))
         return Parts(
             pipeline=PipelineAdapter(pipeline, {a.id: a.kind for a in self.script.actors}),
-            runner=RunnerAdapter(self.script),
-            controller=Controller(controller_config(ablate, camera, options.free_yaw)),
+            runner=RunnerAdapter(self.script, lambda obs: star_view(obs, controller.scale)),
+            controller=controller,
             gimbal=gimbal,
             detector=detector,
             actors=tuple((a.id, a.kind) for a in self.script.actors),

@@ -8,6 +8,7 @@ from types import TracebackType
 
 import cv2
 
+from lookout.control.zoom import scale_point, scale_radii
 from lookout.errors import DataError
 from lookout.observations import Box, tracked_point
 from lookout.recording import MjpegWriter
@@ -21,6 +22,7 @@ _REQUIRED = (0, 230, 255)
 _ELLIPSE = (40, 40, 230)
 _AUGMENTED = (255, 120, 40)
 _TEXT = (255, 255, 255)
+_STAR = (230, 180, 60)  # the star camera's frame at its zoom
 
 
 @dataclass(frozen=True, slots=True)
@@ -81,9 +83,16 @@ def annotate(context: FrameContext, actors: dict[str, ActorDebug]) -> Frame:
         label_at = (x, max(12, y - 4))
         cv2.putText(image, f"{actor} {seen.state}", label_at, cv2.FONT_HERSHEY_SIMPLEX, 0.45, colour, 1)
         cv2.circle(image, px(tracked_point(seen.box, (w, h))), 3, colour, -1)
+    # The script's points and radii are star-frame fractions: draw them where the controller puts them.
+    scale = getattr(context.debug, "scale", (1.0, 1.0))
+    if scale != (1.0, 1.0):
+        x0, y0 = px(scale_point((0.0, 0.0), scale))
+        x1, y1 = px(scale_point((1.0, 1.0), scale))
+        cv2.rectangle(image, (x0, y0), (x1, y1), _STAR, 1)
     for target in context.request.targets if context.request.kind == "frame" else ():
-        centre = px(target.at)
-        axes = (max(1, round(target.leniency[0] * w)), max(1, round(target.leniency[1] * h)))
+        centre = px(scale_point(target.at, scale))
+        radii = scale_radii(target.leniency, scale)
+        axes = (max(1, round(radii[0] * w)), max(1, round(radii[1] * h)))
         cv2.ellipse(image, centre, axes, 0.0, 0.0, 360.0, _ELLIPSE, 1)
         cv2.drawMarker(image, centre, _REQUIRED, cv2.MARKER_CROSS, 12, 2)
         state = actors.get(target.actor)

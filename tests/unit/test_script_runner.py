@@ -255,12 +255,13 @@ def test_time_going_backwards_counts_as_the_latest_time() -> None:
     assert out.step_index == 0
 
 
-def test_path_request_moves_along_arc_length() -> None:
+def test_path_request_moves_one_segment_per_equal_share_of_the_time() -> None:
     path = {"type": "path", "actor": "red", "points": [[0.2, 0.5], [0.4, 0.5], [0.4, 0.9]], "duration_s": 6}
     runner = _runner({"behavior": path}, automatic_at=10.0)
-    request = runner.request(12.0)  # a third of the time: a third of the 0.6 length
+    request = runner.request(12.0)  # a third of the time: two thirds of the first (short) segment
     assert request is not None
-    assert request.targets[0].at == pytest.approx((0.4, 0.5))
+    assert request.targets[0].at == pytest.approx((0.2 + 0.2 * 2 / 3, 0.5))
+    assert runner.request(13.0).targets[0].at == pytest.approx((0.4, 0.5))  # type: ignore[union-attr]
     late = runner.request(100.0)
     assert late is not None
     assert late.targets[0].at == pytest.approx((0.4, 0.9))

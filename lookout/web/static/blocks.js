@@ -34,12 +34,19 @@
     options: values.map((v) => [labels ? labels(v) : String(v), String(v)]),
   });
 
+  /** The zoom levels, then 'auto' (zoom by the framed actors' size) when the schema allows it. */
+  function zoomChoices(schema, def) {
+    const p = props(schema, def).zoom;
+    const auto = (p.anyOf || []).some((s) => s.const === 'auto');
+    return [...prop(schema, def, 'zoom').enum, ...(auto ? ['auto'] : [])];
+  }
+
   /** zoom / shake / transition, shared by every behavior. */
   function common(schema, def) {
     return {
       message: 'zoom %1 shake %2 transition %3 s',
       args: [
-        choice('ZOOM', prop(schema, def, 'zoom').enum, (v) => `${v}×`),
+        choice('ZOOM', zoomChoices(schema, def), (v) => (v === 'auto' ? 'auto' : `${v}×`)),
         numberArg(schema, def, 'shake', 'SHAKE', 0),
         numberArg(schema, def, 'transition_s', 'TRANSITION', 1),
       ],

@@ -158,8 +158,9 @@
       case 'text':
         return v;
       case 'number':
-      case 'choice':
         return Number(v);
+      case 'choice':
+        return v === 'auto' ? v : Number(v);
       case 'value':
         return structuredClone(v);
       case 'pair':
