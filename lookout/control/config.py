@@ -95,6 +95,8 @@ class ControllerConfig(_Frozen):
     # Weight ramps on visibility; a change of behavior membership ramps over the request's transition_s.
     appear_s: float = Field(1.0, gt=0.0)
     disappear_s: float = Field(1.0, gt=0.0)
+    # An actor tracked again this far (screen fraction) from its held augmented point appears anew.
+    reacquire_jump: float = Field(0.15, gt=0.0)
 
     pid_yaw: PidGains = PidGains()
     pid_pitch: PidGains = PidGains()

@@ -305,12 +305,16 @@ class Controller:
             target = members.get(actor_id)
             obs = observation.actor(actor_id)
             visible = obs.box is not None and obs.visible and all(math.isfinite(v) for v in obs.box)
+            if visible and obs.box is not None:
+                now_at = tracked_point(obs.box, observation.frame_size)
+                if not actor.visible and self._jumped(actor, now_at):
+                    # Back far from where it was held: a re-identification, not motion. It appears anew,
+                    # its weight ramping in from zero (a new augmented point at the new place).
+                    actor.weight = WeightRamp(binary=cfg.ablation != "none")
+                actor.tracked = tracked[actor_id] = now_at
             if visible != actor.visible:
                 actor.ramp_s = cfg.appear_s if visible else cfg.disappear_s
                 actor.visible = visible
-            if visible and obs.box is not None:
-                actor.tracked = tracked_point(obs.box, observation.frame_size)
-                tracked[actor_id] = actor.tracked
             self._update_points(actor, target, step)
             weight = actor.weight.step(
                 visible and target is not None and actor.tracked is not None, actor.ramp_s, dt
@@ -411,6 +415,14 @@ class Controller:
                 for r, a, b, k in zip(actor.rate, after, before, half, strict=True)
             ]
             actor.rate = (rate[0], rate[1])
+
+    def _jumped(self, actor: _Actor, point: Point) -> bool:
+        """True when a reappearing actor's tracked point is farther than reacquire_jump from its held
+        augmented point (screen fractions; the standard ablation has no augmented point)."""
+        if not self.full or actor.leniency is None or actor.weight.weight <= 0.0:
+            return False
+        held = actor.leniency.point
+        return math.hypot(point[0] - held[0], point[1] - held[1]) > self.config.reacquire_jump
 
     def _scale(self, level: float) -> Point:
         """S_z at zoom `level` for the guide camera's frames (1 when points stay in guide space)."""

@@ -14,11 +14,11 @@ from lookout.settings import REPO_ROOT
 
 SCRIPT = REPO_ROOT / "examples" / "user-study-park.json"
 SAID = [
-    (2.0, "where is the map"),  # step 1 -> 2 (its speech cue)
-    (5.0, "follow me"),  # 2 -> 3
-    (8.0, "lookout next"),  # 3 -> 4 (the landing-zone step, pushed on by the next command)
-    (11.0, "lookout next"),  # 4 -> 5 (the actor-size step)
-    (14.0, "that is a wrap"),  # 5 -> 6
+    (0.5, "where is the map"),  # step 1 -> 2 (its speech cue)
+    (2.5, "follow me"),  # 2 -> 3
+    (4.5, "lookout next"),  # 3 -> 4 (the landing-zone step, pushed on by the next command)
+    (6.5, "lookout next"),  # 4 -> 5 (the actor-size step)
+    (8.5, "that is a wrap"),  # 5 -> 6
 ]
 
 
@@ -27,7 +27,7 @@ SAID = [
 def test_two_actor_speech_cued_script_reaches_every_step(tracking_root: Path, tmp_path: Path) -> None:
     out = tmp_path / "out"
     args = ["sim", "--sequence", str(tracking_root / "uav123_10fps" / "group3_2"), "--script", str(SCRIPT)]
-    args += ["--out", str(out), "--limit", "170", "--no-video", "--enroll", "blue=561,318,25,51"]
+    args += ["--out", str(out), "--limit", "110", "--no-video", "--enroll", "blue=561,318,25,51"]
     for t, phrase in SAID:
         args += ["--say", f"{t}={phrase}"]
     assert main(args) == 0
@@ -41,10 +41,10 @@ def test_two_actor_speech_cued_script_reaches_every_step(tracking_root: Path, tm
     heard = json.loads((out / "metrics.json").read_text())["heard"]
     assert [h["phrase"] for h in heard] == [phrase for _, phrase in SAID]
     for (said_at, _), h in zip(SAID, heard, strict=True):
-        assert said_at < h["t"] < said_at + 2.5  # heard as the utterance ends
+        assert said_at < h["t"] < said_at + 2.0  # heard as the utterance ends
     first_at = {
         s: next(f["t"] for f in frames if int(f["behavior"].split()[1].split("/")[0]) == s)
         for s in range(2, 7)
     }
     for step, (said_at, _) in zip(range(2, 7), SAID, strict=True):
-        assert said_at < first_at[step] < said_at + 2.6
+        assert said_at < first_at[step] < said_at + 2.1

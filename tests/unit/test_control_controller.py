@@ -411,3 +411,21 @@ def test_an_uncertain_actor_is_held_like_a_lost_one_not_followed() -> None:
     assert followed[-1, 0] > 1.0  # sure of a: the camera keeps turning toward it
     assert np.array_equal(doubted, lost)  # uncertain: exactly what it does when a is lost
     assert abs(doubted[-1, 0]) < 0.05 * followed[-1, 0]  # it winds down and holds
+
+
+def test_an_actor_reacquired_far_away_ramps_in_anew() -> None:
+    """The demo's spikes: back after a short loss 0.4 of the frame away (another person, re-identified),
+    the actor kept its weight and the camera leapt; now it appears anew and its weight ramps from zero."""
+    outs = {}
+    for jump, limit in ((0.05, 0.15), (0.4, 0.15), (0.4, 10.0)):
+        c = Controller(ControllerConfig(reacquire_jump=limit))
+        points = [(0.5, 0.5)] * 20 + [None] * 2 + [(0.5 + jump, 0.5)] * 10
+        request = frame(("a", (0.5, 0.5)))
+        outs[jump, limit] = [c.update(k * DT, request, obs(k * DT, a=p)) for k, p in enumerate(points)]
+    near, far, old = outs[0.05, 0.15], outs[0.4, 0.15], outs[0.4, 10.0]
+    assert near[22].debug.weights["a"] > 0.8  # a short loss nearby: the weight carries on
+    assert far[22].debug.weights["a"] < 0.05
+    assert far[22].debug.augmented["a"][0] == pytest.approx(0.9, abs=0.01)  # a new augmented point there
+    assert np.all(np.diff([o.debug.weights["a"] for o in far[22:]]) > 0.0)
+    # The turn toward it eases in instead of leaping at the acceleration limit.
+    assert np.all(speeds(far)[22:26, 0] < 0.5 * speeds(old)[22:26, 0])
