@@ -384,9 +384,13 @@ class LookOut:
         if now - made > self.options.command_ttl_s:
             return ZERO, release
         # The control law runs on every tick between frames, turning with the gimbal's measured rotation.
-        ticked = self.controller.tick(now, self.gimbal.latest())
+        telemetry = self.gimbal.latest()
+        ticked = self.controller.tick(now, telemetry)
         if ticked is not None:
             output = ticked
+            if self.take is not None:
+                take = self.take
+                self._log_take(lambda: take.tick(now, telemetry))
         return output.speed, release or output.release
 
     def _send(self, speed: SpeedCommand, release: bool) -> None:
@@ -498,20 +502,21 @@ class LookOut:
         out = self.runner.observe(observation)
         self._apply(out)
         telemetry = self.gimbal.latest()
+        now = self.clock.now()
         output = self.controller.update(
             observation.t,
             out.request,
             observation,
             telemetry,
             behavior_changed=bool(out.transitions),
-            now=self.clock.now(),
+            now=now,
         )
         if out.mode == "automatic":
             self._command = (self.clock.now(), output)
             if output.debug.zoom != self.zoom.level:
                 self._zoom_wanted.put_nowait(output.debug.zoom)
         if self.take is not None:
-            take, clock_t, holds = self.take, self.clock.now(), tuple(sorted(self._holds))
+            take, clock_t, holds = self.take, now, tuple(sorted(self._holds))
             sent = out.mode == "automatic" and not self._holds and not self._safe
             self._log_take(
                 lambda: take.frame(

@@ -179,8 +179,11 @@ def replay(
                 observation,
                 telemetry_from(record["telemetry"]),
                 behavior_changed=bool(out.transitions),
+                now=record.get("clock"),
             )
             frames.append(_paired(record, output, out.mode))
+        elif kind == "tick":  # the control law between frames, as the daemon's control task ran it
+            controller.tick(record["t"], telemetry_from(record["telemetry"]))
     return frames
 
 

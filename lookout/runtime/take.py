@@ -186,6 +186,11 @@ class TakeRecorder:
             }
         )
 
+    def tick(self, t: float, telemetry: Telemetry | None) -> None:
+        """The controller evaluated between frames at clock time `t` with this telemetry (for replay)."""
+        self._inputs += 1  # not a frame
+        self._frames.write({"type": "tick", "t": t, "telemetry": telemetry_record(telemetry)})
+
     def sent(self, speed: SpeedCommand) -> None:
         """The speed the control task last sent (stored with the following telemetry samples)."""
         self._sent = speed
