@@ -75,6 +75,7 @@ def test_full_control_on_real_motion_meets_the_sim_targets(tracking_root: Path, 
     assert full["in_frame"] >= 0.98
     assert full["jerk_rms"] <= 0.2 * standard["jerk_rms"]
     # Ground truth never flickers, so standard control re-centres at once after the 35-frame occlusion
-    # while the full controller ramps the re-acquired actor in over appear_s (1 s): that ramp sets this
-    # p95. With the real tracker (lookout sim) the full controller's p95 was 0.92x standard's.
-    assert full["p95"] <= 1.8 * standard["p95"]
+    # while the full controller ramps the re-acquired actor in over appear_s (1 s) and low-passes its
+    # framing speed over 0.5 s: that sets this p95 (3.0x; 1.7x before the low-pass, which real tracks
+    # need: docs/benchmarks.md). With the real tracker (lookout sim) the full controller's p95 is 1.02x.
+    assert full["p95"] <= 3.3 * standard["p95"]

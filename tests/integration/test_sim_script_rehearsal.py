@@ -24,7 +24,12 @@ SAID = [
 
 @pytest.mark.slow
 @pytest.mark.data
-def test_two_actor_speech_cued_script_reaches_every_step(tracking_root: Path, tmp_path: Path) -> None:
+def test_two_actor_speech_cued_script_reaches_every_step(
+    tracking_root: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # PocketSphinx does not hear espeak-ng's en-us "lookout next" (it hears nothing, or "lookout again"
+    # at 130 wpm); its plain "en" voice is heard, every phrase here.
+    monkeypatch.setenv("LOOKOUT_AUDIO__VOICE", "en")
     out = tmp_path / "out"
     args = ["sim", "--sequence", str(tracking_root / "uav123_10fps" / "group3_2"), "--script", str(SCRIPT)]
     args += ["--out", str(out), "--limit", "110", "--no-video", "--enroll", "blue=561,318,25,51"]
