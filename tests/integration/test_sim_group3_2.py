@@ -45,3 +45,5 @@ def test_full_controller_frames_smoother_than_standard(tracking_root: Path, tmp_
     assert f["in_frame_ratio"] >= 0.98
     assert full["camera"]["jerk_rms_dps3"] <= 0.2 * standard["camera"]["jerk_rms_dps3"]
     assert f["framing_error_p95"] <= 1.5 * s["framing_error_p95"]
+    # at the 80 Hz gimbal ticks (the emulated camera's exact angles), where the control law now runs too
+    assert full["camera_ticks"]["jerk_rms_dps3"] <= 0.3 * standard["camera_ticks"]["jerk_rms_dps3"]
