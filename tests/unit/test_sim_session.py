@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from lookout.control.controller import Controller
+from lookout.errors import ConfigError
 from lookout.observations import ActorObservation, Box, Detection, FrameObservation
 from lookout.recording import read_mjpeg
 from lookout.script.loader import load_script
@@ -106,3 +107,20 @@ async def test_session_writes_every_output_and_keeps_the_actor_framed(tmp_path: 
     assert (out / "speed_traces.png").stat().st_size > 0
     if compare:
         assert (out / "standard" / "metrics.json").is_file()
+
+
+async def test_an_actor_never_enrolled_is_an_error_naming_it(tmp_path: Path) -> None:
+    _write_sequence(tmp_path / "seq", n=12)
+    footage = SequenceFootage(tmp_path / "seq", fps=10.0)
+
+    async def two_actors(
+        ablate: Ablation, start: tuple[float, float], camera: VirtualCamera, options: SimOptions, fps: float
+    ) -> Parts:
+        parts = await _factory(ablate, start, camera, options, fps)
+        parts.actors = (("person", "person"), ("cyclist", "bicycle"))
+        return parts
+
+    options = SimOptions(crop_size=(320, 240), world_hfov_deg=80.0, video=False, plots=False)
+    with pytest.raises(ConfigError, match=r"cyclist \(bicycle\)"):
+        await simulate(footage, tmp_path / "out", options, two_actors)
+    assert (tmp_path / "out" / "metrics.json").is_file()  # the run's outputs are kept
