@@ -199,12 +199,7 @@ class Controller:
         if self.full and request.kind in ("frame", "bank"):
             # The framing speed follows noisy 10-30 Hz tracks: a low-pass over a few frames keeps their
             # steps out of the motion (planned motions, pan and bank, need no such filter).
-            # With nobody weighted the weight ramp has already eased the speed out: settle at the output's
-            # own pace rather than trail on for the low-pass's.
-            tau = (
-                self.config.framing_smoothing_s if debug.error is not None else self.config.speed_smoothing_s
-            )
-            a = dt / (tau + dt) if dt > 0.0 else 0.0
+            a = dt / (self.config.framing_smoothing_s + dt) if dt > 0.0 else 0.0
             old = self._framing_speed
             self._framing_speed = (old[0] + a * (yaw - old[0]), old[1] + a * (pitch - old[1]))
             yaw, pitch = self._framing_speed

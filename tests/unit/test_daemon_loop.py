@@ -251,6 +251,7 @@ async def test_an_actor_lost_for_more_than_a_second_is_said_lost_and_found_once(
         assert "lost person" not in speaker.said  # not yet a second without the person
         await run_for(clock, 1.6)
         assert speaker.said.count("lost person") == 1
+        await run_for(clock, 1.5)  # the framing speed's 0.5 s low-pass trails the weight's fade-out
         assert abs(gimbal.last_command.yaw_dps) < 0.5  # the camera holds, it follows no one
         detector.present = True
         await run_for(clock, 3.0)
