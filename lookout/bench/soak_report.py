@@ -48,9 +48,7 @@ def _late(f: dict[str, Any], budget_s: float) -> bool:
     stall from when the last controller output went stale."""
     if not f["needs_zero"]:
         return False
-    measured = (
-        f["after_stale_ms"] if f["kind"] in STALL_KINDS else f.get("after_last_control_ms", f["zero_ms"])
-    )
+    measured = f["after_stale_ms"] if f["kind"] in STALL_KINDS else f["after_last_control_ms"]
     return measured is None or measured > budget_s * 1e3
 
 

@@ -11,11 +11,18 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import replace
+from typing import Protocol
 
 from lookout.control.config import CameraIntrinsics
 from lookout.observations import Box, FrameObservation
 
 Point = tuple[float, float]
+
+
+class Zoomed(Protocol):
+    """Anything that knows the zoom scale S_z in use (the controller)."""
+
+    scale: Point
 
 
 def nearest_level(zoom: float, levels: Sequence[float]) -> float:
@@ -63,6 +70,11 @@ def star_view(observation: FrameObservation, scale: Point) -> FrameObservation:
         for a, o in observation.actors.items()
     }
     return replace(observation, actors=actors)
+
+
+def star_frame(zoomed: Zoomed) -> Callable[[FrameObservation], FrameObservation]:
+    """The cues' frame of reference: each observation in the star camera's frame at `zoomed`'s scale now."""
+    return lambda observation: star_view(observation, zoomed.scale)
 
 
 class AutoZoom:

@@ -142,7 +142,7 @@ class FrameParser:
             self.stats.skipped_bytes += 1
             pos += 1
         if pos > 0 or self._since is None:
-            self._since = now if buf[pos:] else None
+            self._since = now if len(buf) > pos else None
         del buf[:pos]
         return frames
 

@@ -24,7 +24,7 @@ from lookout.camera.base import CameraFrame, GuideCamera
 from lookout.camera.zoom import LoggingZoom, ZoomControl
 from lookout.control.controller import Controller, ControlOutput
 from lookout.control.from_settings import controller_config
-from lookout.control.zoom import star_view
+from lookout.control.zoom import star_frame
 from lookout.errors import (
     AudioError,
     CameraError,
@@ -108,7 +108,7 @@ class LookOut:
         # Shutdown and restart deadlines are real-world safety limits: always on the real clock.
         self.supervisor = Supervisor(MonotonicClock(), safe_stop=self._safe_stop, on_event=self.shared.emit)
         # Cues judge positions and sizes in the star camera's frame at the zoom in use (docs/scripts.md).
-        self.runner = ScriptRunner(self.script, lambda obs: star_view(obs, self.controller.scale))
+        self.runner = ScriptRunner(self.script, star_frame(self.controller))
         self._actors = {a.id: a for a in self.script.actors}
         self._frames: LatestChannel[CameraFrame] = LatestChannel(1)
         self._executor = ThreadPoolExecutor(max_workers=2, thread_name_prefix="lookout-perception")
@@ -273,7 +273,7 @@ class LookOut:
             self.say("error", f"script not reloaded, {self.script.name} runs on: {exc}", "script")
             raise
         self._go_manual("script reloaded")
-        self.script, self.runner = script, ScriptRunner(script)
+        self.script, self.runner = script, ScriptRunner(script, star_frame(self.controller))
         self._actors = {a.id: a for a in script.actors}
         t = self.clock.now()
         if self.take is not None:

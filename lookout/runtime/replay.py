@@ -17,6 +17,7 @@ from typing import Any, Literal
 
 from lookout.control.config import ControllerConfig
 from lookout.control.controller import Controller, ControlOutput
+from lookout.control.zoom import star_frame
 from lookout.errors import ConfigError, DataError
 from lookout.gimbal.interface import Telemetry
 from lookout.observations import ActorObservation, FrameObservation
@@ -154,8 +155,11 @@ def replay(
 ) -> list[ReplayedFrame]:
     """Run a fresh script runner and controller over the take's inputs in order (or over `records`, e.g.
     retracked ones) and pair each frame's recorded command with the replayed one."""
-    runner = ScriptRunner(parse_script(take.info["script"], f"{take.folder}/take.json: script"))
     controller = Controller(config)
+    frame_of_reference = star_frame(controller)
+    runner = ScriptRunner(
+        parse_script(take.info["script"], f"{take.folder}/take.json: script"), frame_of_reference
+    )
     frames: list[ReplayedFrame] = []
     for record in records if records is not None else take.records:
         kind = record.get("type")
@@ -168,7 +172,9 @@ def replay(
             elif record["kind"] == "hear":
                 runner.hear(t, str(value))
             elif record["kind"] == "reload":
-                runner = ScriptRunner(parse_script(record["script"], f"{take.folder}: reloaded script"))
+                runner = ScriptRunner(
+                    parse_script(record["script"], f"{take.folder}: reloaded script"), frame_of_reference
+                )
                 runner.start(t)
         elif kind == "frame":
             observation = observation_from(record)

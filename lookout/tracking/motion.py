@@ -69,11 +69,6 @@ class CameraMotion:
         self.max_zoom = max_zoom
         self._previous: Frame | None = None
         self._points: npt.NDArray[np.float32] | None = None
-        self._scale = 1.0
-
-    def reset(self) -> None:
-        """Forget the last frame (the next one gives no motion)."""
-        self._previous = None
 
     def update(self, frame: Frame, people: Sequence[Box] = ()) -> Affine:
         """The motion from the last frame given to this one, in this frame's pixels (identity first)."""
