@@ -164,7 +164,7 @@ class TrackerConfig:
     min_identity_margin: float = 0.0
     """A tracked actor matched with an identity margin below this is marked uncertain (its observation's
     `uncertain`): the tracker follows the box but control, cues and its gallery do not use it (0: never).
-    The margin comes from Tracker._identity_margins: for now the dynamic cost of the actor's next-best
+    The margin is the dynamic cost of the actor's next-best
     candidate detection minus its match's (costs.assignment_margins)."""
     iou_reference: IouReference = "last"
     """What a tracked actor's IoU cost is measured against: its "last" detection (the paper) or its

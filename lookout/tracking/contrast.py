@@ -135,12 +135,5 @@ def nearest(boxes: npt.NDArray[np.float64], box: Box, count: int) -> list[int]:
     return [int(k) for k in np.argsort(d, kind="stable")[:count]]
 
 
-def lowest_distance(bank: Encodings, queries: Encodings) -> npt.NDArray[np.float64]:
-    """Per query row, the lowest cosine distance to the bank's rows (2 when the bank is empty)."""
-    if not len(bank) or not len(queries):
-        return np.full(len(queries), 2.0)
-    return np.asarray((1.0 - bank.astype(np.float64) @ queries.astype(np.float64).T).min(axis=0))
-
-
 def _box(row: npt.NDArray[np.float64]) -> Box:
     return (float(row[0]), float(row[1]), float(row[2]), float(row[3]))

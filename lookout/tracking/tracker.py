@@ -12,7 +12,7 @@ from lookout.errors import DataError
 from lookout.observations import ActorObservation, Box, Detection
 from lookout.tracking import costs
 from lookout.tracking.config import TIME_TOLERANCE_S, TrackerConfig
-from lookout.tracking.contrast import Bystander, Bystanders, lowest_distance, nearest
+from lookout.tracking.contrast import Bystander, Bystanders, nearest
 from lookout.tracking.gallery import Gallery
 from lookout.tracking.motion import Affine, warp_box
 from lookout.tracking.recovery import TrackStatus, step
@@ -362,16 +362,9 @@ class Tracker:
         loose = {i for i, j in pairs if not tracked[i] and not strict[i, j]}
         doubtful: set[int] = set()
         if cfg.min_identity_margin > 0:
-            margins = self._identity_margins(cost_among(np.ones(m, dtype=np.bool_)), pairs)
+            margins = costs.assignment_margins(cost_among(np.ones(m, dtype=np.bool_)), pairs)
             doubtful = {i for i, j in pairs if tracked[i] and margins[i] < cfg.min_identity_margin}
         return dict(pairs), costs.crowded(iou_cost, cfg.tau_overlap), loose, doubtful
-
-    def _identity_margins(
-        self, cost: npt.NDArray[np.float64], pairs: Sequence[tuple[int, int]]
-    ) -> dict[int, float]:
-        """Per matched track, how clearly its detection is the actor's: the hook that marks an actor
-        uncertain below min_identity_margin (the next-best candidate's extra cost, for now)."""
-        return costs.assignment_margins(cost, pairs)
 
     def _contested(self, tracks: list[_Track], claims: dict[int, int], m: int) -> npt.NDArray[np.bool_]:
         """n x m: the detection continues the anonymous track of a companion of the actor."""
@@ -398,7 +391,7 @@ class Tracker:
             if looks is None:
                 out[i, j] = -np.inf
                 continue
-            companion = float(lowest_distance(looks, lazy.get([int(j)]))[0])
+            companion = float(costs.appearance_costs(looks, lazy.get([int(j)]), 1)[0][0])
             out[i, j] = 1.0 - min_cost[i, j] / companion if companion > 0 else -np.inf
         return out
 
