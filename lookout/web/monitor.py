@@ -54,6 +54,7 @@ class Monitor:
         self._count = 0
         self._t0: float | None = None
         self._runner: web.AppRunner | None = None
+        self._encoded: tuple[int, asyncio.Task[bytes]] | None = None
 
     def __call__(
         self, frame: CameraFrame, observation: FrameObservation, out: RunnerOutput, output: ControlOutput
@@ -155,6 +156,12 @@ class Monitor:
             raise LookOutError("cannot encode the guide view")
         return bytes(buffer.tobytes())
 
+    async def frame_jpeg(self, latest: LatestFrame) -> bytes:
+        """`jpeg(latest)`, encoded once per frame however many viewers ask for it."""
+        if self._encoded is None or self._encoded[0] != latest[0]:
+            self._encoded = (latest[0], asyncio.ensure_future(asyncio.to_thread(self.jpeg, latest)))
+        return await asyncio.shield(self._encoded[1])
+
     async def _page(self, request: web.Request) -> web.FileResponse:
         return web.FileResponse(PAGE, headers={"Cache-Control": "no-store"})
 
@@ -212,7 +219,7 @@ class Monitor:
                 sent_state = state
             latest = self._latest
             if latest is not None and latest[0] != sent_frame:
-                await ws.send_bytes(await asyncio.to_thread(self.jpeg, latest))
+                await ws.send_bytes(await self.frame_jpeg(latest))
                 sent_frame = latest[0]
             due = max(due + period, loop.time())  # a fixed rate, the encoding time included
             await asyncio.sleep(due - loop.time())

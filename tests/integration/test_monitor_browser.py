@@ -181,3 +181,21 @@ def test_the_view_has_the_overlays() -> None:
     view = cv2.imdecode(np.frombuffer(jpeg, np.uint8), cv2.IMREAD_COLOR)
     assert view.shape == image.shape
     assert np.abs(view.astype(int) - image.astype(int)).sum(axis=2).max() > 200  # boxes, text drawn
+
+
+async def test_viewers_share_one_encoding_per_frame() -> None:
+    monitor = Monitor()
+    monitor.lookout = _lookout(monitor)
+    encoded: list[int] = []
+
+    def counting(latest: tuple) -> bytes:  # type: ignore[type-arg]
+        encoded.append(latest[0])
+        return b"jpeg-%d" % latest[0]
+
+    monitor.jpeg = counting  # type: ignore[method-assign]
+    first = (1, None, None, None, None)
+    second = (2, None, None, None, None)
+    views = await asyncio.gather(*(monitor.frame_jpeg(first) for _ in range(3)))  # type: ignore[arg-type]
+    assert views == [b"jpeg-1"] * 3
+    assert await monitor.frame_jpeg(second) == b"jpeg-2"  # type: ignore[arg-type]
+    assert encoded == [1, 2]
