@@ -14,8 +14,10 @@ everything up to the last frame. `lookout replay` reads it back (lookout/runtime
 
 from __future__ import annotations
 
+import contextlib
 import platform
 import sys
+from collections import deque
 from concurrent.futures import Future, ThreadPoolExecutor
 from datetime import UTC, datetime
 from pathlib import Path
@@ -101,7 +103,8 @@ class TakeRecorder:
         self._video = MjpegWriter(folder / GUIDE_VIDEO, guide_quality) if guide_video else None
         # JPEG encoding (about 4 ms a 640x360 frame) runs off the event loop, one frame after another
         self._encoder = ThreadPoolExecutor(max_workers=1, thread_name_prefix="take-video")
-        self._encoding: Future[None] | None = None
+        self._encoding: deque[Future[None]] = deque()
+        self._video_error: BaseException | None = None
         self._sent = SpeedCommand()
         self._inputs = 0
         self._queued = 0
@@ -153,11 +156,10 @@ class TakeRecorder:
         """One tracked frame: what the runner and the controller were given and what they decided."""
         video_index = None
         if self._video is not None:
-            if self._encoding is not None and self._encoding.done():
-                self._encoding.result()  # a failed write stops the log here
+            self._check_video()
             video_index = self._queued
             self._queued += 1
-            self._encoding = self._encoder.submit(self._video.write, frame.image)
+            self._encoding.append(self._encoder.submit(self._video.write, frame.image))
         self._frames.write(
             {
                 "type": "frame",
@@ -207,6 +209,15 @@ class TakeRecorder:
         if not self._closed:
             self._events.write(event.model_dump(mode="json"))
 
+    def _check_video(self) -> None:
+        """Raise the first failed guide-video write among those finished (each is checked once)."""
+        while self._encoding and self._encoding[0].done():
+            failed = self._encoding.popleft().exception()
+            if failed is not None and self._video_error is None:
+                self._video_error = failed
+        if self._video_error is not None:
+            raise self._video_error  # a failed write stops the log here
+
     def close(self, reason: str | None = None, **counts: int) -> None:
         """Finish every file and note the end (and `counts`, e.g. camera frames dropped) in take.json."""
         if self._closed:
@@ -216,7 +227,9 @@ class TakeRecorder:
         for writer in (self._frames, self._telemetry, self._events, self._video):
             if writer is not None:
                 writer.close()
-        failed = self._encoding.exception() if self._encoding is not None else None
+        with contextlib.suppress(Exception):
+            self._check_video()
+        failed = self._video_error
         if self._info:
             self._info.update(
                 ended=datetime.now(UTC).isoformat(),

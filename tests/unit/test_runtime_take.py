@@ -176,3 +176,38 @@ async def test_a_reloaded_script_is_in_the_take_and_replays_exactly(tmp_path: Pa
     assert metrics["max_command_diff_dps"] < 1e-6
     late = [f for f in take.frames if f["runner"]["request"] and f["runner"]["request"]["targets"]]
     assert late[-1]["runner"]["request"]["targets"][0]["at"] == [0.7, 0.45]
+
+
+def test_a_failed_guide_video_write_is_kept_even_when_later_writes_succeed(tmp_path: Path) -> None:
+    import threading
+
+    from lookout.camera.base import CameraFrame
+    from lookout.control.controller import Controller
+    from lookout.observations import ActorObservation, FrameObservation
+    from lookout.script.runner import ScriptRunner
+
+    take = TakeRecorder(tmp_path / "take")
+    take.begin({})
+    later = threading.Event()
+    calls: list[int] = []
+
+    def write(image: object) -> None:
+        calls.append(len(calls))
+        if len(calls) == 1:
+            later.wait(5.0)  # still running while the next frame is queued
+            raise OSError("disk full")
+
+    assert take._video is not None
+    take._video.write = write  # type: ignore[method-assign]
+    runner = ScriptRunner(parse_script(SCRIPT))
+    runner.start(0.0)
+    out = runner.command(0.0, "automatic")
+    observation = FrameObservation(0.0, (640, 360), {"person": ActorObservation("person", PERSON)})
+    output = Controller().update(0.0, out.request, observation)
+    for _ in range(2):
+        take.frame(CameraFrame(0.0, _images(1)[0]), observation, None, out, output,
+                   clock_t=0.0, sent=True, holds=())  # fmt: skip
+    later.set()
+    take.close("test")
+    assert calls == [0, 1]
+    assert json.loads((tmp_path / "take" / "take.json").read_text())["guide_video_error"] == "disk full"
