@@ -6,7 +6,6 @@ import argparse
 import asyncio
 import contextlib
 import sys
-from collections.abc import Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -23,7 +22,7 @@ from lookout.gimbal.emulator import Emulator
 from lookout.gimbal.pty_server import PtyServer
 from lookout.gimbal.simplebgc import SimpleBGCGimbal
 from lookout.runtime.clock import MonotonicClock
-from lookout.runtime.daemon import FrameHook, LookOut
+from lookout.runtime.daemon import LookOut
 from lookout.runtime.debug_video import DebugVideo
 from lookout.runtime.lookout_state import DaemonOptions
 from lookout.runtime.startup import StartupPlan, guided_startup, parse_enroll
@@ -104,14 +103,6 @@ async def _start_monitor(monitor: Monitor, lo: LookOut, address: str) -> None:
     print(f"monitor: {url}", flush=True)
 
 
-def _fan_out(hooks: Sequence[FrameHook]) -> FrameHook:
-    def each(*args: Any) -> None:
-        for hook in hooks:
-            hook(*args)
-
-    return each
-
-
 def _device(value: str | None) -> int | str | None:
     return int(value) if value is not None and value.isdigit() else value
 
@@ -162,7 +153,7 @@ async def _run(args: argparse.Namespace, settings: Settings) -> int:
         speaker,
         clock,
         options=options,
-        on_frame=_fan_out(hooks) if hooks else None,
+        on_frame=hooks,
         take=take,
     )
     printer = asyncio.ensure_future(_print_events(lo))

@@ -11,7 +11,7 @@ from __future__ import annotations
 import asyncio
 import functools
 import logging
-from collections.abc import AsyncIterator, Callable
+from collections.abc import AsyncIterator, Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 from types import TracebackType
@@ -87,7 +87,7 @@ class LookOut:
         controller: Controller | None = None,
         tracker: Tracker | None = None,
         options: DaemonOptions | None = None,
-        on_frame: FrameHook | None = None,
+        on_frame: FrameHook | Sequence[FrameHook] | None = None,
         take: TakeRecorder | None = None,
         zoom: ZoomControl | None = None,
     ) -> None:
@@ -101,7 +101,7 @@ class LookOut:
         self.zoom: ZoomControl = zoom or LoggingZoom()
         self._zoom_wanted: asyncio.Queue[float] = asyncio.Queue()
         self._detector, self._embedder, self._tracker = detector, embedder, tracker
-        self._on_frame = on_frame
+        self._on_frame = [] if on_frame is None else [on_frame] if callable(on_frame) else list(on_frame)
         self._watch = ActorWatch()
         self.take = take
         self.shared = SharedState()
@@ -523,13 +523,14 @@ class LookOut:
                     frame, observation, telemetry, out, output, clock_t=clock_t, sent=sent, holds=holds
                 )
             )
-        if self._on_frame is not None:
+        for hook in tuple(self._on_frame):
             try:
-                self._on_frame(frame, observation, out, output)
-            except Exception as exc:  # the debug video must never stop the loop
+                hook(frame, observation, out, output)
+            except Exception as exc:  # a debug output must never stop the loop, nor the other outputs
                 log.error("frame hook failed", exc_info=exc)
-                self._on_frame = None
-                self.say("warning", f"debug output stopped: {exc}", "debug")
+                self._on_frame.remove(hook)
+                name = getattr(hook, "name", "debug output")
+                self.say("warning", f"{name} stopped: {exc}", "debug")
 
     async def _zoom_loop(self) -> None:
         while True:

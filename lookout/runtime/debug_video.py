@@ -47,6 +47,8 @@ def overlay_context(
 class DebugVideo:
     """A LookOut frame hook writing an annotated MJPEG stream (opened on the first frame)."""
 
+    name = "debug video"
+
     def __init__(self, path: Path, script: ScriptFile, fps: float) -> None:
         self.path = path
         self.script = script

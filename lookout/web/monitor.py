@@ -46,6 +46,8 @@ def parse_address(text: str) -> tuple[str, int]:
 class Monitor:
     """A LookOut frame hook keeping the latest frame, and the web app that shows it and the state."""
 
+    name = "monitor"
+
     def __init__(self, fps: float = 15.0, quality: int = 70) -> None:
         self.fps = fps
         self.quality = quality

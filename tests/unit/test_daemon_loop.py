@@ -74,7 +74,12 @@ Parts = tuple[LookOut, FakeGimbal, FakeSpeaker, StandingPerson]
 
 
 def _lookout(
-    clock: FakeClock, frames: int = 400, microphone: Any = None, recogniser: Any = None, **options: object
+    clock: FakeClock,
+    frames: int = 400,
+    microphone: Any = None,
+    recogniser: Any = None,
+    on_frame: Any = None,
+    **options: object,
 ) -> Parts:
     gimbal = FakeGimbal(clock)
     speaker = FakeSpeaker()
@@ -92,6 +97,7 @@ def _lookout(
         recogniser=recogniser,
         embedder=HistogramEmbedder(),
         options=DaemonOptions(camera_restarts=0, **options),  # type: ignore[arg-type]
+        on_frame=on_frame,
     )
     return lo, gimbal, speaker, detector
 
@@ -274,3 +280,19 @@ async def test_perception_skips_a_frame_whose_time_does_not_advance() -> None:
         seen = [obs.t async for _, obs in perception.track(frames())]
         assert done.result() == PERSON
     assert seen == [0.0, 0.05, 0.1, 0.15]
+
+
+async def test_a_failing_frame_hook_stops_alone_and_is_named() -> None:
+    class Broken:
+        name = "debug video"
+
+        def __call__(self, *args: object) -> None:
+            raise OSError("disk full")
+
+    seen: list[float] = []
+    clock = FakeClock()
+    lo, _, speaker, _ = _lookout(clock, on_frame=[Broken(), lambda frame, *rest: seen.append(frame.t)])
+    async with lo:
+        await run_for(clock, 1.0)
+    assert len(seen) > 10, "the monitor still gets every frame"
+    assert [s for s in speaker.said if "stopped" in s] == ["debug video stopped: disk full"]
