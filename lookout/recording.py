@@ -11,7 +11,7 @@ import tempfile
 from collections.abc import Iterator, Mapping
 from pathlib import Path
 from types import TracebackType
-from typing import IO, Any
+from typing import IO, Any, Self
 
 import numpy as np
 import numpy.typing as npt
@@ -44,7 +44,27 @@ def jsonable(value: Any) -> Any:
     return str(value)
 
 
-class JsonlWriter:
+class _FlushedFile:
+    """A file written record by record; closing is idempotent, and it works as a context manager."""
+
+    _handle: IO[Any] | None
+
+    def close(self) -> None:
+        """Close the file; idempotent."""
+        if self._handle is not None:
+            self._handle.close()
+            self._handle = None
+
+    def __enter__(self) -> Self:
+        return self
+
+    def __exit__(
+        self, exc_type: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
+    ) -> None:
+        self.close()
+
+
+class JsonlWriter(_FlushedFile):
     """Appends one JSON object per line and flushes it, so a crash keeps every line written before it."""
 
     def __init__(self, path: Path) -> None:
@@ -59,20 +79,6 @@ class JsonlWriter:
         self._handle.write(json.dumps(jsonable(record), allow_nan=False) + "\n")
         self._handle.flush()
         self.lines += 1
-
-    def close(self) -> None:
-        """Close the file; idempotent."""
-        if self._handle is not None:
-            self._handle.close()
-            self._handle = None
-
-    def __enter__(self) -> JsonlWriter:
-        return self
-
-    def __exit__(
-        self, exc_type: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
-    ) -> None:
-        self.close()
 
 
 def read_jsonl(path: Path) -> Iterator[dict[str, Any]]:
@@ -112,7 +118,7 @@ def write_json_atomic(path: Path, document: Any) -> Path:
     return path
 
 
-class MjpegWriter:
+class MjpegWriter(_FlushedFile):
     """A raw MJPEG stream (one JPEG after another, flushed per frame): no header or index to finish, so
     the file plays (ffplay, mpv, VLC, cv2.VideoCapture) up to the last frame even after a kill -9.
     The stream stores no frame rate: players assume 25 fps unless told (`ffplay -framerate 30 FILE`)."""
@@ -135,20 +141,6 @@ class MjpegWriter:
         self._handle.write(buffer.tobytes())
         self._handle.flush()
         self.frames += 1
-
-    def close(self) -> None:
-        """Close the file; idempotent."""
-        if self._handle is not None:
-            self._handle.close()
-            self._handle = None
-
-    def __enter__(self) -> MjpegWriter:
-        return self
-
-    def __exit__(
-        self, exc_type: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
-    ) -> None:
-        self.close()
 
 
 def read_mjpeg(path: Path) -> Iterator[npt.NDArray[np.uint8]]:
