@@ -25,6 +25,7 @@ from rich.table import Table
 from lookout.annotations import MOT_PEDESTRIAN, read_mot_gt
 from lookout.bench import lookalike, table_console
 from lookout.bench.detect import SEQUENCES, Sample, iou, load_samples
+from lookout.bench.metrics import auc, d_prime
 from lookout.cli.config import settings_from_args
 from lookout.errors import DataError
 from lookout.observations import Box
@@ -38,20 +39,6 @@ from lookout.vision.factory import DETECTOR_MODEL, EMBEDDER_MODEL
 MIN_VISIBILITY = 0.5
 OTHER_MAX_IOU = 0.3
 """A detection overlapping the target less than this counts as another person."""
-
-
-def auc(pos: Sequence[float], neg: Sequence[float]) -> float:
-    """Probability that a random positive scores above a random negative (ties count half)."""
-    p, n = np.asarray(pos)[:, None], np.asarray(neg)[None, :]
-    if not p.size or not n.size:
-        return float("nan")
-    return float(np.mean((p > n) + 0.5 * (p == n)))
-
-
-def d_prime(pos: Sequence[float], neg: Sequence[float]) -> float:
-    """Separation of the two score distributions in pooled standard deviations."""
-    spread = np.sqrt((np.var(pos) + np.var(neg)) / 2.0)
-    return float((np.mean(pos) - np.mean(neg)) / spread) if spread > 0 else float("inf")
 
 
 def mot_pairs(embedder: Embedder, folder: Path) -> tuple[list[float], list[float], list[bool], float]:

@@ -24,7 +24,7 @@ from rich.table import Table
 
 from lookout.bench import table_console
 from lookout.bench.cache import Recording
-from lookout.bench.metrics import iou
+from lookout.bench.metrics import auc, iou
 from lookout.bench.record import load_or_record
 from lookout.bench.sequences import Sequence as BenchSequence
 from lookout.bench.sequences import load_all
@@ -64,12 +64,6 @@ def ridge_weights(positives: Rows, negatives: Rows, ridge: float = RIDGE) -> Row
     )
     alpha = np.linalg.solve(w[:, None] * (x @ x.T) + ridge * np.eye(len(x)), w * y)
     return np.asarray(x.T @ alpha)
-
-
-def auc(pos: Sequence[float], neg: Sequence[float]) -> float:
-    """Probability that a random positive scores above a random negative (ties count half)."""
-    p, n = np.asarray(pos)[:, None], np.asarray(neg)[None, :]
-    return float(np.mean((p > n) + 0.5 * (p == n)))
 
 
 def measure(

@@ -40,6 +40,20 @@ def iou(a: Box, b: Box) -> float:
     return inter / (aw * ah + bw * bh - inter)
 
 
+def auc(pos: Sequence[float], neg: Sequence[float]) -> float:
+    """Probability that a random positive scores above a random negative (ties count half)."""
+    p, n = np.asarray(pos)[:, None], np.asarray(neg)[None, :]
+    if not p.size or not n.size:
+        return float("nan")
+    return float(np.mean((p > n) + 0.5 * (p == n)))
+
+
+def d_prime(pos: Sequence[float], neg: Sequence[float]) -> float:
+    """Separation of the two score distributions in pooled standard deviations."""
+    spread = np.sqrt((np.var(pos) + np.var(neg)) / 2.0)
+    return float((np.mean(pos) - np.mean(neg)) / spread) if spread > 0 else float("inf")
+
+
 def centre(box: Box) -> tuple[float, float]:
     """The centre of an (x, y, w, h) box."""
     return (box[0] + box[2] / 2.0, box[1] + box[3] / 2.0)

@@ -7,7 +7,7 @@ import math
 import pytest
 
 from lookout.bench.detect import actor_boxes, iou
-from lookout.bench.embed import auc, d_prime
+from lookout.bench.metrics import auc, d_prime
 
 
 def test_iou_of_known_boxes() -> None:
