@@ -18,8 +18,6 @@ class TrackStatus:
     while still tracked, how long it has been gone while lost or recovering."""
     lost_s: float = 0.0
     """Time since the actor was last declared lost (0 in the update that lost it)."""
-    hits: int = 0
-    """Sequential matches in the current recovery."""
     span_s: float = 0.0
     """Time from the first to the latest match of the current recovery."""
     needed_s: float = 0.0
@@ -62,12 +60,12 @@ def step(
         lost = status.lost_s + dt if status.state == "lost" else 0.0
         return TrackStatus("lost", unseen_s=unseen, lost_s=lost)
     if status.state == "lost":
-        needed, hits, span = config.recovery_span(status.unseen_s), 1, 0.0
+        needed, span = config.recovery_span(status.unseen_s), 0.0
     else:
-        needed, hits, span = status.needed_s, status.hits + 1, status.span_s + dt
+        needed, span = status.needed_s, status.span_s + dt
         loose = loose or status.loose
     if loose and config.recovery:
         needed = max(needed, config.loose_recovery_s)
     if span >= needed - TIME_TOLERANCE_S:
         return TrackStatus("tracked")
-    return TrackStatus("recovering", unseen_s=unseen, hits=hits, span_s=span, needed_s=needed, loose=loose)
+    return TrackStatus("recovering", unseen_s=unseen, span_s=span, needed_s=needed, loose=loose)
