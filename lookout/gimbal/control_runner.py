@@ -200,7 +200,9 @@ class ControlRunner:
                 return
 
     def _control_stalled(self, silent_s: float) -> None:
-        got = self._halting.acquire(timeout=0.05)  # a tick stuck in its write must not block the stop
+        # A tick stuck in its write must not block the stop; that tick stops the gimbal again once its
+        # frame is out (see _tick), so nothing it wrote can outlast this stop.
+        got = self._halting.acquire(timeout=0.05)
         self.halted = True
         if got:
             self._halting.release()
@@ -228,6 +230,9 @@ class ControlRunner:
                     return False
                 self.wire_stats.record(time.perf_counter())
                 self._write(Cmd.CONTROL, payload)
+                if self._is_halted():  # halted during this write: the frame may have followed the stop
+                    self.safe_stop()
+                    return False
             return True
         except Exception as exc:  # a bug must not leave the gimbal turning
             log.exception("gimbal control loop failed")
@@ -235,6 +240,9 @@ class ControlRunner:
             self.safe_stop()
             self._emit_threadsafe("fatal", f"gimbal control stopped after an internal error: {exc}", True)
             return False
+
+    def _is_halted(self) -> bool:
+        return self.halted  # read again: another thread may have set it since the last look
 
     def _emit_threadsafe(self, kind: str, message: str, fatal: bool) -> None:
         loop = self._loop
