@@ -195,7 +195,7 @@ class ControlProcess:
             if kind == "ready":
                 self.realtime = bool(value)
             elif kind == "stats":
-                self.stats.times.extend(value[0])
+                self.stats.extend(value[0])
                 self.stats.skipped += value[1]
             messages.append((kind, value))
         return messages
@@ -301,7 +301,7 @@ def _child_main(memfd: int, pipe_w: int, parent_pid: int, port: str, config: Dri
         if state["fd"] >= 0:
             os.close(state["fd"])
         with contextlib.suppress(OSError):
-            send("stats", [list(stats.times), stats.skipped])
+            send("stats", [stats.times.tolist(), stats.skipped])
             out.close()
 
 

@@ -96,7 +96,7 @@ class ControlRunner:
                 with contextlib.suppress(ValueError, OSError):
                     self._loop.remove_reader(self.process.fileno)
             await asyncio.to_thread(self.process.stop)
-            self.wire_stats.times.extend(self.process.stats.times)
+            self.wire_stats.extend(self.process.stats.times)
             self.wire_stats.skipped += self.process.stats.skipped
         elif isinstance(self.ticker, ThreadTicker):
             await asyncio.to_thread(self.ticker.stop)

@@ -8,29 +8,49 @@ import logging
 import os
 import threading
 import time
-from collections import deque
-from collections.abc import Callable
+from collections.abc import Callable, Iterable
 
 import numpy as np
+import numpy.typing as npt
 
 log = logging.getLogger(__name__)
 
 
 class TickStats:
-    """Timestamps (perf_counter) of the last ticks, summarised as period figures."""
+    """Timestamps (perf_counter) of the last `keep` ticks, summarised as period figures.
+
+    The timestamps live in a ring allocated and touched up front (8 bytes a tick), so a long run
+    does not grow the process's memory as ticks are recorded.
+    """
 
     def __init__(self, period_s: float, keep: int = 200_000) -> None:
         self.period_s = period_s
-        self.times: deque[float] = deque(maxlen=keep)
+        self._ring = np.full(keep, np.nan)
+        self._count = 0  # ticks recorded so far; the newest is at (count - 1) % keep
         self.skipped = 0  # deadlines the runner gave up on because it was more than a period late
 
     def record(self, t: float) -> None:
         """One tick happened at perf_counter time `t`."""
-        self.times.append(t)
+        self._ring[self._count % self._ring.size] = t
+        self._count += 1
+
+    def extend(self, times: Iterable[float]) -> None:
+        """Ticks that happened at these perf_counter times, oldest first."""
+        for t in times:
+            self.record(t)
+
+    @property
+    def times(self) -> npt.NDArray[np.float64]:
+        """The kept tick times, oldest first (a copy)."""
+        keep = self._ring.size
+        if self._count <= keep:
+            return self._ring[: self._count].copy()
+        start = self._count % keep
+        return np.concatenate((self._ring[start:], self._ring[:start]))
 
     def summary(self, since: float = -np.inf, until: float = np.inf) -> dict[str, float | int]:
         """period_mean_ms, period_p99_abs_error_ms, period_max_abs_error_ms, missed_ticks, ticks."""
-        t = np.asarray(self.times, dtype=np.float64)
+        t = self.times
         t = t[(t >= since) & (t <= until)]
         if t.size < 2:
             return {"ticks": int(t.size), "missed_ticks": 0}

@@ -22,6 +22,19 @@ def test_tick_stats_counts_missed_ticks_and_errors() -> None:
     assert stats.summary(since=t - 0.1)["missed_ticks"] == 0
 
 
+def test_tick_stats_keep_the_newest_ticks_in_a_fixed_ring() -> None:
+    stats = TickStats(0.0125, keep=4)
+    stats.extend([1.0, 2.0, 3.0])
+    assert stats.times.tolist() == [1.0, 2.0, 3.0]
+    stats.extend([4.0, 5.0, 6.0])
+    assert stats.times.tolist() == [3.0, 4.0, 5.0, 6.0]
+    assert stats.summary()["ticks"] == 4
+    before = stats._ring
+    stats.extend(float(t) for t in range(7, 100))
+    assert stats._ring is before, "the ring is allocated once and never grows"
+    assert stats.times.tolist() == [96.0, 97.0, 98.0, 99.0]
+
+
 def test_shared_state_roundtrip_and_never_spins_on_a_stalled_writer() -> None:
     shared, _fd = SharedState.create()
     assert shared.request() is None
