@@ -98,6 +98,7 @@ class BoardMonitor:
     def _run(self) -> None:
         while not self._stop.is_set():
             with self.server.lock:
+                self.server.service()  # the board's state now, even if its serving thread is starved
                 emulator = self.server.emulator
                 target = max(abs(v) for v in emulator.target_speeds)
                 actual = max(abs(v) for v in emulator.joint_speeds)

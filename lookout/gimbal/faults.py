@@ -152,6 +152,7 @@ def measure(
             raise GimbalError(f"the gimbal never turned under the fault host: {host.lines}")
         time.sleep(settle_s)
         with server.lock:
+            server.service()  # up to now, whether or not the serving thread got the CPU lately
             at = server.emulator_time(t_fault)
             controls = emu.controls()
             result = FaultResult(

@@ -50,13 +50,15 @@ class PtyServer(Generic[D]):
         self.emulator = emulator
         self.link = link
         self.tick_s = tick_s
-        self.lock = threading.Lock()  # held while the emulator steps; take it to inspect state
+        self.lock = threading.RLock()  # held while the emulator steps; take it to inspect state
         self._master = -1
         self._slave = -1
         self._tty_path = ""
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self._origin = (time.perf_counter(), self.emulator.t)
+        self._last = self._next_tick = self._origin[0]  # when the emulator last stepped, and is next due
+        self._failed = -1  # a master descriptor whose read failed
 
     @property
     def path(self) -> str:
@@ -78,6 +80,7 @@ class PtyServer(Generic[D]):
         self._open_pty()
         self._stop.clear()
         self._origin = (time.perf_counter(), self.emulator.t)
+        self._last, self._next_tick = self._origin[0], self._origin[0] + self.tick_s
         self._thread = threading.Thread(target=self._run, name="gimbal-emulator", daemon=True)
         self._thread.start()
         return self.path
@@ -128,7 +131,7 @@ class PtyServer(Generic[D]):
                 tmp.unlink()
             tmp.symlink_to(self._tty_path)
             tmp.replace(self.link)
-        self._master, self._slave = master, slave
+        self._master, self._slave, self._failed = master, slave, -1
 
     def _close_pty(self) -> None:
         if self.link is not None:
@@ -151,33 +154,51 @@ class PtyServer(Generic[D]):
     ) -> None:
         self.stop()
 
-    def _run(self) -> None:
-        last = self._origin[0]
-        next_tick = last + self.tick_s
-        while not self._stop.is_set():
-            timeout = max(0.0, next_tick - time.perf_counter())
+    def service(self) -> None:
+        """Serve the line up to now: feed the host's bytes, step the emulator to this moment, send its reply.
+
+        The serving thread calls this after each wait for the line; an observer calls it too, so the
+        board keeps its own time (and its CONTROL timeout) even when the serving thread is starved of
+        the GIL or the CPU, as a real board would.
+        """
+        with self.lock:
             master = self._master
             data = b""
+            if master >= 0:
+                try:
+                    data = os.read(master, 4096)
+                except BlockingIOError:
+                    pass
+                except OSError:
+                    self._failed = master  # the pty failed under us (an unplug closes it on purpose)
+            if data:
+                self.emulator.feed(data)
+            now = time.perf_counter()
+            if now >= self._next_tick:
+                self.emulator.step(now - self._last)
+                self._last = now
+                self._next_tick = max(self._next_tick + self.tick_s, now)
+            out = self.emulator.read()
+            if out and self._master >= 0:
+                with contextlib.suppress(BlockingIOError, OSError):
+                    os.write(self._master, out)  # a full line (nobody reading) drops bytes, like a UART
+
+    def _wait_for_line(self, master: int, timeout: float) -> None:
+        """Block until the host sent bytes on `master` or `timeout` passed (OSError: the pty failed)."""
+        select.select([master], [], [], timeout)
+
+    def _run(self) -> None:
+        while not self._stop.is_set():
+            timeout = max(0.0, self._next_tick - time.perf_counter())
+            master = self._master
             if master < 0:  # unplugged: the board runs on, hearing nothing
                 time.sleep(timeout)
             else:
                 try:
-                    readable, _, _ = select.select([master], [], [], timeout)
-                    data = os.read(master, 4096) if readable else b""
-                except BlockingIOError:
-                    pass
+                    self._wait_for_line(master, timeout)
                 except OSError:
                     if self._master == master:
                         return  # the pty failed under us, not an unplug
-            now = time.perf_counter()
-            with self.lock:
-                if data:
-                    self.emulator.feed(data)
-                if now >= next_tick:
-                    self.emulator.step(now - last)
-                    last = now
-                    next_tick = max(next_tick + self.tick_s, now)
-                out = self.emulator.read()
-                if out and self._master >= 0:
-                    with contextlib.suppress(BlockingIOError, OSError):
-                        os.write(self._master, out)  # a full line (nobody reading) drops bytes, like a UART
+            self.service()
+            if self._failed >= 0 and self._failed == self._master:
+                return
