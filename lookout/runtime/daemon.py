@@ -39,6 +39,7 @@ from lookout.runtime.actor_watch import ActorWatch
 from lookout.runtime.clock import Clock, MonotonicClock
 from lookout.runtime.events import OperatorEvent, Severity
 from lookout.runtime.lookout_state import DaemonOptions, LookOutState, script_phrases
+from lookout.runtime.memory import map_large_buffers
 from lookout.runtime.perception import Perception, build_perception, check_enrollment
 from lookout.runtime.queues import FifoChannel, LatestChannel
 from lookout.runtime.state import SharedState
@@ -137,6 +138,7 @@ class LookOut:
         if self._started:
             raise RuntimeError("LookOut already started")
         self._started = True
+        map_large_buffers()  # before the models and the first frames are allocated
         self._perception = await build_perception(
             self.settings,
             self._executor,
