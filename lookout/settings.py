@@ -43,13 +43,15 @@ def default_config_file() -> Path:
 class GimbalSettings(BaseModel):
     """How to reach and drive the gimbal."""
 
-    protocol: Literal["simplebgc", "dji"] = Field(
+    protocol: Literal["simplebgc", "dji", "mavlink"] = Field(
         "simplebgc",
-        description="simplebgc (serial port) or dji (DJI R SDK over CAN: slcan:/dev/ttyACM0, socketcan:can0)",
+        description="simplebgc (serial port), dji (DJI R SDK over CAN: slcan:/dev/ttyACM0, socketcan:can0)"
+        " or mavlink (MAVLink gimbal protocol v2: udp:0.0.0.0:14550, udpout:HOST:PORT, a serial port)",
     )
     port: str | None = Field(
         None,
-        description="Where the gimbal is: a serial port (/dev/ttyUSB0); for dji slcan:PATH or socketcan:IF",
+        description="Where the gimbal is: a serial port (/dev/ttyUSB0); for dji slcan:PATH or socketcan:IF;"
+        " for mavlink udp:HOST:PORT (listen), udpout:HOST:PORT or a serial port",
     )
     baud: int = Field(115200, gt=0)
     control_hz: float = Field(80.0, gt=0, le=200)

@@ -1,4 +1,4 @@
-"""`lookout bench gimbal`: control-loop period accuracy over a pty while another thread burns CPU."""
+"""`lookout bench gimbal`: control-loop period accuracy over a real link while another thread burns CPU."""
 
 from __future__ import annotations
 
@@ -19,6 +19,8 @@ import numpy as np
 from lookout.errors import GimbalError
 from lookout.gimbal.driver_config import driver_config
 from lookout.gimbal.interface import SpeedCommand
+from lookout.gimbal.mavlink.udp_server import free_udp_port
+from lookout.gimbal.protocols import PROTOCOLS, make_gimbal
 from lookout.gimbal.simplebgc import SimpleBGCGimbal
 from lookout.settings import REPO_ROOT
 
@@ -60,27 +62,30 @@ def _burn_numpy(stop: threading.Event) -> None:
 BURNERS = {"none": None, "python": _burn_python, "numpy": _burn_numpy}
 
 
-def _start_emulator() -> tuple[subprocess.Popen[str], str]:
+def _start_emulator(protocol: str) -> tuple[subprocess.Popen[str], str]:
+    """`lookout gimbal emulate` for `protocol` in its own process; the address its driver opens."""
     env = dict(os.environ, PYTHONPATH=str(REPO_ROOT))
+    where = ["--udp", str(free_udp_port())] if protocol == "mavlink" else ["--pty"]
     proc = subprocess.Popen(
-        [sys.executable, "-m", "lookout", "gimbal", "emulate", "--pty"],
+        [sys.executable, "-m", "lookout", "gimbal", "emulate", "--protocol", protocol, *where],
         stdout=subprocess.PIPE,
         text=True,
         env=env,
     )
     assert proc.stdout is not None
     line = proc.stdout.readline().strip()
-    if not line.startswith("PTY "):
+    kind, _, address = line.partition(" ")
+    if kind not in ("PTY", "UDP"):
         proc.kill()
         raise GimbalError(f"emulator did not start: {line!r}")
-    return proc, line.split(" ", 1)[1]
+    return proc, "slcan:" + address if protocol == "dji" else address
 
 
 async def _run_once(
-    port: str, loop_mode: str, burner: str, seconds: float, overrides: dict[str, Any]
+    protocol: str, port: str, loop_mode: str, burner: str, seconds: float, overrides: dict[str, Any]
 ) -> dict[str, Any]:
     previous = sys.getswitchinterval()
-    gimbal = SimpleBGCGimbal(port, driver_config(loop=loop_mode, **overrides))
+    gimbal = make_gimbal(protocol, port, driver_config(loop=loop_mode, **overrides))
     stop = threading.Event()
     worker = BURNERS[burner]
     thread = threading.Thread(target=worker, args=(stop,), daemon=True) if worker else None
@@ -105,21 +110,34 @@ async def _run_once(
         await gimbal.close()
         sys.setswitchinterval(previous)
     result: dict[str, Any] = dict(gimbal.wire_stats.summary(since, until))
-    result["write_drops"] = gimbal.write_drops
-    result["realtime_priority"] = gimbal.control.realtime
-    result["switch_interval_ms"] = switch_ms
+    if isinstance(gimbal, SimpleBGCGimbal):
+        result["write_drops"] = gimbal.write_drops
+        result["realtime_priority"] = gimbal.control.realtime
+        result["switch_interval_ms"] = switch_ms
     return result
 
 
-def run(seconds: float, loops: list[str], burners: list[str], overrides: dict[str, Any]) -> dict[str, Any]:
-    """Every (loop, burner) run; the headline figures are the first loop under the worst burner."""
+def run(
+    seconds: float,
+    loops: list[str],
+    burners: list[str],
+    overrides: dict[str, Any],
+    protocol: str = "simplebgc",
+) -> dict[str, Any]:
+    """Every (loop, burner) run; the headline figures are the first loop under the worst burner.
+
+    The DJI and MAVLink drivers run their control loop as an asyncio task only, so `loops` is
+    ["asyncio"] for them whatever was asked.
+    """
+    if protocol != "simplebgc":
+        loops = ["asyncio"]
     runs: dict[str, dict[str, Any]] = {}
     for loop_mode in loops:
         for burner in burners:
-            proc, port = _start_emulator()
+            proc, port = _start_emulator(protocol)
             try:
                 runs[f"{loop_mode}/{burner}"] = asyncio.run(
-                    _run_once(port, loop_mode, burner, seconds, overrides)
+                    _run_once(protocol, port, loop_mode, burner, seconds, overrides)
                 )
             finally:
                 proc.terminate()
@@ -133,7 +151,8 @@ def run(seconds: float, loops: list[str], burners: list[str], overrides: dict[st
         "period_mean_ms": headline.get("period_mean_ms"),
         "period_p99_abs_error_ms": headline.get("period_p99_abs_error_ms"),
         "missed_ticks": headline.get("missed_ticks"),
-        "headline": f"{loops[0]} loop, worst of burners {','.join(burners)}",
+        "headline": f"{protocol}, {loops[0]} loop, worst of burners {','.join(burners)}",
+        "protocol": protocol,
         "seconds": seconds,
         "driver_overrides": overrides,
         "cpu_count": os.cpu_count(),
@@ -159,7 +178,7 @@ def _handler(args: argparse.Namespace) -> int:
         overrides["spin_s"] = args.spin_ms / 1000.0
     if args.no_rt:
         overrides["rt_priority"] = None
-    result = run(args.seconds, loops, burners, overrides)
+    result = run(args.seconds, loops, burners, overrides, args.protocol)
     if args.json:
         print(json.dumps(result))
         return 0
@@ -189,6 +208,12 @@ def register(subparsers: Any) -> None:
     )
     parser.add_argument(
         "--no-rt", action="store_true", help="process and thread loops: do not ask for SCHED_FIFO"
+    )
+    parser.add_argument(
+        "--protocol",
+        choices=PROTOCOLS,
+        default="simplebgc",
+        help="which driver and emulator (dji: slcan on a pty; mavlink: UDP on loopback)",
     )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.set_defaults(func=_handler)

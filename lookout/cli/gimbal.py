@@ -1,4 +1,4 @@
-"""`lookout gimbal info|jog|emulate`: talk to a SimpleBGC or DJI R SDK gimbal, or emulate one on a pty."""
+"""`lookout gimbal info|jog|emulate`: talk to a SimpleBGC, DJI R SDK or MAVLink gimbal, or emulate one."""
 
 from __future__ import annotations
 
@@ -14,14 +14,14 @@ from typing import Any
 from lookout.cli.config import settings_from_args
 from lookout.errors import ConfigError
 from lookout.gimbal.dji.driver import DjiGimbal
-from lookout.gimbal.dji.emulator import DjiEmulator
 from lookout.gimbal.driver_config import driver_config
-from lookout.gimbal.emulator import Emulator, EmulatorConfig
+from lookout.gimbal.emulator import EmulatorConfig
 from lookout.gimbal.interface import SpeedCommand
-from lookout.gimbal.pty_server import PtyServer
+from lookout.gimbal.mavlink.driver import MavlinkGimbal
+from lookout.gimbal.protocols import PROTOCOLS, EmulatorService, make_gimbal
 from lookout.gimbal.simplebgc import SimpleBGCGimbal
 
-PROTOCOLS = ("simplebgc", "dji")
+PORT_HELP = "serial port; slcan:PATH / socketcan:IF for dji; udp:HOST:PORT / udpout:HOST:PORT for mavlink"
 
 
 def _port(args: argparse.Namespace) -> str:
@@ -49,6 +49,21 @@ async def _info_dji(args: argparse.Namespace, port: str) -> int:
     return 0
 
 
+async def _info_mavlink(args: argparse.Namespace, port: str) -> int:
+    gimbal = MavlinkGimbal(port, driver_config(settings_from_args(args).gimbal))
+    await gimbal.open(start_control=False)
+    try:
+        att = await gimbal.attitude()
+        device, manager, heard = gimbal.device, gimbal.manager, sorted(gimbal.heard)
+    finally:
+        await gimbal.close()
+    print(f"port: {port}  protocol: MAVLink gimbal v2  device {device}  manager {manager}")
+    print("heartbeats (sysid, compid, MAV_TYPE): " + ", ".join(str(h) for h in heard))
+    print("camera (roll pitch yaw, deg): " + " ".join(f"{v:8.1f}" for v in att.camera))
+    print("against the handle (roll pitch yaw, deg): " + " ".join(f"{v:8.1f}" for v in att.joint))
+    return 0
+
+
 async def _info(port: str, baud: int) -> int:
     gimbal = SimpleBGCGimbal(port, driver_config(baud=baud))
     await gimbal.open(start_control=False)
@@ -69,7 +84,7 @@ async def _info(port: str, baud: int) -> int:
 async def _jog(args: argparse.Namespace, port: str) -> int:
     settings = settings_from_args(args).gimbal
     config = driver_config(settings)
-    gimbal = DjiGimbal(port, config) if _protocol(args) == "dji" else SimpleBGCGimbal(port, config)
+    gimbal = make_gimbal(_protocol(args), port, config)
     await gimbal.open()
     try:
         start = gimbal.latest()
@@ -114,6 +129,8 @@ def _run_main(coro: Any) -> int:
 def _cmd_info(args: argparse.Namespace) -> int:
     if _protocol(args) == "dji":
         return _run_main(_info_dji(args, _port(args)))
+    if _protocol(args) == "mavlink":
+        return _run_main(_info_mavlink(args, _port(args)))
     return _run_main(_info(_port(args), args.baud or settings_from_args(args).gimbal.baud))
 
 
@@ -138,40 +155,38 @@ def _cmd_emulate(args: argparse.Namespace) -> int:
         corrupt_rate=args.corrupt_rate,
         seed=args.seed,
     )
+    if args.protocol != "simplebgc" and (args.drop_rate or args.corrupt_rate):
+        raise ConfigError("--drop-rate and --corrupt-rate are for --protocol simplebgc only")
     link = Path(args.link) if args.link else None
-    if args.protocol == "dji":
-        if args.drop_rate or args.corrupt_rate:
-            raise ConfigError("--drop-rate and --corrupt-rate are for --protocol simplebgc only")
-        _serve(PtyServer(DjiEmulator(config), link=link), args.link)
-    else:
-        _serve(PtyServer(Emulator(config), link=link), args.link)
+    service = EmulatorService(args.protocol, config, udp_port=args.udp, pty=args.pty, link=link)
+    _serve(service, args.link)
     return 0
 
 
-def _serve(server: PtyServer[Emulator] | PtyServer[DjiEmulator], link: str | None) -> None:
+def _serve(service: EmulatorService, link: str | None) -> None:
     done = threading.Event()
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, lambda *_: done.set())
-    server.start()
+    service.start()
     try:
-        print(f"PTY {server.tty_path}", flush=True)
+        print(service.banner, flush=True)
         if link:
             print(f"LINK {link}", flush=True)
         while not done.wait(0.5):
             pass
     finally:
-        server.stop()
+        service.stop()
 
 
 def register(subparsers: Any) -> None:
     """Add the `gimbal` command group."""
-    parser = subparsers.add_parser("gimbal", help="talk to or emulate a SimpleBGC or DJI R SDK gimbal")
+    parser = subparsers.add_parser(
+        "gimbal", help="talk to or emulate a SimpleBGC, DJI R SDK or MAVLink gimbal"
+    )
     sub = parser.add_subparsers(dest="gimbal_command", metavar="SUBCOMMAND", required=True)
 
     info = sub.add_parser("info", help="print board, firmware and current angles")
-    info.add_argument(
-        "--port", help="serial port, or slcan:PATH / socketcan:IF for dji (default: gimbal.port)"
-    )
+    info.add_argument("--port", help=PORT_HELP + " (default: gimbal.port)")
     info.add_argument(
         "--protocol",
         choices=PROTOCOLS,
@@ -182,9 +197,7 @@ def register(subparsers: Any) -> None:
     info.set_defaults(func=_cmd_info)
 
     jog = sub.add_parser("jog", help="turn at fixed speeds for a while, then stop and release")
-    jog.add_argument(
-        "--port", help="serial port, or slcan:PATH / socketcan:IF for dji (default: gimbal.port)"
-    )
+    jog.add_argument("--port", help=PORT_HELP + " (default: gimbal.port)")
     jog.add_argument(
         "--protocol",
         choices=PROTOCOLS,
@@ -197,10 +210,18 @@ def register(subparsers: Any) -> None:
     jog.set_defaults(func=_cmd_jog)
 
     emu = sub.add_parser(
-        "emulate", help="serve an emulated gimbal (dji: behind an slcan adapter); prints 'PTY <path>' first"
+        "emulate",
+        help="serve an emulated gimbal (dji: behind slcan); prints 'PTY <path>' or 'UDP <address>' first",
     )
     emu.add_argument("--protocol", choices=PROTOCOLS, default="simplebgc", help="which gimbal to emulate")
-    emu.add_argument("--pty", action="store_true", required=True, help="serve on a new pseudo-terminal")
+    where = emu.add_mutually_exclusive_group(required=True)
+    where.add_argument("--pty", action="store_true", help="serve on a new pseudo-terminal")
+    where.add_argument(
+        "--udp",
+        type=int,
+        metavar="PORT",
+        help="mavlink: stream to 127.0.0.1:PORT (the driver's udp:127.0.0.1:PORT)",
+    )
     emu.add_argument("--link", help="also make this symlink point at the pty (stable name across restarts)")
     emu.add_argument("--tau", type=float, default=0.05, help="speed response time constant, s")
     emu.add_argument("--accel", type=float, default=1500.0, help="acceleration limit, deg/s^2")

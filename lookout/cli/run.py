@@ -15,12 +15,8 @@ from lookout.camera.base import GuideCamera
 from lookout.camera.replay import FolderCamera, VideoFileCamera, open_camera
 from lookout.cli.config import settings_from_args
 from lookout.errors import ScriptError
-from lookout.gimbal.dji.driver import DjiGimbal
-from lookout.gimbal.dji.emulator import DjiEmulator
 from lookout.gimbal.driver_config import driver_config
-from lookout.gimbal.emulator import Emulator
-from lookout.gimbal.pty_server import PtyServer
-from lookout.gimbal.simplebgc import SimpleBGCGimbal
+from lookout.gimbal.protocols import ADDRESSES, PROTOCOLS, EmulatorService, make_gimbal
 from lookout.runtime.clock import MonotonicClock
 from lookout.runtime.daemon import LookOut
 from lookout.runtime.debug_video import DebugVideo
@@ -126,13 +122,9 @@ async def _run(args: argparse.Namespace, settings: Settings) -> int:
     if not args.no_speech:
         a = settings.audio
         speaker = EspeakSpeaker(a.voice, a.words_per_minute, _device(a.output_device))
-    dji = (args.protocol or settings.gimbal.protocol) == "dji"
-    server: PtyServer[Emulator] | PtyServer[DjiEmulator] | None = None
-    if args.emulate:
-        server = PtyServer(DjiEmulator()) if dji else PtyServer(Emulator())
+    protocol = args.protocol or settings.gimbal.protocol
+    server = EmulatorService(protocol) if args.emulate else None
     port = server.start() if server is not None else args.port
-    if server is not None and dji:
-        port = "slcan:" + port
     video = (
         DebugVideo(Path(args.debug_video), script, getattr(camera, "fps", None) or 30.0)
         if args.debug_video
@@ -140,7 +132,7 @@ async def _run(args: argparse.Namespace, settings: Settings) -> int:
     )
     options = DaemonOptions(end_of_footage="stop" if replay else "lost", camera_restarts=0 if replay else 3)
     config = driver_config(settings.gimbal)
-    gimbal = DjiGimbal(port, config, clock) if dji else SimpleBGCGimbal(port, config, clock)
+    gimbal = make_gimbal(protocol, port, config, clock)
     take = _take(args, settings)
     monitor = _monitor(args)
     hooks = [hook for hook in (video, monitor) if hook is not None]
@@ -234,11 +226,15 @@ def register(subparsers: Any) -> None:
     source.add_argument("--frames", help="replay a folder of images as the guide camera")
     p.add_argument("--fps", type=float, help="camera rate (replays: default 30 or the file's)")
     gimbal = p.add_mutually_exclusive_group(required=True)
-    gimbal.add_argument("--port", help="the gimbal's serial port; for dji slcan:PATH or socketcan:IF")
-    gimbal.add_argument("--emulate", action="store_true", help="an emulated gimbal of that protocol on a pty")
+    gimbal.add_argument(
+        "--port", help="where the gimbal is: " + "; ".join(f"{k}: {v}" for k, v in ADDRESSES.items())
+    )
+    gimbal.add_argument(
+        "--emulate", action="store_true", help="an emulated gimbal of that protocol (a pty; mavlink: UDP)"
+    )
     p.add_argument(
         "--protocol",
-        choices=("simplebgc", "dji"),
+        choices=PROTOCOLS,
         default=None,
         help="gimbal protocol (default: gimbal.protocol)",
     )

@@ -15,6 +15,7 @@ from rich.table import Table
 from lookout.cli.config import settings_from_args
 from lookout.cli.script import EXIT_INVALID
 from lookout.errors import ConfigError, ScriptError
+from lookout.gimbal.protocols import PROTOCOLS
 from lookout.runtime.startup import parse_enroll
 from lookout.script.loader import load_script
 from lookout.sim.footage import Footage, SequenceFootage, VideoFootage
@@ -87,6 +88,7 @@ def run_simulation(
         ablate=ablate,
         compare=args.compare,
         realtime_pty=args.realtime_pty,
+        protocol=getattr(args, "protocol", None),
         limit=args.limit,
         video=not args.no_video,
     )
@@ -177,4 +179,11 @@ def register(subparsers: Any) -> None:
     parser.add_argument("--out", type=Path, required=True, help="output folder")
     add_sim_options(parser)
     parser.add_argument("--realtime-pty", action="store_true", help="gimbal emulator on a pty, in real time")
+    parser.add_argument(
+        "--protocol",
+        choices=PROTOCOLS,
+        default=None,
+        help="in real time, through this protocol's driver and its emulator on the real transport"
+        " (mavlink: UDP on loopback; simplebgc is --realtime-pty)",
+    )
     parser.set_defaults(func=_sim)

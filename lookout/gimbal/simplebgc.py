@@ -21,6 +21,7 @@ from lookout.gimbal.commands import Cmd, Vec3
 from lookout.gimbal.control_runner import ControlRunner
 from lookout.gimbal.driver_config import DriverConfig
 from lookout.gimbal.interface import GimbalEvent, SpeedCommand, Telemetry
+from lookout.gimbal.link import EventSink, reconnect
 from lookout.gimbal.streams import Fanout
 from lookout.gimbal.ticker import TickStats
 from lookout.gimbal.wire import write_all
@@ -52,11 +53,13 @@ class SimpleBGCGimbal:
         # Long enough for the longest frame at this baud rate, twice over, plus scheduling slack.
         stall_s = 0.02 + 2.0 * (MAX_PAYLOAD + 6) * 10.0 / self.config.baud
         self.parser = FrameParser(accept_v1=self.config.accept_v1, stall_s=stall_s)
-        self.control = ControlRunner(port, self.config, self.clock, self._write, self._emit, self.latest)
+        self._events = EventSink(self.clock)
+        self.control = ControlRunner(
+            port, self.config, self.clock, self._write, self._events.emit, self.latest
+        )
         self._control_started = False
         self._poller: asyncio.Task[None] | None = None
         self._telemetry: Fanout[Telemetry] = Fanout()
-        self._events: Fanout[GimbalEvent] = Fanout()
         self._latest: Telemetry | None = None
         self._waiters: dict[tuple[int, int], asyncio.Future[Frame]] = {}
         self._write_lock = threading.Lock()
@@ -68,7 +71,6 @@ class SimpleBGCGimbal:
         self._poll = False
         self._closing = False
         self.write_drops = 0
-        self._last_rate_limited: dict[str, float] = {}
 
     # ------------------------------------------------------------ Gimbal interface
 
@@ -253,17 +255,8 @@ class SimpleBGCGimbal:
                 return
             self._disconnect()
             self._emit("disconnected", f"gimbal link lost on {self.port}; reconnecting")
-            delay = self.config.reconnect_initial_s
-            while not self._is_closing():
-                await self.clock.sleep(delay)
-                try:
-                    await self._connect()
-                except (GimbalError, OSError) as exc:
-                    log.debug("reconnect to %s failed: %s", self.port, exc)
-                    delay = min(delay * 2.0, self.config.reconnect_max_s)
-                    continue
+            if await reconnect(self._connect, self.config, self.clock, self.port, self._is_closing):
                 self._emit("reconnected", f"gimbal reconnected: board {self._board_str()}")
-                break
 
     def _is_closing(self) -> bool:
         return self._closing
@@ -299,7 +292,7 @@ class SimpleBGCGimbal:
             if written > 0:
                 text = f"gimbal link: {Cmd(cmd).name} cut short at {written} of {len(data)} bytes"
                 if self._loop is not None and not self._loop.is_closed():
-                    self._loop.call_soon_threadsafe(self._emit_rate_limited, "link_write_failed", text)
+                    self._loop.call_soon_threadsafe(self._events.emit_rate_limited, "link_write_failed", text)
             return False
         return True
 
@@ -342,9 +335,11 @@ class SimpleBGCGimbal:
                 self._on_frame(frame)
             except GimbalProtocolError as exc:
                 log.debug("bad frame from %s: %s", self.port, exc)
-                self._emit_rate_limited("link_errors", f"gimbal sent a malformed reply: {exc}")
+                self._events.emit_rate_limited("link_errors", f"gimbal sent a malformed reply: {exc}")
         if self.parser.stats.errors > errors_before:
-            self._emit_rate_limited("link_errors", f"gimbal link errors: {self.parser.stats.errors} so far")
+            self._events.emit_rate_limited(
+                "link_errors", f"gimbal link errors: {self.parser.stats.errors} so far"
+            )
 
     def _on_frame(self, frame: Frame) -> None:
         if frame.cmd == Cmd.REALTIME_DATA_CUSTOM:
@@ -374,14 +369,7 @@ class SimpleBGCGimbal:
     # ------------------------------------------------------------ events
 
     def _emit(self, kind: str, message: str, fatal: bool = False) -> None:
-        log.log(logging.ERROR if fatal else logging.INFO, "%s", message)
-        self._events.publish(GimbalEvent(self.clock.now(), kind, message, fatal))
-
-    def _emit_rate_limited(self, kind: str, message: str, every_s: float = 5.0) -> None:
-        now = self.clock.now()
-        if now - self._last_rate_limited.get(kind, -1e9) >= every_s:
-            self._last_rate_limited[kind] = now
-            self._emit(kind, message)
+        self._events.emit(kind, message, fatal)
 
     def _board_str(self) -> str:
         b = self.board

@@ -1,4 +1,4 @@
-"""The simulator's gimbals: the SimpleBGC emulator stepped in sim time, or served on a pty in real time."""
+"""The simulator's gimbals: the SimpleBGC emulator stepped in sim time, or any protocol's in real time."""
 
 from __future__ import annotations
 
@@ -15,9 +15,8 @@ from lookout.gimbal.commands import Cmd
 from lookout.gimbal.driver_config import DriverConfig
 from lookout.gimbal.emulator import Emulator, EmulatorConfig
 from lookout.gimbal.interface import SpeedCommand, Telemetry
-from lookout.gimbal.pty_server import PtyServer
+from lookout.gimbal.protocols import AnyGimbal, EmulatorService, make_gimbal
 from lookout.gimbal.safety import ControlCore, MotionLimits
-from lookout.gimbal.simplebgc import SimpleBGCGimbal
 from lookout.runtime.clock import MonotonicClock
 
 TICK_HZ = 80.0
@@ -119,15 +118,17 @@ SIM_FLAGS = c.CustomFlag.IMU_ANGLES_20 | c.CustomFlag.FRAME_CAM_ANGLE | c.Custom
 _TELEMETRY_REQUEST = encode(Frame(Cmd.REALTIME_DATA_CUSTOM, rt.build_realtime_custom_request(SIM_FLAGS)))
 
 
-class PtyGimbal:
-    """The emulator on a pseudo-terminal in real time, driven through the real SimpleBGC driver."""
+class RealtimeGimbal:
+    """The emulator of `protocol` in real time on that protocol's real transport (a pty; UDP for mavlink),
+    driven through that protocol's real driver."""
 
-    def __init__(self, config: EmulatorConfig, limits: MotionLimits) -> None:
-        self.server = PtyServer(Emulator(config))
+    def __init__(self, config: EmulatorConfig, limits: MotionLimits, protocol: str = "simplebgc") -> None:
+        self.protocol = protocol
+        self.server = EmulatorService(protocol, config)
         self.clock = MonotonicClock()
         # Telemetry at every 80 Hz tick, as the docs say telemetry.jsonl has it.
-        driver = DriverConfig(limits=limits, loop="thread", telemetry_hz=TICK_HZ)
-        self.driver = SimpleBGCGimbal("", driver, self.clock)
+        self._config = DriverConfig(limits=limits, loop="thread", telemetry_hz=TICK_HZ)
+        self._driver: AnyGimbal | None = None
         self._start: float | None = None
         self._frames = 0
         self._samples: list[Telemetry] = []
@@ -136,10 +137,16 @@ class PtyGimbal:
         self._stop = threading.Event()
         self._keepalive = threading.Thread(target=self._repeat_command, name="sim-keepalive", daemon=True)
 
+    @property
+    def driver(self) -> AnyGimbal:
+        """The protocol's driver (after open())."""
+        assert self._driver is not None, "open() first"
+        return self._driver
+
     async def open(self) -> None:
-        """Start the pty server, connect the driver and start collecting telemetry."""
-        self.driver.port = self.server.start()
-        await self.driver.open()
+        """Start the emulator's server, connect the driver and start collecting telemetry."""
+        self._driver = make_gimbal(self.protocol, self.server.start(), self._config, self.clock)
+        await self._driver.open()
         self._keepalive.start()
         self._reader = asyncio.get_running_loop().create_task(self._collect(), name="sim-telemetry")
         for _ in range(200):
@@ -195,7 +202,8 @@ class PtyGimbal:
         if self._keepalive.is_alive():
             self._keepalive.join()
         try:
-            await self.driver.close()
+            if self._driver is not None:
+                await self._driver.close()
         finally:
             if self._reader is not None:
                 self._reader.cancel()

@@ -19,7 +19,7 @@ from lookout.script.model import ScriptFile
 from lookout.script.runner import Feedback, RunnerOutput, ScriptRunner
 from lookout.settings import Settings
 from lookout.sim.camera import VirtualCamera
-from lookout.sim.gimbals import PtyGimbal, SteppedGimbal, emulator_config, motion_limits
+from lookout.sim.gimbals import RealtimeGimbal, SteppedGimbal, emulator_config, motion_limits
 from lookout.sim.render import ActorDebug
 from lookout.sim.session import Ablation, Parts, SimOptions
 from lookout.sim.speech import build_speech
@@ -163,9 +163,9 @@ class RealPartsFactory:
             yaw_lo, yaw_hi = -FREE_YAW_DEG, FREE_YAW_DEG
         emulated = emulator_config(start, (yaw_lo, yaw_hi), (pitch_lo, pitch_hi))
         limits = motion_limits((yaw_lo, yaw_hi), (pitch_lo, pitch_hi))
-        gimbal: SteppedGimbal | PtyGimbal
-        if options.realtime_pty:
-            gimbal = PtyGimbal(emulated, limits)
+        gimbal: SteppedGimbal | RealtimeGimbal
+        if options.realtime_pty or options.protocol is not None:
+            gimbal = RealtimeGimbal(emulated, limits, options.protocol or "simplebgc")
             await gimbal.open()
         else:
             gimbal = SteppedGimbal(emulated, limits, watchdog_s=max(0.25, 2.5 / fps))

@@ -46,7 +46,8 @@ class SimOptions:
     wav: Path | None = None
     ablate: Ablation = "full"
     compare: bool = False
-    realtime_pty: bool = False
+    realtime_pty: bool = False  # the SimpleBGC emulator on a pty in real time (as protocol="simplebgc")
+    protocol: str | None = None  # this protocol's emulator on its real transport, in real time
     limit: int | None = None
     video: bool = True
     plots: bool = True
@@ -139,7 +140,7 @@ async def _run_variant(
         "crop_size": list(camera.crop_size),
         "world_hfov_deg": options.world_hfov_deg,
         "fps": footage.fps,
-        "gimbal": "pty" if options.realtime_pty else "in-process",
+        "gimbal": _gimbal_path(options),
     }
     truth_actors = (actor,) if actor is not None else ()
     total = footage.count - start_index if options.limit is None else min(options.limit, footage.count)
@@ -258,3 +259,9 @@ def _speed_trace(result: SimResult) -> SpeedTrace:
 async def _maybe_await(value: Any) -> None:
     if hasattr(value, "__await__"):
         await value
+
+
+def _gimbal_path(options: SimOptions) -> str:
+    if options.protocol is not None:
+        return f"{options.protocol} in real time" if options.protocol != "simplebgc" else "pty"
+    return "pty" if options.realtime_pty else "in-process"

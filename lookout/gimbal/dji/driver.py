@@ -6,18 +6,21 @@ import asyncio
 import contextlib
 import logging
 import threading
+import time
 from collections.abc import AsyncIterator
 from typing import Any
 
 import can
 
-from lookout.errors import GimbalConnectionError, GimbalError, GimbalProtocolError, GimbalTimeoutError
+from lookout.errors import GimbalConnectionError, GimbalProtocolError, GimbalTimeoutError
 from lookout.gimbal.dji import codec as d
 from lookout.gimbal.dji.codec import AngleKind, CmdId, DjiFrame
 from lookout.gimbal.driver_config import DriverConfig, event_text
 from lookout.gimbal.interface import GimbalEvent, SpeedCommand, Telemetry
+from lookout.gimbal.link import EventSink, OrderedWriter, reconnect
 from lookout.gimbal.safety import ControlCore
 from lookout.gimbal.streams import Fanout
+from lookout.gimbal.ticker import TickStats
 from lookout.runtime.clock import Clock, MonotonicClock
 
 log = logging.getLogger(__name__)
@@ -76,8 +79,10 @@ class DjiGimbal:
         self._stop = threading.Event()
         self._loop: asyncio.AbstractEventLoop | None = None
         self._control: asyncio.Task[None] | None = None
+        self.wire_stats = TickStats(1.0 / self.config.control_hz)  # when each speed control went out
+        self._writer = OrderedWriter("dji-can-writer")  # bus.send blocks: never on the event loop
         self._telemetry: Fanout[Telemetry] = Fanout()
-        self._events: Fanout[GimbalEvent] = Fanout()
+        self._events = EventSink(self.clock)
         self._latest: Telemetry | None = None
         self._attitude: d.Angles | None = None
         self._joint: d.Angles | None = None
@@ -85,7 +90,6 @@ class DjiGimbal:
         self._seq = 0
         self._released = False
         self._taken = False
-        self._last_rate_limited: dict[str, float] = {}
         self._reconnect: asyncio.Task[None] | None = None
         self._closing = False
 
@@ -133,8 +137,9 @@ class DjiGimbal:
             with contextlib.suppress(asyncio.CancelledError):
                 await self._control
             self._control = None
-        self._safe_stop()
-        self._shutdown_bus()
+        await self._safe_stop()
+        await self._shutdown_bus()
+        self._writer.shutdown()
         self._telemetry.close()
         self._events.close()
 
@@ -160,7 +165,7 @@ class DjiGimbal:
         end = self.clock.now() + OPEN_TIMEOUT_S
         while not self._answered.is_set():
             for kind in (AngleKind.ATTITUDE, AngleKind.JOINT):
-                self._send(CmdId.ANGLES, d.build_angle_query(kind))
+                await self._send(CmdId.ANGLES, d.build_angle_query(kind))
             left = end - self.clock.now()
             if left <= 0:
                 raise GimbalTimeoutError(f"DJI R SDK on {self.address}: {NO_REPLY}")
@@ -176,39 +181,52 @@ class DjiGimbal:
                 decision = self.core.tick(now, self._latest)
                 for kind in decision.events:
                     self._emit(kind, event_text(kind, self.config))
-                self._send_speeds(decision.speeds, take_over=not self._released)
-                self._send(CmdId.ANGLES, d.build_angle_query(ask))
+                await self._send_speeds(decision.speeds, take_over=not self._released)
+                await self._send(CmdId.ANGLES, d.build_angle_query(ask))
                 ask = AngleKind.JOINT if ask == AngleKind.ATTITUDE else AngleKind.ATTITUDE
                 await self.clock.sleep(max(0.0, now + period - self.clock.now()))
         except asyncio.CancelledError:
             raise
         except Exception as exc:  # the loop died: the gimbal must not keep turning
-            self._safe_stop()
+            await self._safe_stop()
             self._emit("fatal", f"gimbal stopped and released: DJI control loop failed: {exc}", fatal=True)
 
-    def _send_speeds(self, speeds: tuple[float, float, float], take_over: bool) -> None:
+    async def _send_speeds(self, speeds: tuple[float, float, float], take_over: bool) -> None:
         s = self.config.signs
         roll, pitch, yaw = (v * sign for v, sign in zip(speeds, s, strict=True))
         if take_over or self._taken:
-            self._send(CmdId.SPEED, d.build_speed(yaw, roll, pitch, take_over))
             self._taken = take_over
+            if await self._send(CmdId.SPEED, d.build_speed(yaw, roll, pitch, take_over)):
+                self.wire_stats.record(time.perf_counter())
 
-    def _safe_stop(self) -> None:
+    async def _safe_stop(self) -> None:
         """Zero speed, then release: on every exit and fault (best effort; the bus may be gone)."""
         if self._bus is None:
             return
-        self._send(CmdId.SPEED, d.build_speed(0.0, 0.0, 0.0, take_over=True))
-        self._send(CmdId.SPEED, d.build_speed(0.0, 0.0, 0.0, take_over=False))
         self._taken = False
+        await self._send(CmdId.SPEED, d.build_speed(0.0, 0.0, 0.0, take_over=True))
+        await self._send(CmdId.SPEED, d.build_speed(0.0, 0.0, 0.0, take_over=False))
 
     # ------------------------------------------------------------ wire
 
-    def _send(self, cmd_id: int, data: bytes) -> bool:
-        bus = self._bus
-        if bus is None:
+    async def _send(self, cmd_id: int, data: bytes) -> bool:
+        """Send one R SDK frame on the writer thread, after every frame sent before it."""
+        if self._bus is None:
             return False
         self._seq = (self._seq + 1) & 0xFFFF
         raw = d.encode(DjiFrame(d.CMD_SET_GIMBAL, cmd_id, data, self._seq))
+        error = await self._writer.run(lambda: self._send_now(raw))
+        if error is not None:
+            self._events.emit_rate_limited(
+                "link_write_failed", f"DJI R SDK: cannot send on {self.address}: {error}"
+            )
+        return error is None
+
+    def _send_now(self, raw: bytes) -> str | None:
+        """On the writer thread: the frame as 8-byte CAN frames; what went wrong, or None."""
+        bus = self._bus
+        if bus is None:
+            return "the bus is closed"
         try:
             for chunk in d.can_chunks(raw):
                 bus.send(
@@ -216,12 +234,8 @@ class DjiGimbal:
                     timeout=SEND_TIMEOUT_S,
                 )
         except (can.CanError, OSError) as exc:
-            cause = f" ({exc.__cause__})" if exc.__cause__ else ""
-            self._emit_rate_limited(
-                "link_write_failed", f"DJI R SDK: cannot send on {self.address}: {exc}{cause}"
-            )
-            return False
-        return True
+            return f"{exc}" + (f" ({exc.__cause__})" if exc.__cause__ else "")
+        return None
 
     def _read_loop(self) -> None:
         bus, loop = self._bus, self._loop
@@ -262,7 +276,7 @@ class DjiGimbal:
         try:
             await self._first_angles()
         except BaseException:
-            self._shutdown_bus()
+            await self._shutdown_bus()
             raise
 
     def _lost(self, why: str) -> None:
@@ -281,18 +295,9 @@ class DjiGimbal:
             with contextlib.suppress(asyncio.CancelledError):
                 await self._control
             self._control = None
-        self._shutdown_bus()
+        await self._shutdown_bus()
         self._emit("disconnected", f"DJI R SDK: link lost on {self.address} ({why}); reconnecting")
-        delay = self.config.reconnect_initial_s
-        while True:
-            await self.clock.sleep(delay)
-            try:
-                await self._connect()
-            except (GimbalError, OSError) as exc:
-                log.debug("reconnect to %s failed: %s", self.address, exc)
-                delay = min(delay * 2.0, self.config.reconnect_max_s)
-                continue
-            break
+        await reconnect(self._connect, self.config, self.clock, self.address)  # close() cancels it
         self.core.reset()
         self._taken = False
         assert self._loop is not None
@@ -306,15 +311,17 @@ class DjiGimbal:
             try:
                 self._on_frame(frame)
             except GimbalProtocolError as exc:
-                self._emit_rate_limited("link_errors", f"gimbal sent a malformed reply: {exc}")
+                self._events.emit_rate_limited("link_errors", f"gimbal sent a malformed reply: {exc}")
         if self.parser.stats.errors > errors:
-            self._emit_rate_limited("link_errors", f"DJI link errors: {self.parser.stats.errors} so far")
+            self._events.emit_rate_limited(
+                "link_errors", f"DJI link errors: {self.parser.stats.errors} so far"
+            )
 
     def _on_frame(self, frame: DjiFrame) -> None:
         if not frame.is_reply or frame.cmd_set != d.CMD_SET_GIMBAL or not frame.data:
             return
         if frame.data[0] != 0:
-            self._emit_rate_limited(
+            self._events.emit_rate_limited(
                 "board_error",
                 f"DJI gimbal answered return code {frame.data[0]} to command 0x{frame.cmd_id:02X}",
             )
@@ -341,7 +348,11 @@ class DjiGimbal:
         self._latest = sample
         self._telemetry.publish(sample)
 
-    def _shutdown_bus(self) -> None:
+    async def _shutdown_bus(self) -> None:
+        """Stop the reader and close the bus on the writer thread, after every frame queued before."""
+        await self._writer.run(self._shutdown_bus_now)
+
+    def _shutdown_bus_now(self) -> None:
         self._stop.set()
         if self._reader is not None:
             self._reader.join(timeout=1.0)
@@ -354,14 +365,7 @@ class DjiGimbal:
     # ------------------------------------------------------------ events
 
     def _emit(self, kind: str, message: str, fatal: bool = False) -> None:
-        log.log(logging.ERROR if fatal else logging.INFO, "%s", message)
-        self._events.publish(GimbalEvent(self.clock.now(), kind, message, fatal))
-
-    def _emit_rate_limited(self, kind: str, message: str, every_s: float = 5.0) -> None:
-        now = self.clock.now()
-        if now - self._last_rate_limited.get(kind, -1e9) >= every_s:
-            self._last_rate_limited[kind] = now
-            self._emit(kind, message)
+        self._events.emit(kind, message, fatal)
 
     def __repr__(self) -> str:
         return f"DjiGimbal({self.address!r})"
