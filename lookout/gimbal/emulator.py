@@ -323,3 +323,26 @@ class Emulator:
         ):
             self._auto_task_pending = False
             self._send(Cmd.CONFIRM, c.build_confirm(c.Confirm(Cmd.CONTROL, 1)))
+
+
+class ModelFront:
+    """Another protocol's gimbal on this board model: its clock, joint angles and steps are the model's,
+    and a speed it took holds `hold_ms` without a new one (the model's CONTROL timeout)."""
+
+    def __init__(self, config: EmulatorConfig | None, hold_ms: int) -> None:
+        self.model = Emulator(config or EmulatorConfig())
+        self.model.control_config = c.ControlConfig(timeout_ms=hold_ms)
+
+    @property
+    def t(self) -> float:
+        """The model's time (s)."""
+        return self.model.t
+
+    @property
+    def joint_angles(self) -> Vec3:
+        """Encoder angles, roll, pitch, yaw (deg)."""
+        return self.model.joint_angles
+
+    def step(self, dt: float) -> None:
+        """Advance the gimbal by `dt` seconds."""
+        self.model.step(dt)

@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import asyncio
 import logging
+import threading
 from collections.abc import AsyncIterator, Awaitable, Callable
-from concurrent.futures import ThreadPoolExecutor
+from concurrent.futures import Future, ThreadPoolExecutor
 from typing import TypeVar
 
 from lookout.errors import GimbalError
 from lookout.gimbal.driver_config import DriverConfig
-from lookout.gimbal.interface import GimbalEvent
+from lookout.gimbal.interface import GimbalEvent, Telemetry
 from lookout.gimbal.streams import Fanout
 from lookout.runtime.clock import Clock
 
@@ -47,6 +48,38 @@ class EventSink:
         self._fanout.close()
 
 
+class DriverStreams:
+    """The Gimbal interface's stream half, the same in every driver: latest(), telemetry(), events()."""
+
+    def __init__(self, clock: Clock) -> None:
+        self._events = EventSink(clock)
+        self._telemetry: Fanout[Telemetry] = Fanout()
+        self._latest: Telemetry | None = None
+
+    def latest(self) -> Telemetry | None:
+        """The newest telemetry sample, or None before the first one."""
+        return self._latest
+
+    def telemetry(self) -> AsyncIterator[Telemetry]:
+        """Every telemetry sample from now on."""
+        return self._telemetry.subscribe()
+
+    def events(self) -> AsyncIterator[GimbalEvent]:
+        """Every operator-facing event from now on."""
+        return self._events.subscribe()
+
+    def _publish(self, sample: Telemetry) -> None:
+        self._latest = sample
+        self._telemetry.publish(sample)
+
+    def _emit(self, kind: str, message: str, fatal: bool = False) -> None:
+        self._events.emit(kind, message, fatal)
+
+    def _close_streams(self) -> None:
+        self._telemetry.close()
+        self._events.close()
+
+
 async def reconnect(
     connect: Callable[[], Awaitable[None]],
     config: DriverConfig,
@@ -74,22 +107,43 @@ async def reconnect(
 class OrderedWriter:
     """Runs blocking link calls on one worker thread, in the order they were submitted, off the event loop.
 
-    A call still queued when its awaiting task is cancelled is dropped; one already running finishes, so
-    a later zero-then-release always goes out after it.
+    `submit` does not wait (a control tick goes on at once) and refuses when `backlog` calls are still
+    queued, so a stalled link drops frames rather than queueing stale ones; `run` waits for its call.
     """
 
-    def __init__(self, name: str) -> None:
+    def __init__(self, name: str, backlog: int = 8) -> None:
         self.name = name
+        self.backlog = backlog
+        self.refused = 0  # submissions dropped because the worker was that far behind
         self._pool: ThreadPoolExecutor | None = None
+        self._pending = 0
+        self._lock = threading.Lock()
+
+    def submit(self, fn: Callable[[], T]) -> Future[T] | None:
+        """Queue `fn` after everything submitted before it; None when the backlog is full."""
+        with self._lock:
+            if self._pending >= self.backlog:
+                self.refused += 1
+                return None
+            self._pending += 1
+        if self._pool is None:
+            self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix=self.name)
+        future = self._pool.submit(fn)
+        future.add_done_callback(self._done)
+        return future
 
     async def run(self, fn: Callable[[], T]) -> T:
-        """Run `fn` on the worker after everything submitted before it."""
+        """Run `fn` on the worker after everything submitted before it, whatever the backlog."""
         if self._pool is None:
             self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix=self.name)
         return await asyncio.get_running_loop().run_in_executor(self._pool, fn)
 
     def shutdown(self) -> None:
-        """Let queued calls finish, then stop the worker (without waiting for it); run() starts a new one."""
+        """Let queued calls finish, then stop the worker (without waiting for it); a later call starts one."""
         if self._pool is not None:
             self._pool.shutdown(wait=False)
             self._pool = None
+
+    def _done(self, _: Future[T]) -> None:
+        with self._lock:
+            self._pending -= 1

@@ -8,7 +8,6 @@ import logging
 import termios
 import threading
 import time
-from collections.abc import AsyncIterator
 
 import serial
 import serial_asyncio
@@ -20,9 +19,8 @@ from lookout.gimbal.codec import MAX_PAYLOAD, Frame, FrameParser, encode_v2
 from lookout.gimbal.commands import Cmd, Vec3
 from lookout.gimbal.control_runner import ControlRunner
 from lookout.gimbal.driver_config import DriverConfig
-from lookout.gimbal.interface import GimbalEvent, SpeedCommand, Telemetry
-from lookout.gimbal.link import EventSink, reconnect
-from lookout.gimbal.streams import Fanout
+from lookout.gimbal.interface import SpeedCommand
+from lookout.gimbal.link import DriverStreams, reconnect
 from lookout.gimbal.ticker import TickStats
 from lookout.gimbal.wire import write_all
 from lookout.runtime.clock import Clock, MonotonicClock
@@ -42,25 +40,23 @@ class _Link(asyncio.Protocol):
         self.lost.set()
 
 
-class SimpleBGCGimbal:
+class SimpleBGCGimbal(DriverStreams):
     """A BaseCam SimpleBGC board on a serial port, behind the Gimbal interface."""
 
     def __init__(self, port: str, config: DriverConfig | None = None, clock: Clock | None = None) -> None:
         self.port = port
         self.config = config or DriverConfig()
         self.clock: Clock = clock or MonotonicClock()
+        super().__init__(self.clock)
         self.board: c.BoardInfo | None = None
         # Long enough for the longest frame at this baud rate, twice over, plus scheduling slack.
         stall_s = 0.02 + 2.0 * (MAX_PAYLOAD + 6) * 10.0 / self.config.baud
         self.parser = FrameParser(accept_v1=self.config.accept_v1, stall_s=stall_s)
-        self._events = EventSink(self.clock)
         self.control = ControlRunner(
             port, self.config, self.clock, self._write, self._events.emit, self.latest
         )
         self._control_started = False
         self._poller: asyncio.Task[None] | None = None
-        self._telemetry: Fanout[Telemetry] = Fanout()
-        self._latest: Telemetry | None = None
         self._waiters: dict[tuple[int, int], asyncio.Future[Frame]] = {}
         self._write_lock = threading.Lock()
         self._fd: int | None = None
@@ -96,21 +92,9 @@ class SimpleBGCGimbal:
         """Request camera speeds; the control loop sends them (clamped) until they go stale."""
         self.control.request(command, self.clock.now())
 
-    def latest(self) -> Telemetry | None:
-        """The newest telemetry sample, or None before the first one."""
-        return self._latest
-
     def release(self, released: bool = True) -> None:
         """Hand control back to the board (NO_CONTROL each tick, e.g. manual mode) or take it again."""
         self.control.set_released(released)
-
-    def telemetry(self) -> AsyncIterator[Telemetry]:
-        """Every telemetry sample from now on."""
-        return self._telemetry.subscribe()
-
-    def events(self) -> AsyncIterator[GimbalEvent]:
-        """Every operator-facing event from now on."""
-        return self._events.subscribe()
 
     async def close(self) -> None:
         """Stop the control loop, send zero speed, then NO_CONTROL, stop the stream and disconnect."""
@@ -132,8 +116,7 @@ class SimpleBGCGimbal:
             with contextlib.suppress(OSError):
                 await asyncio.to_thread(termios.tcdrain, self._fd)
         self._disconnect()
-        self._telemetry.close()
-        self._events.close()
+        self._close_streams()
 
     # ------------------------------------------------------------ extras
 
@@ -343,9 +326,9 @@ class SimpleBGCGimbal:
 
     def _on_frame(self, frame: Frame) -> None:
         if frame.cmd == Cmd.REALTIME_DATA_CUSTOM:
-            self._publish(rt.parse_realtime_custom(frame.payload, rt.STREAM_FLAGS))
+            self._publish_realtime(rt.parse_realtime_custom(frame.payload, rt.STREAM_FLAGS))
         elif frame.cmd == Cmd.REALTIME_DATA_4:
-            self._publish(rt.parse_realtime_data_4(frame.payload))
+            self._publish_realtime(rt.parse_realtime_data_4(frame.payload))
             self._resolve((frame.cmd, -1), frame)
         elif frame.cmd == Cmd.CONFIRM:
             confirm = c.parse_confirm(frame.payload)
@@ -360,16 +343,12 @@ class SimpleBGCGimbal:
         else:
             self._resolve((frame.cmd, -1), frame)
 
-    def _publish(self, data: rt.RealtimeData) -> None:
+    def _publish_realtime(self, data: rt.RealtimeData) -> None:
         sample = rt.to_telemetry(data, self.clock.now(), self.config.signs)
-        self._latest = sample
         self.control.telemetry(sample)
-        self._telemetry.publish(sample)
+        self._publish(sample)
 
     # ------------------------------------------------------------ events
-
-    def _emit(self, kind: str, message: str, fatal: bool = False) -> None:
-        self._events.emit(kind, message, fatal)
 
     def _board_str(self) -> str:
         b = self.board

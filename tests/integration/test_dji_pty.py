@@ -7,7 +7,7 @@ import os
 import subprocess
 import sys
 import time
-from collections.abc import AsyncIterator, Callable, Iterator
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
@@ -22,6 +22,7 @@ from lookout.gimbal.driver_config import DriverConfig
 from lookout.gimbal.emulator import Emulator, EmulatorConfig
 from lookout.gimbal.interface import GimbalEvent, SpeedCommand
 from lookout.gimbal.pty_server import PtyServer
+from tests.integration.gimbal_support import eventually, hold, next_event
 
 REPO = Path(__file__).resolve().parents[2]
 LENIENT = {"control_hz": 50.0, "watchdog_s": 0.4}  # a loaded machine's event loop needs slack
@@ -51,32 +52,14 @@ def _driven_yaw_s(speeds: list[tuple[float, d.SpeedControl]]) -> float:
     return stop - start
 
 
-async def _hold(gimbal: DjiGimbal, command: SpeedCommand, seconds: float) -> None:
-    loop = asyncio.get_running_loop()
-    end = loop.time() + seconds
-    while loop.time() < end:
-        gimbal.set_speed(command)
-        await asyncio.sleep(0.02)
-
-
-async def _eventually(predicate: Callable[[], bool], timeout_s: float = 5.0) -> bool:
-    loop = asyncio.get_running_loop()
-    end = loop.time() + timeout_s
-    while loop.time() < end:
-        if predicate():
-            return True
-        await asyncio.sleep(0.02)
-    return predicate()
-
-
 async def test_jog_10_dps_for_1_s_moves_about_10_deg(server: PtyServer[DjiEmulator]) -> None:
     gimbal = DjiGimbal("slcan:" + server.path, DriverConfig(**LENIENT))
     await gimbal.open()
     try:
         start = _yaw(server)
-        await _hold(gimbal, SpeedCommand(yaw_dps=10.0), 1.0)
+        await hold(gimbal, SpeedCommand(yaw_dps=10.0), 1.0)
         gimbal.set_speed(SpeedCommand())
-        assert await _eventually(lambda: server.emulator.model.joint_speeds[2] == pytest.approx(0, abs=0.01))
+        assert await eventually(lambda: server.emulator.model.joint_speeds[2] == pytest.approx(0, abs=0.01))
         moved = _yaw(server) - start
         driven = _driven_yaw_s(_speeds(server))
         latest = gimbal.latest()
@@ -93,7 +76,7 @@ async def test_axis_signs_flip_both_command_and_telemetry(server: PtyServer[DjiE
     gimbal = DjiGimbal("slcan:" + server.path, DriverConfig(signs=(1.0, 1.0, -1.0), **LENIENT))
     await gimbal.open()
     try:
-        await _hold(gimbal, SpeedCommand(yaw_dps=20.0), 0.5)
+        await hold(gimbal, SpeedCommand(yaw_dps=20.0), 0.5)
         await asyncio.sleep(0.3)
         latest = gimbal.latest()
     finally:
@@ -118,8 +101,8 @@ async def test_watchdog_zeroes_speed_when_requests_stop(server: PtyServer[DjiEmu
                     return
 
         await asyncio.wait_for(watchdog(), 5.0)
-        assert await _eventually(lambda: any(s.yaw_dps == 0 and s.take_over for _, s in _speeds(server)[-3:]))
-        assert await _eventually(lambda: abs(server.emulator.model.joint_speeds[2]) < 0.01)  # coasted out
+        assert await eventually(lambda: any(s.yaw_dps == 0 and s.take_over for _, s in _speeds(server)[-3:]))
+        assert await eventually(lambda: abs(server.emulator.model.joint_speeds[2]) < 0.01)  # coasted out
         stopped_at = _yaw(server)
         await asyncio.sleep(0.3)
         still_taken = server.emulator.taken_over
@@ -135,9 +118,9 @@ async def test_watchdog_zeroes_speed_when_requests_stop(server: PtyServer[DjiEmu
 async def test_close_sends_zero_speed_then_release(server: PtyServer[DjiEmulator]) -> None:
     gimbal = DjiGimbal("slcan:" + server.path, DriverConfig(**LENIENT))
     await gimbal.open()
-    await _hold(gimbal, SpeedCommand(yaw_dps=20.0, pitch_dps=-5.0), 0.3)
+    await hold(gimbal, SpeedCommand(yaw_dps=20.0, pitch_dps=-5.0), 0.3)
     await gimbal.close()
-    assert await _eventually(lambda: not server.emulator.taken_over)
+    assert await eventually(lambda: not server.emulator.taken_over)
     last = [s for _, s in _speeds(server)[-2:]]
     assert [(s.yaw_dps, s.roll_dps, s.pitch_dps, s.take_over) for s in last] == [
         (0.0, 0.0, 0.0, True),
@@ -224,16 +207,6 @@ def test_cli_emulate_dji_then_info_and_jog(
     time.sleep(0)
 
 
-async def _next_event(events: AsyncIterator[GimbalEvent], kind: str, timeout_s: float) -> GimbalEvent:
-    async def find() -> GimbalEvent:
-        async for event in events:
-            if event.kind == kind:
-                return event
-        raise AssertionError(f"events ended before {kind}")
-
-    return await asyncio.wait_for(find(), timeout_s)
-
-
 async def test_reconnects_after_the_adapter_is_unplugged_and_plugged_back(tmp_path: Path) -> None:
     link = tmp_path / "can0"
     with PtyServer(DjiEmulator(EmulatorConfig(tau_s=0.03)), link=link) as srv:
@@ -242,15 +215,15 @@ async def test_reconnects_after_the_adapter_is_unplugged_and_plugged_back(tmp_pa
         await gimbal.open()
         try:
             srv.unplug()
-            lost = await _next_event(events, "disconnected", 5.0)
+            lost = await next_event(events, "disconnected", 5.0)
             assert "reconnecting" in lost.message
             await asyncio.sleep(0.3)
             srv.replug()
-            await _next_event(events, "reconnected", 10.0)
+            await next_event(events, "reconnected", 10.0)
             start = _yaw(srv)
-            await _hold(gimbal, SpeedCommand(yaw_dps=20.0), 0.8)
+            await hold(gimbal, SpeedCommand(yaw_dps=20.0), 0.8)
             moved = _yaw(srv) - start
         finally:
             await gimbal.close()
         assert moved > 8.0  # driven again after the reconnect
-        assert await _eventually(lambda: not srv.emulator.taken_over)  # and released at the end
+        assert await eventually(lambda: not srv.emulator.taken_over)  # and released at the end

@@ -18,6 +18,7 @@ from lookout.gimbal.emulator import Emulator, EmulatorConfig
 from lookout.gimbal.interface import SpeedCommand
 from lookout.gimbal.pty_server import PtyServer
 from lookout.gimbal.simplebgc import SimpleBGCGimbal
+from tests.integration.gimbal_support import hold
 
 LENIENT = {"watchdog_s": 0.4}
 FALSE_HEADER = bytes((0x24, 0x00, 0xFF, 0xFF))  # '$', command 0, size 255, a matching header checksum
@@ -40,14 +41,6 @@ def _noise(rng: random.Random) -> bytes:
         return bytes(out)
     cut = bytes((0x24, Cmd.REALTIME_DATA_CUSTOM, 26, (Cmd.REALTIME_DATA_CUSTOM + 26) & 0xFF))
     return cut + bytes(rng.randrange(256) for _ in range(rng.randrange(12)))
-
-
-async def _hold(gimbal: SimpleBGCGimbal, command: SpeedCommand, seconds: float) -> None:
-    loop = asyncio.get_running_loop()
-    end = loop.time() + seconds
-    while loop.time() < end:
-        gimbal.set_speed(command)
-        await asyncio.sleep(0.02)
 
 
 def _yaw(srv: PtyServer) -> float:
@@ -95,7 +88,7 @@ async def test_seeded_noise_before_every_connect_reply_open_then_turns(seed: int
         await gimbal.open()
         try:
             start = _yaw(srv)
-            await _hold(gimbal, SpeedCommand(yaw_dps=20.0), 0.6)
+            await hold(gimbal, SpeedCommand(yaw_dps=20.0), 0.6)
             moved = _yaw(srv) - start
         finally:
             await gimbal.close()
@@ -144,10 +137,10 @@ async def _stream_with(tamper: _Counting, seconds: float) -> tuple[list[float], 
                 srv.emulator.tamper = tamper
                 tamper.on = True
             start = _yaw(srv)
-            await _hold(gimbal, SpeedCommand(yaw_dps=10.0), seconds)
+            await hold(gimbal, SpeedCommand(yaw_dps=10.0), seconds)
             with srv.lock:
                 tamper.on = False
-            await _hold(gimbal, SpeedCommand(yaw_dps=10.0), 0.3)  # what was sent while noisy arrives
+            await hold(gimbal, SpeedCommand(yaw_dps=10.0), 0.3)  # what was sent while noisy arrives
             moved = _yaw(srv) - start
         finally:
             collector.cancel()

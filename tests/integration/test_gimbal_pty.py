@@ -8,7 +8,7 @@ import signal
 import subprocess
 import sys
 import time
-from collections.abc import AsyncIterator, Callable, Iterator
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
@@ -17,10 +17,11 @@ from lookout.cli import main
 from lookout.gimbal import commands as c
 from lookout.gimbal.driver_config import DriverConfig
 from lookout.gimbal.emulator import Emulator, EmulatorConfig
-from lookout.gimbal.interface import GimbalEvent, SpeedCommand
+from lookout.gimbal.interface import SpeedCommand
 from lookout.gimbal.pty_server import PtyServer
 from lookout.gimbal.safety import MotionLimits
 from lookout.gimbal.simplebgc import SimpleBGCGimbal
+from tests.integration.gimbal_support import eventually, hold, next_event
 
 REPO = Path(__file__).resolve().parents[2]
 # Motion tests that do not test the watchdog give a loaded CI machine's event loop more slack.
@@ -32,35 +33,6 @@ def server() -> Iterator[PtyServer]:
     """An emulated board served in real time on a pty from a thread of this process."""
     with PtyServer(Emulator(EmulatorConfig(tau_s=0.03, latency_s=0.005))) as srv:
         yield srv
-
-
-async def _hold(gimbal: SimpleBGCGimbal, command: SpeedCommand, seconds: float) -> None:
-    """Post `command` at 50 Hz for `seconds`, as the controller would."""
-    loop = asyncio.get_running_loop()
-    end = loop.time() + seconds
-    while loop.time() < end:
-        gimbal.set_speed(command)
-        await asyncio.sleep(0.02)
-
-
-async def _eventually(predicate: Callable[[], bool], timeout_s: float = 5.0) -> bool:
-    loop = asyncio.get_running_loop()
-    end = loop.time() + timeout_s
-    while loop.time() < end:
-        if predicate():
-            return True
-        await asyncio.sleep(0.02)
-    return predicate()
-
-
-async def _next_event(events: AsyncIterator[GimbalEvent], kind: str, timeout_s: float) -> GimbalEvent:
-    async def find() -> GimbalEvent:
-        async for event in events:
-            if event.kind == kind:
-                return event
-        raise AssertionError(f"event stream ended before {kind!r}")
-
-    return await asyncio.wait_for(find(), timeout_s)
 
 
 def _controls(srv: PtyServer) -> list[c.Control]:
@@ -81,8 +53,8 @@ async def test_yaw_10dps_for_1s_moves_about_10deg(server: PtyServer, loop: str) 
         assert gimbal.board is not None
         assert gimbal.board.firmware_str == "2.68b7"
         start = _yaw(server)
-        await _hold(gimbal, SpeedCommand(yaw_dps=10.0), 1.0)
-        await _hold(gimbal, SpeedCommand(), 0.3)
+        await hold(gimbal, SpeedCommand(yaw_dps=10.0), 1.0)
+        await hold(gimbal, SpeedCommand(), 0.3)
         moved = _yaw(server) - start
         latest = gimbal.latest()
     finally:
@@ -97,12 +69,12 @@ async def test_watchdog_zeroes_speed_when_requests_stop(server: PtyServer) -> No
     events = gimbal.events()
     await gimbal.open()
     try:
-        await _hold(gimbal, SpeedCommand(yaw_dps=30.0), 0.4)
+        await hold(gimbal, SpeedCommand(yaw_dps=30.0), 0.4)
         with server.lock:
             assert server.emulator.joint_speeds[2] > 20.0
-        fired = await _next_event(events, "watchdog", 2.0)  # the host "stalls": no more requests
+        fired = await next_event(events, "watchdog", 2.0)  # the host "stalls": no more requests
         assert "no fresh speed request" in fired.message
-        assert await _eventually(lambda: abs(server.emulator.joint_speeds[2]) < 0.5, 2.0)
+        assert await eventually(lambda: abs(server.emulator.joint_speeds[2]) < 0.5, 2.0)
         still = _yaw(server)
         await asyncio.sleep(0.3)
         assert _yaw(server) == pytest.approx(still, abs=0.3)
@@ -116,10 +88,10 @@ async def test_watchdog_zeroes_speed_when_requests_stop(server: PtyServer) -> No
 async def test_shutdown_sends_zero_speed_then_no_control(server: PtyServer) -> None:
     gimbal = SimpleBGCGimbal(server.path)
     await gimbal.open()
-    await _hold(gimbal, SpeedCommand(yaw_dps=20.0, pitch_dps=-5.0), 0.3)
+    await hold(gimbal, SpeedCommand(yaw_dps=20.0, pitch_dps=-5.0), 0.3)
     gimbal.set_speed(SpeedCommand(yaw_dps=20.0))
     await gimbal.close()
-    assert await _eventually(lambda: _controls(server)[-1] == c.Control.release(), 2.0)
+    assert await eventually(lambda: _controls(server)[-1] == c.Control.release(), 2.0)
     *earlier, zero, release = _controls(server)
     assert any(cmd.yaw.speed_dps > 0 for cmd in earlier[-20:])  # moving right up to the end ...
     assert [a.mode for a in zero.axes] == [c.Mode.SPEED] * 3
@@ -171,10 +143,10 @@ async def test_reconnects_after_the_emulator_is_killed_and_restarted(tmp_path: P
         await gimbal.open()
         proc.kill()
         proc.wait()
-        lost = await _next_event(events, "disconnected", 5.0)
+        lost = await next_event(events, "disconnected", 5.0)
         assert "reconnecting" in lost.message
         proc = _start_emulator(link)
-        back = await _next_event(events, "reconnected", 10.0)
+        back = await next_event(events, "reconnected", 10.0)
         assert "2.68b7" in back.message
         samples = gimbal.telemetry()
         for _ in range(5):  # fresh telemetry from the new board
@@ -182,7 +154,7 @@ async def test_reconnects_after_the_emulator_is_killed_and_restarted(tmp_path: P
         latest = gimbal.latest()
         assert latest is not None
         start = latest.joint_angles[2]
-        await _hold(gimbal, SpeedCommand(yaw_dps=20.0), 0.8)
+        await hold(gimbal, SpeedCommand(yaw_dps=20.0), 0.8)
         latest = gimbal.latest()
         assert latest is not None
         assert latest.joint_angles[2] - start > 8.0
@@ -199,7 +171,7 @@ async def test_survives_a_noisy_line() -> None:
         await gimbal.open()
         try:
             start = _yaw(srv)
-            await _hold(gimbal, SpeedCommand(yaw_dps=10.0), 1.0)
+            await hold(gimbal, SpeedCommand(yaw_dps=10.0), 1.0)
             moved = _yaw(srv) - start
         finally:
             await gimbal.close()
@@ -236,7 +208,7 @@ async def test_home_in_angle_mode_and_motor_switching(server: PtyServer) -> None
     gimbal = SimpleBGCGimbal(server.path, DriverConfig(**LENIENT))
     await gimbal.open()
     try:
-        await _hold(gimbal, SpeedCommand(yaw_dps=40.0, pitch_dps=20.0), 0.5)
+        await hold(gimbal, SpeedCommand(yaw_dps=40.0, pitch_dps=20.0), 0.5)
         assert _yaw(server) > 10.0
         assert await gimbal.home((0.0, 0.0, 0.0), speed_dps=60.0, timeout_s=5.0)
         with server.lock:
@@ -297,12 +269,12 @@ async def test_control_process_death_stops_and_releases(server: PtyServer) -> No
     events = gimbal.events()
     await gimbal.open()
     try:
-        await _hold(gimbal, SpeedCommand(yaw_dps=20.0), 0.3)
+        await hold(gimbal, SpeedCommand(yaw_dps=20.0), 0.3)
         assert gimbal.control.process is not None
         os.kill(gimbal.control.process.pid, signal.SIGKILL)
-        fatal = await _next_event(events, "fatal", 5.0)
+        fatal = await next_event(events, "fatal", 5.0)
         assert fatal.fatal
-        assert await _eventually(lambda: _controls(server)[-1] == c.Control.release(), 2.0)
+        assert await eventually(lambda: _controls(server)[-1] == c.Control.release(), 2.0)
         zero = _controls(server)[-2]
         assert all(a.speed_dps == 0.0 for a in zero.axes)
     finally:

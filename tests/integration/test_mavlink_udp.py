@@ -7,7 +7,7 @@ import math
 import os
 import subprocess
 import sys
-from collections.abc import AsyncIterator, Callable, Iterator
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
@@ -17,12 +17,13 @@ from lookout.errors import GimbalTimeoutError
 from lookout.gimbal.commands import Mode
 from lookout.gimbal.driver_config import DriverConfig
 from lookout.gimbal.emulator import EmulatorConfig
-from lookout.gimbal.interface import GimbalEvent, SpeedCommand
+from lookout.gimbal.interface import SpeedCommand
 from lookout.gimbal.mavlink import codec as m
 from lookout.gimbal.mavlink.driver import MavlinkGimbal
 from lookout.gimbal.mavlink.emulator import MavlinkEmulator, RateSetpoint
 from lookout.gimbal.mavlink.udp_server import UdpServer, free_udp_port
 from lookout.gimbal.pty_server import PtyServer
+from tests.integration.gimbal_support import eventually, hold, next_event
 
 REPO = Path(__file__).resolve().parents[2]
 LENIENT = {"control_hz": 50.0, "watchdog_s": 0.4}  # a loaded machine's event loop needs slack
@@ -46,35 +47,6 @@ def _rates(server: UdpServer) -> list[RateSetpoint]:
         return list(server.emulator.rates)
 
 
-async def _hold(gimbal: MavlinkGimbal, command: SpeedCommand, seconds: float) -> None:
-    loop = asyncio.get_running_loop()
-    end = loop.time() + seconds
-    while loop.time() < end:
-        gimbal.set_speed(command)
-        await asyncio.sleep(0.02)
-    gimbal.set_speed(SpeedCommand())
-
-
-async def _eventually(predicate: Callable[[], bool], timeout_s: float = 5.0) -> bool:
-    loop = asyncio.get_running_loop()
-    end = loop.time() + timeout_s
-    while loop.time() < end:
-        if predicate():
-            return True
-        await asyncio.sleep(0.02)
-    return predicate()
-
-
-async def _next_event(events: AsyncIterator[GimbalEvent], kind: str, timeout_s: float) -> GimbalEvent:
-    async def find() -> GimbalEvent:
-        async for event in events:
-            if event.kind == kind:
-                return event
-        raise AssertionError(f"events ended before {kind}")
-
-    return await asyncio.wait_for(find(), timeout_s)
-
-
 def _driven_yaw_s(rates: list[RateSetpoint]) -> float:
     """How long, on the emulator's clock, the gimbal was told a nonzero yaw rate."""
     start = next(r.t for r in rates if r.yaw_dps)
@@ -86,8 +58,8 @@ async def test_jog_10_dps_for_1_s_moves_about_10_deg(server: UdpServer) -> None:
     await gimbal.open()
     try:
         start = _yaw(server)
-        await _hold(gimbal, SpeedCommand(yaw_dps=10.0), 1.0)
-        assert await _eventually(lambda: server.emulator.model.joint_speeds[2] == pytest.approx(0, abs=0.01))
+        await hold(gimbal, SpeedCommand(yaw_dps=10.0), 1.0, then_stop=True)
+        assert await eventually(lambda: server.emulator.model.joint_speeds[2] == pytest.approx(0, abs=0.01))
         await asyncio.sleep(0.1)  # one more attitude status after the stop
         moved = _yaw(server) - start
         driven = _driven_yaw_s(_rates(server))
@@ -107,7 +79,7 @@ async def test_pitch_down_is_mavlink_pitch_up_negative_and_signs_flip_both_ways(
     gimbal = MavlinkGimbal(server.address, DriverConfig(signs=(1.0, 1.0, -1.0), **LENIENT))
     await gimbal.open()
     try:
-        await _hold(gimbal, SpeedCommand(yaw_dps=20.0, pitch_dps=10.0), 0.5)
+        await hold(gimbal, SpeedCommand(yaw_dps=20.0, pitch_dps=10.0), 0.5)
         await asyncio.sleep(0.3)
         latest = gimbal.latest()
         wire = [msg for _, msg in server.emulator.received if msg.get_type() == "GIMBAL_MANAGER_SET_PITCHYAW"]
@@ -129,9 +101,9 @@ async def test_watchdog_zeroes_speed_when_requests_stop(server: UdpServer) -> No
     await gimbal.open()
     try:
         gimbal.set_speed(SpeedCommand(yaw_dps=30.0))  # one request, then silence
-        event = await _next_event(events, "watchdog", 5.0)
-        assert await _eventually(lambda: all(r.yaw_dps == 0 for r in _rates(server)[-3:]))
-        assert await _eventually(lambda: abs(server.emulator.model.joint_speeds[2]) < 0.01)  # coasted out
+        event = await next_event(events, "watchdog", 5.0)
+        assert await eventually(lambda: all(r.yaw_dps == 0 for r in _rates(server)[-3:]))
+        assert await eventually(lambda: abs(server.emulator.model.joint_speeds[2]) < 0.01)  # coasted out
         stopped_at = _yaw(server)
         await asyncio.sleep(0.3)
         controller = server.emulator.controller
@@ -146,9 +118,9 @@ async def test_watchdog_zeroes_speed_when_requests_stop(server: UdpServer) -> No
 async def test_close_sends_zero_rate_then_release(server: UdpServer) -> None:
     gimbal = MavlinkGimbal(server.address, DriverConfig(**LENIENT))
     await gimbal.open()
-    await _hold(gimbal, SpeedCommand(yaw_dps=20.0, pitch_dps=-5.0), 0.3)
+    await hold(gimbal, SpeedCommand(yaw_dps=20.0, pitch_dps=-5.0), 0.3)
     await gimbal.close()
-    assert await _eventually(lambda: server.emulator.controller is None)
+    assert await eventually(lambda: server.emulator.controller is None)
     with server.lock:
         sent = [msg for _, msg in server.emulator.received if msg.get_type() != "HEARTBEAT"][-2:]
         axes = list(server.emulator.model.axes)
@@ -216,18 +188,18 @@ async def test_reconnects_after_the_emulator_is_killed_and_restarted() -> None:
     second = UdpServer(MavlinkEmulator(EMULATED), port)
     try:
         first.stop()  # the gimbal goes silent
-        lost = await _next_event(events, "disconnected", 5.0)
+        lost = await next_event(events, "disconnected", 5.0)
         assert "nothing from gimbal 1/154" in lost.message
         second.start()  # a new process: a new source port, a fresh gimbal not in anyone's control
-        await _next_event(events, "reconnected", 10.0)
-        assert await _eventually(lambda: second.emulator.controller is not None)
+        await next_event(events, "reconnected", 10.0)
+        assert await eventually(lambda: second.emulator.controller is not None)
         start = _yaw(second)
-        await _hold(gimbal, SpeedCommand(yaw_dps=20.0), 0.8)
+        await hold(gimbal, SpeedCommand(yaw_dps=20.0), 0.8)
         await asyncio.sleep(0.2)
         moved = _yaw(second) - start
     finally:
         await gimbal.close()
-        await _eventually(lambda: second.emulator.controller is None)
+        await eventually(lambda: second.emulator.controller is None)
         second.stop()
     assert moved > 8.0  # driven again after the restart
     assert second.emulator.controller is None  # and released at the end
@@ -239,13 +211,13 @@ async def test_serial_link_on_a_pty() -> None:
         await gimbal.open()
         try:
             start = _yaw(srv)
-            await _hold(gimbal, SpeedCommand(yaw_dps=10.0), 0.6)
+            await hold(gimbal, SpeedCommand(yaw_dps=10.0), 0.6)
             await asyncio.sleep(0.3)
             moved = _yaw(srv) - start
         finally:
             await gimbal.close()
         assert 4.0 < moved < 10.0
-        assert await _eventually(lambda: srv.emulator.controller is None)
+        assert await eventually(lambda: srv.emulator.controller is None)
 
 
 def test_cli_emulate_mavlink_then_info_and_jog(

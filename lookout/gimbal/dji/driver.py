@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import functools
 import logging
 import threading
 import time
-from collections.abc import AsyncIterator
+from concurrent.futures import Future
 from typing import Any
 
 import can
@@ -16,10 +17,9 @@ from lookout.errors import GimbalConnectionError, GimbalProtocolError, GimbalTim
 from lookout.gimbal.dji import codec as d
 from lookout.gimbal.dji.codec import AngleKind, CmdId, DjiFrame
 from lookout.gimbal.driver_config import DriverConfig, event_text
-from lookout.gimbal.interface import GimbalEvent, SpeedCommand, Telemetry
-from lookout.gimbal.link import EventSink, OrderedWriter, reconnect
+from lookout.gimbal.interface import SpeedCommand, Telemetry
+from lookout.gimbal.link import DriverStreams, OrderedWriter, reconnect
 from lookout.gimbal.safety import ControlCore
-from lookout.gimbal.streams import Fanout
 from lookout.gimbal.ticker import TickStats
 from lookout.runtime.clock import Clock, MonotonicClock
 
@@ -53,7 +53,7 @@ def open_bus(address: str, slcan_settle_s: float = 0.1) -> can.BusABC:
         raise GimbalConnectionError(f"DJI R SDK: cannot open {address}: {exc}") from exc
 
 
-class DjiGimbal:
+class DjiGimbal(DriverStreams):
     """A DJI RS (R SDK over CAN) behind the Gimbal interface; axes and signs as in DriverConfig.
 
     The control loop is an asyncio task at `control_hz`: each tick sends the watchdog-checked, shaped
@@ -70,6 +70,7 @@ class DjiGimbal:
         self.address = address
         self.config = config or DriverConfig(control_hz=50.0)
         self.clock: Clock = clock or MonotonicClock()
+        super().__init__(self.clock)
         self.slcan_settle_s = slcan_settle_s
         self.parser = d.DjiParser()
         self.core = ControlCore(self.config.limits, self.config.watchdog_s, self.config.telemetry_timeout_s)
@@ -81,9 +82,6 @@ class DjiGimbal:
         self._control: asyncio.Task[None] | None = None
         self.wire_stats = TickStats(1.0 / self.config.control_hz)  # when each speed control went out
         self._writer = OrderedWriter("dji-can-writer")  # bus.send blocks: never on the event loop
-        self._telemetry: Fanout[Telemetry] = Fanout()
-        self._events = EventSink(self.clock)
-        self._latest: Telemetry | None = None
         self._attitude: d.Angles | None = None
         self._joint: d.Angles | None = None
         self._answered = asyncio.Event()
@@ -108,21 +106,9 @@ class DjiGimbal:
         """Request camera speeds; the control loop sends them (clamped) until they go stale."""
         self.core.request(command, self.clock.now())
 
-    def latest(self) -> Telemetry | None:
-        """The newest telemetry sample, or None before the first one."""
-        return self._latest
-
     def release(self, released: bool = True) -> None:
         """Hand speed control back to the gimbal (each tick releases) or take it again."""
         self._released = released
-
-    def telemetry(self) -> AsyncIterator[Telemetry]:
-        """Every telemetry sample from now on."""
-        return self._telemetry.subscribe()
-
-    def events(self) -> AsyncIterator[GimbalEvent]:
-        """Every operator-facing event from now on."""
-        return self._events.subscribe()
 
     async def close(self) -> None:
         """Stop the control loop, send zero speed, then release speed control, then close the bus."""
@@ -140,8 +126,7 @@ class DjiGimbal:
         await self._safe_stop()
         await self._shutdown_bus()
         self._writer.shutdown()
-        self._telemetry.close()
-        self._events.close()
+        self._close_streams()
 
     # ------------------------------------------------------------ extras
 
@@ -165,7 +150,7 @@ class DjiGimbal:
         end = self.clock.now() + OPEN_TIMEOUT_S
         while not self._answered.is_set():
             for kind in (AngleKind.ATTITUDE, AngleKind.JOINT):
-                await self._send(CmdId.ANGLES, d.build_angle_query(kind))
+                self._send(CmdId.ANGLES, d.build_angle_query(kind))
             left = end - self.clock.now()
             if left <= 0:
                 raise GimbalTimeoutError(f"DJI R SDK on {self.address}: {NO_REPLY}")
@@ -181,8 +166,8 @@ class DjiGimbal:
                 decision = self.core.tick(now, self._latest)
                 for kind in decision.events:
                     self._emit(kind, event_text(kind, self.config))
-                await self._send_speeds(decision.speeds, take_over=not self._released)
-                await self._send(CmdId.ANGLES, d.build_angle_query(ask))
+                self._send_speeds(decision.speeds, take_over=not self._released)
+                self._send(CmdId.ANGLES, d.build_angle_query(ask))
                 ask = AngleKind.JOINT if ask == AngleKind.ATTITUDE else AngleKind.ATTITUDE
                 await self.clock.sleep(max(0.0, now + period - self.clock.now()))
         except asyncio.CancelledError:
@@ -191,38 +176,51 @@ class DjiGimbal:
             await self._safe_stop()
             self._emit("fatal", f"gimbal stopped and released: DJI control loop failed: {exc}", fatal=True)
 
-    async def _send_speeds(self, speeds: tuple[float, float, float], take_over: bool) -> None:
+    def _send_speeds(self, speeds: tuple[float, float, float], take_over: bool) -> None:
         s = self.config.signs
         roll, pitch, yaw = (v * sign for v, sign in zip(speeds, s, strict=True))
         if take_over or self._taken:
             self._taken = take_over
-            if await self._send(CmdId.SPEED, d.build_speed(yaw, roll, pitch, take_over)):
-                self.wire_stats.record(time.perf_counter())
+            self._send(CmdId.SPEED, d.build_speed(yaw, roll, pitch, take_over), timed=True)
 
     async def _safe_stop(self) -> None:
         """Zero speed, then release: on every exit and fault (best effort; the bus may be gone)."""
         if self._bus is None:
             return
         self._taken = False
-        await self._send(CmdId.SPEED, d.build_speed(0.0, 0.0, 0.0, take_over=True))
-        await self._send(CmdId.SPEED, d.build_speed(0.0, 0.0, 0.0, take_over=False))
+        for take_over in (True, False):  # waits for each: they go out after everything queued before
+            raw = self._frame(CmdId.SPEED, d.build_speed(0.0, 0.0, 0.0, take_over))
+            self._sent(await self._writer.run(functools.partial(self._send_now, raw)))
 
     # ------------------------------------------------------------ wire
 
-    async def _send(self, cmd_id: int, data: bytes) -> bool:
-        """Send one R SDK frame on the writer thread, after every frame sent before it."""
-        if self._bus is None:
-            return False
+    def _frame(self, cmd_id: int, data: bytes) -> bytes:
         self._seq = (self._seq + 1) & 0xFFFF
-        raw = d.encode(DjiFrame(d.CMD_SET_GIMBAL, cmd_id, data, self._seq))
-        error = await self._writer.run(lambda: self._send_now(raw))
+        return d.encode(DjiFrame(d.CMD_SET_GIMBAL, cmd_id, data, self._seq))
+
+    def _send(self, cmd_id: int, data: bytes, timed: bool = False) -> bool:
+        """Queue one R SDK frame for the writer thread (bus.send blocks); False if it cannot go."""
+        loop = self._loop
+        if self._bus is None or loop is None:
+            return False
+        raw = self._frame(cmd_id, data)
+        future = self._writer.submit(lambda: self._send_now(raw, timed))
+        if future is None:
+            return False  # the adapter is that far behind: the next tick sends fresh speeds
+        future.add_done_callback(functools.partial(self._report, loop))
+        return True
+
+    def _report(self, loop: asyncio.AbstractEventLoop, future: Future[str | None]) -> None:
+        with contextlib.suppress(RuntimeError):  # the loop closed under us
+            loop.call_soon_threadsafe(self._sent, future.result())
+
+    def _sent(self, error: str | None) -> None:
         if error is not None:
             self._events.emit_rate_limited(
                 "link_write_failed", f"DJI R SDK: cannot send on {self.address}: {error}"
             )
-        return error is None
 
-    def _send_now(self, raw: bytes) -> str | None:
+    def _send_now(self, raw: bytes, timed: bool = False) -> str | None:
         """On the writer thread: the frame as 8-byte CAN frames; what went wrong, or None."""
         bus = self._bus
         if bus is None:
@@ -235,6 +233,8 @@ class DjiGimbal:
                 )
         except (can.CanError, OSError) as exc:
             return f"{exc}" + (f" ({exc.__cause__})" if exc.__cause__ else "")
+        if timed:
+            self.wire_stats.record(time.perf_counter())
         return None
 
     def _read_loop(self) -> None:
@@ -336,17 +336,16 @@ class DjiGimbal:
         if self._attitude is not None and self._joint is not None:
             self._answered.set()
             if angles.kind == AngleKind.ATTITUDE or self._latest is None:
-                self._publish(self._attitude, self._joint)
+                self._publish_angles(self._attitude, self._joint)
 
-    def _publish(self, attitude: d.Angles, joint: d.Angles) -> None:
+    def _publish_angles(self, attitude: d.Angles, joint: d.Angles) -> None:
         s = self.config.signs
         sample = Telemetry(
             t=self.clock.now(),
             imu_angles=(attitude.roll * s[0], attitude.pitch * s[1], attitude.yaw * s[2]),
             joint_angles=(joint.roll * s[0], joint.pitch * s[1], joint.yaw * s[2]),
         )
-        self._latest = sample
-        self._telemetry.publish(sample)
+        self._publish(sample)
 
     async def _shutdown_bus(self) -> None:
         """Stop the reader and close the bus on the writer thread, after every frame queued before."""
@@ -363,9 +362,6 @@ class DjiGimbal:
             self._bus = None
 
     # ------------------------------------------------------------ events
-
-    def _emit(self, kind: str, message: str, fatal: bool = False) -> None:
-        self._events.emit(kind, message, fatal)
 
     def __repr__(self) -> str:
         return f"DjiGimbal({self.address!r})"

@@ -9,7 +9,7 @@ from lookout.errors import GimbalProtocolError
 from lookout.gimbal.commands import Control
 from lookout.gimbal.dji import codec as d
 from lookout.gimbal.dji.codec import AngleKind, CmdId, DjiFrame
-from lookout.gimbal.emulator import Emulator, EmulatorConfig
+from lookout.gimbal.emulator import EmulatorConfig, ModelFront
 
 SLCAN_BITRATE_1M = "S8"  # the slcan command that sets 1 Mbit/s
 BOARD_TIMEOUT_MS = 500  # assumed, not from DJI: how long a taken-over speed holds without a new one
@@ -23,7 +23,7 @@ class DjiStats:
     bad_lines: int = 0  # slcan lines it could not read
 
 
-class DjiEmulator:
+class DjiEmulator(ModelFront):
     """A DJI RS behind an slcan adapter, advanced by `step(dt)`: feed it slcan text, read its replies.
 
     Axes are the SimpleBGC emulator's (roll, pitch, yaw), driven through `Emulator.apply`; the
@@ -31,9 +31,7 @@ class DjiEmulator:
     """
 
     def __init__(self, config: EmulatorConfig | None = None, log_size: int = 20000) -> None:
-        cfg = config or EmulatorConfig()
-        self.model = Emulator(cfg)
-        self.model.control_config = type(self.model.control_config)(timeout_ms=BOARD_TIMEOUT_MS)
+        super().__init__(config, BOARD_TIMEOUT_MS)
         self.speeds: deque[tuple[float, d.SpeedControl]] = deque(maxlen=log_size)
         self.frames: deque[tuple[float, DjiFrame]] = deque(maxlen=log_size)
         self.stats = DjiStats()
@@ -43,20 +41,6 @@ class DjiEmulator:
         self.taken_over = False
         self._line = bytearray()
         self._out = bytearray()
-
-    @property
-    def t(self) -> float:
-        """The model's time (s)."""
-        return self.model.t
-
-    @property
-    def joint_angles(self) -> tuple[float, float, float]:
-        """Encoder angles, roll, pitch, yaw (deg)."""
-        return self.model.joint_angles
-
-    def step(self, dt: float) -> None:
-        """Advance the gimbal by `dt` seconds."""
-        self.model.step(dt)
 
     def read(self) -> bytes:
         """Every slcan byte the adapter sent since the last read."""

@@ -11,7 +11,6 @@ import contextlib
 import logging
 import math
 import time
-from collections.abc import AsyncIterator
 from dataclasses import dataclass
 from typing import cast
 
@@ -20,12 +19,11 @@ import serial_asyncio
 
 from lookout.errors import GimbalConnectionError, GimbalTimeoutError
 from lookout.gimbal.driver_config import DriverConfig, event_text
-from lookout.gimbal.interface import GimbalEvent, SpeedCommand, Telemetry
-from lookout.gimbal.link import EventSink, reconnect
+from lookout.gimbal.interface import SpeedCommand, Telemetry
+from lookout.gimbal.link import DriverStreams, reconnect
 from lookout.gimbal.mavlink import codec as m
 from lookout.gimbal.mavlink.codec import Attitude, MavCodec, Message
 from lookout.gimbal.safety import ControlCore
-from lookout.gimbal.streams import Fanout
 from lookout.gimbal.ticker import TickStats
 from lookout.runtime.clock import Clock, MonotonicClock
 
@@ -78,7 +76,7 @@ class _Link(asyncio.Protocol, asyncio.DatagramProtocol):
         self.lost.set()
 
 
-class MavlinkGimbal:
+class MavlinkGimbal(DriverStreams):
     """A MAVLink gimbal (protocol v2) behind the Gimbal interface; axes and signs as in DriverConfig.
 
     Each control tick sends GIMBAL_MANAGER_SET_PITCHYAW with rates only (LookOut's roll speed is not sent:
@@ -98,6 +96,7 @@ class MavlinkGimbal:
         self.endpoint = parse_address(address)
         self.config = config or DriverConfig(control_hz=50.0)
         self.clock: Clock = clock or MonotonicClock()
+        super().__init__(self.clock)
         self.link_timeout_s = link_timeout_s
         self.codec = MavCodec()
         self.core = ControlCore(self.config.limits, self.config.watchdog_s, self.config.telemetry_timeout_s)
@@ -105,9 +104,6 @@ class MavlinkGimbal:
         self.device: tuple[int, int] | None = None  # who sends the attitude status
         self.manager: tuple[int, int] | None = None  # who takes the setpoints (GIMBAL_MANAGER_STATUS)
         self.heard: set[tuple[int, int, int]] = set()  # (sysid, compid, MAV_TYPE) of every heartbeat
-        self._events = EventSink(self.clock)
-        self._telemetry: Fanout[Telemetry] = Fanout()
-        self._latest: Telemetry | None = None
         self._attitude: Attitude | None = None
         self._answered = asyncio.Event()
         self._transport: asyncio.BaseTransport | None = None
@@ -140,10 +136,6 @@ class MavlinkGimbal:
         """Request camera speeds; the control loop sends them (clamped) until they go stale."""
         self.core.request(command, self.clock.now())
 
-    def latest(self) -> Telemetry | None:
-        """The newest telemetry sample, or None before the first one."""
-        return self._latest
-
     def release(self, released: bool = True) -> None:
         """Give control back to the gimbal (zero rate, then release; no more setpoints) or take it again."""
         if released and not self._released:
@@ -151,14 +143,6 @@ class MavlinkGimbal:
         elif not released and self._released:
             self._take_control()
         self._released = released
-
-    def telemetry(self) -> AsyncIterator[Telemetry]:
-        """Every telemetry sample from now on."""
-        return self._telemetry.subscribe()
-
-    def events(self) -> AsyncIterator[GimbalEvent]:
-        """Every operator-facing event from now on."""
-        return self._events.subscribe()
 
     async def close(self) -> None:
         """Stop the loops, send zero rate, then release control, then close the link."""
@@ -170,8 +154,7 @@ class MavlinkGimbal:
         self._tasks = []
         self._safe_stop()
         await self._disconnect()
-        self._telemetry.close()
-        self._events.close()
+        self._close_streams()
 
     # ------------------------------------------------------------ extras
 
@@ -393,13 +376,9 @@ class MavlinkGimbal:
             joint_angles=(att.joint[0] * s[0], att.joint[1] * s[1], att.joint[2] * s[2]),
             gyro=(att.rates[0] * s[0], att.rates[1] * s[1], att.rates[2] * s[2]),
         )
-        self._latest = sample
-        self._telemetry.publish(sample)
+        self._publish(sample)
 
     # ------------------------------------------------------------ events
-
-    def _emit(self, kind: str, message: str, fatal: bool = False) -> None:
-        self._events.emit(kind, message, fatal)
 
     def _who(self) -> str:
         return f"{self.device[0]}/{self.device[1]}" if self.device else "(none yet)"

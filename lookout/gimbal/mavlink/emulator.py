@@ -9,7 +9,7 @@ from dataclasses import dataclass
 from pymavlink.dialects.v20 import common as mav
 
 from lookout.gimbal.commands import Control
-from lookout.gimbal.emulator import Emulator, EmulatorConfig
+from lookout.gimbal.emulator import EmulatorConfig, ModelFront
 from lookout.gimbal.mavlink import codec as m
 from lookout.gimbal.mavlink.codec import MavCodec, Message
 
@@ -36,7 +36,7 @@ class MavStats:
     ignored_rates: int = 0  # SET_PITCHYAW from a component not in control
 
 
-class MavlinkEmulator:
+class MavlinkEmulator(ModelFront):
     """A MAVLink gimbal advanced by `step(dt)`: feed it MAVLink bytes (or datagrams), read its packets.
 
     It sends HEARTBEAT (MAV_TYPE_GIMBAL, component 154) at 1 Hz and GIMBAL_DEVICE_ATTITUDE_STATUS at
@@ -45,8 +45,7 @@ class MavlinkEmulator:
     """
 
     def __init__(self, config: EmulatorConfig | None = None, log_size: int = 20000) -> None:
-        self.model = Emulator(config or EmulatorConfig())
-        self.model.control_config = type(self.model.control_config)(timeout_ms=RATE_TIMEOUT_MS)
+        super().__init__(config, RATE_TIMEOUT_MS)
         self.codec = MavCodec(system=m.OWN_SYSTEM, component=m.GIMBAL_COMPONENT)
         self.rates: deque[RateSetpoint] = deque(maxlen=log_size)
         self.received: deque[tuple[float, Message]] = deque(maxlen=log_size)
@@ -56,16 +55,6 @@ class MavlinkEmulator:
         self._next_status = 0.0
         self._next_heartbeat = 0.0
         self._out: list[bytes] = []
-
-    @property
-    def t(self) -> float:
-        """The model's time (s)."""
-        return self.model.t
-
-    @property
-    def joint_angles(self) -> tuple[float, float, float]:
-        """Encoder angles, roll, pitch, yaw (deg)."""
-        return self.model.joint_angles
 
     def feed(self, data: bytes, datagram: bool = False) -> None:
         """MAVLink from the host: a byte stream (serial) or one whole datagram (UDP)."""
@@ -85,7 +74,7 @@ class MavlinkEmulator:
 
     def step(self, dt: float) -> None:
         """Advance the gimbal by `dt` seconds and send what is due."""
-        self.model.step(dt)
+        super().step(dt)
         if self.t >= self._next_heartbeat:
             self._next_heartbeat = self.t + m.HEARTBEAT_PERIOD_S
             self._out.append(self.codec.heartbeat(gimbal=True))

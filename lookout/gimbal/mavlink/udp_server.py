@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import contextlib
 import socket
-from types import TracebackType
 
 from lookout.errors import GimbalConnectionError
 from lookout.gimbal.mavlink.emulator import MavlinkEmulator
@@ -77,15 +76,6 @@ class UdpServer(RealtimeServer[MavlinkEmulator]):
                 # Nobody listening yet (ECONNREFUSED from an earlier datagram): the gimbal streams on.
                 with contextlib.suppress(OSError):
                     self._sock.sendto(packet, self.target)
-
-    def __enter__(self) -> UdpServer:
-        self.start()
-        return self
-
-    def __exit__(
-        self, exc_type: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
-    ) -> None:
-        self.stop()
 
 
 def free_udp_port(host: str = "127.0.0.1") -> int:

@@ -1,0 +1,47 @@
+"""What the gimbal driver tests share: hold a speed for a while, wait for a condition or an event."""
+
+from __future__ import annotations
+
+import asyncio
+from collections.abc import AsyncIterator, Callable
+from typing import Protocol
+
+from lookout.gimbal.interface import GimbalEvent, SpeedCommand
+
+
+class _Speeds(Protocol):
+    def set_speed(self, command: SpeedCommand) -> None: ...
+
+
+async def hold(gimbal: _Speeds, command: SpeedCommand, seconds: float, then_stop: bool = False) -> None:
+    """Request `command` every 20 ms for `seconds` (as a controller would), then zero if `then_stop`."""
+    loop = asyncio.get_running_loop()
+    end = loop.time() + seconds
+    while loop.time() < end:
+        gimbal.set_speed(command)
+        await asyncio.sleep(0.02)
+    if then_stop:
+        gimbal.set_speed(SpeedCommand())
+
+
+async def eventually(predicate: Callable[[], bool], timeout_s: float = 5.0) -> bool:
+    """True as soon as `predicate` holds, False if it still does not after `timeout_s`."""
+    loop = asyncio.get_running_loop()
+    end = loop.time() + timeout_s
+    while loop.time() < end:
+        if predicate():
+            return True
+        await asyncio.sleep(0.02)
+    return predicate()
+
+
+async def next_event(events: AsyncIterator[GimbalEvent], kind: str, timeout_s: float) -> GimbalEvent:
+    """The next event of `kind` (TimeoutError after `timeout_s`)."""
+
+    async def find() -> GimbalEvent:
+        async for event in events:
+            if event.kind == kind:
+                return event
+        raise AssertionError(f"event stream ended before {kind!r}")
+
+    return await asyncio.wait_for(find(), timeout_s)
