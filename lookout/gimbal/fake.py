@@ -2,26 +2,23 @@
 
 from __future__ import annotations
 
-from collections.abc import AsyncIterator
-
-from lookout.gimbal.interface import GimbalEvent, SpeedCommand, Telemetry
-from lookout.gimbal.streams import Fanout
+from lookout.gimbal.interface import SpeedCommand, Telemetry
+from lookout.gimbal.link import DriverStreams
 from lookout.runtime.clock import Clock, FakeClock
 
 
-class FakeGimbal:
+class FakeGimbal(DriverStreams):
     """A Gimbal whose joints follow the last requested speed exactly when `advance(dt)` is called."""
 
     def __init__(self, clock: Clock | None = None, start: Telemetry | None = None) -> None:
         self.clock: Clock = clock or FakeClock()
+        super().__init__(self.clock)
         self.commands: list[tuple[float, SpeedCommand]] = []
         self.opened = False
         self.closed = False
         self.released = False
         self._latest = start
         self._angles = list(start.joint_angles) if start else [0.0, 0.0, 0.0]
-        self._telemetry: Fanout[Telemetry] = Fanout()
-        self._events: Fanout[GimbalEvent] = Fanout()
 
     async def open(self) -> None:
         """Mark the fake open and publish the starting sample."""
@@ -36,24 +33,11 @@ class FakeGimbal:
         """Record whether control is handed back to the board."""
         self.released = released
 
-    def latest(self) -> Telemetry | None:
-        """The newest sample."""
-        return self._latest
-
-    def telemetry(self) -> AsyncIterator[Telemetry]:
-        """Every sample pushed or produced by advance() from now on."""
-        return self._telemetry.subscribe()
-
-    def events(self) -> AsyncIterator[GimbalEvent]:
-        """Every event pushed with push_event() from now on."""
-        return self._events.subscribe()
-
     async def close(self) -> None:
         """Record a final zero-speed request and end the streams."""
         self.set_speed(SpeedCommand())
         self.closed = True
-        self._telemetry.close()
-        self._events.close()
+        self._close_streams()
 
     @property
     def last_command(self) -> SpeedCommand:
@@ -71,13 +55,12 @@ class FakeGimbal:
 
     def push_telemetry(self, sample: Telemetry) -> None:
         """Publish `sample` as the newest telemetry."""
-        self._latest = sample
         self._angles = list(sample.joint_angles)
-        self._telemetry.publish(sample)
+        self._publish(sample)
 
     def push_event(self, kind: str, message: str, fatal: bool = False) -> None:
         """Publish an operator-facing event."""
-        self._events.publish(GimbalEvent(self.clock.now(), kind, message, fatal))
+        self._emit(kind, message, fatal)
 
     def _sample(self, gyro: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> Telemetry:
         angles = (self._angles[0], self._angles[1], self._angles[2])

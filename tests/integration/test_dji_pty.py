@@ -22,7 +22,7 @@ from lookout.gimbal.driver_config import DriverConfig
 from lookout.gimbal.emulator import Emulator, EmulatorConfig
 from lookout.gimbal.interface import GimbalEvent, SpeedCommand
 from lookout.gimbal.pty_server import PtyServer
-from tests.integration.gimbal_support import eventually, hold, next_event
+from tests.integration.gimbal_support import eventually, hold, next_event, noise_injector
 
 REPO = Path(__file__).resolve().parents[2]
 LENIENT = {"control_hz": 50.0, "watchdog_s": 0.4}  # a loaded machine's event loop needs slack
@@ -144,15 +144,8 @@ async def test_noise_on_the_line_does_not_break_the_link(server: PtyServer[DjiEm
     ]
     try:
         start = _yaw(server)
-        loop = asyncio.get_running_loop()
-        end = loop.time() + 1.0
-        i = 0
-        while loop.time() < end:
-            gimbal.set_speed(SpeedCommand(yaw_dps=10.0))
-            server.inject(noise[i % len(noise)])
-            i += 1
-            await asyncio.sleep(0.02)
-        gimbal.set_speed(SpeedCommand())
+        inject = noise_injector(server, noise)
+        await hold(gimbal, SpeedCommand(yaw_dps=10.0), 1.0, then_stop=True, each=inject)
         await asyncio.sleep(0.6)
         moved = _yaw(server) - start
         latest = gimbal.latest()

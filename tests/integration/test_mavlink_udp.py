@@ -23,7 +23,7 @@ from lookout.gimbal.mavlink.driver import MavlinkGimbal
 from lookout.gimbal.mavlink.emulator import MavlinkEmulator, RateSetpoint
 from lookout.gimbal.mavlink.udp_server import UdpServer, free_udp_port
 from lookout.gimbal.pty_server import PtyServer
-from tests.integration.gimbal_support import eventually, hold, next_event
+from tests.integration.gimbal_support import eventually, hold, next_event, noise_injector
 
 REPO = Path(__file__).resolve().parents[2]
 LENIENT = {"control_hz": 50.0, "watchdog_s": 0.4}  # a loaded machine's event loop needs slack
@@ -148,14 +148,8 @@ async def test_noise_on_the_network_does_not_break_the_link(server: UdpServer) -
     ]
     try:
         start = _yaw(server)
-        loop = asyncio.get_running_loop()
-        end, i = loop.time() + 1.0, 0
-        while loop.time() < end:
-            gimbal.set_speed(SpeedCommand(yaw_dps=10.0))
-            server.inject(noise[i % len(noise)])
-            i += 1
-            await asyncio.sleep(0.02)
-        gimbal.set_speed(SpeedCommand())
+        inject = noise_injector(server, noise)
+        await hold(gimbal, SpeedCommand(yaw_dps=10.0), 1.0, then_stop=True, each=inject)
         await asyncio.sleep(0.6)
         moved = _yaw(server) - start
         latest = gimbal.latest()
