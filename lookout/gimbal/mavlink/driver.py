@@ -340,7 +340,10 @@ class MavlinkGimbal(DriverStreams):
         if kind == "HEARTBEAT":
             self.heard.add((sender[0], sender[1], int(msg.type)))
         elif kind == "GIMBAL_MANAGER_STATUS" and sender[0] == (self.device or sender)[0]:
-            self.manager = sender
+            if sender != self.manager:
+                self.manager = sender  # e.g. the autopilot in front of the gimbal device
+                if self._in_control:
+                    self._take_control()
         elif kind == "COMMAND_ACK" and msg.command == m.CONFIGURE and msg.result != 0:
             self._events.emit_rate_limited(
                 "board_error",
