@@ -128,3 +128,15 @@ def test_address_forms() -> None:
     for bad in ("udp:14550", "udp:host:port", "tcp:1.2.3.4:5760", "COM3"):
         with pytest.raises(GimbalConnectionError, match="expected udp:HOST:PORT"):
             parse_address(bad)
+
+
+def test_yaw_runs_on_past_half_a_turn() -> None:
+    tx, rx = m.MavCodec(component=m.GIMBAL_COMPONENT), m.MavCodec()
+    previous = None
+    yaws = []
+    for yaw in (150.0, 175.0, 200.0, 260.0, 360.0, 250.0, 170.0):  # a pan through +-180 and back
+        (msg,) = rx.parse(m.attitude_status(tx, 0.0, camera=(0.0, 0.0, yaw), joint_yaw=yaw))
+        previous = m.continuous(m.parse_attitude(msg), previous)
+        yaws.append((previous.camera[2], previous.joint[2]))
+    assert [c for c, _ in yaws] == pytest.approx([150.0, 175.0, 200.0, 260.0, 360.0, 250.0, 170.0], abs=1e-3)
+    assert [j for _, j in yaws] == pytest.approx([c for c, _ in yaws], abs=1e-3)

@@ -7,7 +7,7 @@ to the right and positive pitch up (common.xml), so pitch changes sign here, bef
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, cast
 
 from pymavlink.dialects.v20 import common as mav
@@ -163,6 +163,21 @@ def parse_attitude(msg: Message) -> Attitude:
         camera=(roll, -pitch, _wrap(earth)),
         joint=(roll, -pitch, _wrap(vehicle)),
         rates=(rates[0], -rates[1], rates[2]),
+    )
+
+
+def continuous(att: Attitude, previous: Attitude | None) -> Attitude:
+    """`att` with both yaws taken on the turn nearest `previous`'s, so yaw runs on past +-180 deg."""
+    if previous is None:
+        return att
+
+    def near(yaw: float, last: float) -> float:
+        return last + _wrap(yaw - last)
+
+    return replace(
+        att,
+        camera=(*att.camera[:2], near(att.camera[2], previous.camera[2])),
+        joint=(*att.joint[:2], near(att.joint[2], previous.joint[2])),
     )
 
 

@@ -362,7 +362,7 @@ class MavlinkGimbal(DriverStreams):
         elif sender != self.device:
             return  # another gimbal on the same link
         try:
-            att = m.parse_attitude(msg)
+            att = m.continuous(m.parse_attitude(msg), self._attitude)
         except ValueError as exc:
             self._events.emit_rate_limited("link_errors", f"gimbal sent a malformed status: {exc}")
             return
