@@ -108,6 +108,9 @@ class VisionSettings(BaseModel):
         description="detector model: fp32, or int8 (static quantization, built by `lookout models build`)",
     )
     spinning: bool = Field(False, description="let onnxruntime threads spin while waiting for work")
+    overlap: bool = Field(
+        True, description="detect the next frame while the current one is embedded and associated"
+    )
     detector_input: int = Field(416, ge=32, multiple_of=32, description="full-frame pass input (long side)")
     roi_input: int = Field(224, ge=32, multiple_of=32, description="region-of-interest pass input side")
     roi_scale: float = Field(1.5, gt=1, description="ROI side in box heights around a predicted actor")

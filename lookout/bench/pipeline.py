@@ -77,9 +77,11 @@ async def _frames(frames: Sequence[Frame], fps: float) -> AsyncIterator[tuple[fl
         yield k / fps, frame
 
 
-async def _pipelined_fps(pipe: TrackingPipeline, frames: Sequence[Frame], rate: float) -> float:
+async def _pipelined_fps(
+    pipe: TrackingPipeline, frames: Sequence[Frame], rate: float, overlap: bool = True
+) -> float:
     """Frames per second of the pipelined tracker over `frames` (footage at `rate` frames per second)."""
-    async with AsyncTrackingPipeline(pipe) as ap:
+    async with AsyncTrackingPipeline(pipe, overlap=overlap) as ap:
         start = time.perf_counter()
         count = 0
         async for _ in ap.track(_frames(frames, rate)):
@@ -157,35 +159,50 @@ def _speed(
         raise DataError(f"{footage.path}: no annotated box")
     first = (first[0] * sx, first[1] * sy, first[2] * sx, first[3] * sy)
 
-    pipe = _pipeline(args, detector, embedder)
-    _enroll_actors(pipe, frames[0], first, args.actors)
     stages: list[StageTimes] = []
     plans: list[DetectionPlan] = []
-    start, start_cpu = time.perf_counter(), time.process_time()
-    for k, frame in enumerate(frames[1:], start=1):
-        pipe.step(frame, k / footage.fps)
-        stages.append(pipe.last_times)
-        plans.append(pipe.last_plan)
-    fps_sync = len(stages) / (time.perf_counter() - start)
-    cpu_ms = (time.process_time() - start_cpu) * 1e3 / max(len(stages), 1)
+    sync: dict[str, float] = {}
+    if not args.no_sync:
+        pipe = _pipeline(args, detector, embedder)
+        _enroll_actors(pipe, frames[0], first, args.actors)
+        start, start_cpu = time.perf_counter(), time.process_time()
+        for k, frame in enumerate(frames[1:], start=1):
+            pipe.step(frame, k / footage.fps)
+            stages.append(pipe.last_times)
+            plans.append(pipe.last_plan)
+        fps_sync = len(stages) / (time.perf_counter() - start)
+        sync = {"fps_sync": fps_sync, "cpu_ms": (time.process_time() - start_cpu) * 1e3 / len(stages)}
 
     pipe = _pipeline(args, detector, embedder)
     _enroll_actors(pipe, frames[0], first, args.actors)
-    floor = Floor(floor_model, args.threads, frames[0], args.spinning)
+    floor = Floor(floor_model, args.floor_threads, frames[0], args.spinning)
     floor.sample(PASSES // 2)
-    fps = asyncio.run(_pipelined_fps(pipe, frames[1:], footage.fps))
+    start_cpu = time.process_time()
+    fps = asyncio.run(_pipelined_fps(pipe, frames[1:], footage.fps, args.overlap))
+    pipelined_cpu_ms = (time.process_time() - start_cpu) * 1e3 / max(len(frames) - 1, 1)
     floor.sample(PASSES - PASSES // 2, warm_up=1)
-    frame_ms, sync_ms = 1e3 / fps, 1e3 / fps_sync
-    return {
+    frame_ms = 1e3 / fps
+    result: dict[str, Any] = {
         "floor_ms": round(floor.ms, 2),
         "frame_ms": round(frame_ms, 2),
         "frame_ratio": round(frame_ms / floor.ms, 3),
-        "frame_sync_ms": round(sync_ms, 2),
-        "frame_sync_ratio": round(sync_ms / floor.ms, 3),
+        "floor_threads": args.floor_threads,
+        "overlap": args.overlap,
         "floor_range_ms": [round(min(floor.samples_ms), 2), round(max(floor.samples_ms), 2)],
         "fps": round(fps, 2),
-        "fps_sync": round(fps_sync, 2),
-        "cpu_ms_per_frame": round(cpu_ms, 2),
+        "cpu_ms_per_frame_pipelined": round(pipelined_cpu_ms, 2),
+        "actors": len(pipe.tracker.actors),
+        "frames": len(frames) - 1,
+        "frame_size": list(BENCH_SIZE),
+    }
+    if not stages:
+        return result
+    sync_ms = 1e3 / sync["fps_sync"]
+    return result | {
+        "frame_sync_ms": round(sync_ms, 2),
+        "frame_sync_ratio": round(sync_ms / floor.ms, 3),
+        "fps_sync": round(sync["fps_sync"], 2),
+        "cpu_ms_per_frame": round(sync["cpu_ms"], 2),
         "detect_ms": round(statistics.fmean(s.detect_ms for s in stages), 2),
         "embed_ms": round(statistics.fmean(s.embed_ms for s in stages), 2),
         "associate_ms": round(statistics.fmean(s.associate_ms for s in stages), 3),
@@ -194,9 +211,6 @@ def _speed(
         "embedded_mean": round(statistics.fmean(s.embedded for s in stages), 2),
         "full_frame_share": round(statistics.fmean(p.full_frame for p in plans), 3),
         "detector_pixels_mean": round(statistics.fmean(_pixels(p, args.inputs) for p in plans)),
-        "actors": len(pipe.tracker.actors),
-        "frames": len(stages),
-        "frame_size": list(BENCH_SIZE),
     }
 
 
@@ -215,6 +229,8 @@ def _run(args: argparse.Namespace) -> int:
     vision = settings.vision.model_copy(update={k: v for k, v in chosen.items() if v is not None})
     settings = settings.model_copy(update={"vision": vision})
     args.threads, args.spinning = vision.threads, vision.spinning
+    args.floor_threads = args.floor_threads or vision.threads
+    args.overlap = vision.overlap and not args.no_overlap
     args.roi_scale = settings.vision.roi_scale
     args.inputs = (settings.vision.detector_input, settings.vision.roi_input)
     if args.budget is None:
@@ -278,6 +294,21 @@ def register(subparsers: Any) -> None:
     )
     parser.add_argument(
         "--embedder-threads", type=int, default=None, metavar="N", help="CNN embedder intra-op threads"
+    )
+    parser.add_argument(
+        "--floor-threads",
+        type=int,
+        default=None,
+        metavar="N",
+        help="intra-op threads of the floor's fp32 pass (default: the detector's --threads)",
+    )
+    parser.add_argument(
+        "--no-overlap",
+        action="store_true",
+        help="pipelined run without detecting the next frame during association (setting vision.overlap)",
+    )
+    parser.add_argument(
+        "--no-sync", action="store_true", help="skip the one-after-the-other run (frame_sync_*, stage times)"
     )
     parser.add_argument("--no-rois", action="store_true", help="full-frame detector pass only")
     parser.add_argument("--full-frame-every", type=int, default=1, metavar="K")

@@ -39,10 +39,10 @@ class EnrollRequest:
 class Perception:
     """Tracks the frames it is given, detecting frame n+1 while frame n is associated, in `executor`."""
 
-    def __init__(self, pipeline: TrackingPipeline, executor: Executor) -> None:
+    def __init__(self, pipeline: TrackingPipeline, executor: Executor, overlap: bool = True) -> None:
         self.pipeline = pipeline
         self._executor = executor
-        self._async = AsyncTrackingPipeline(pipeline, executor)
+        self._async = AsyncTrackingPipeline(pipeline, executor, overlap)
         self._requests: deque[EnrollRequest] = deque()
         self.latest: CameraFrame | None = None
         self.enrolled: dict[str, Box] = {}
@@ -156,4 +156,4 @@ async def build_perception(
         config = TrackerConfig.for_embedder(embedder_kind(looks), roi_scale=settings.vision.roi_scale)
         tracker = Tracker(config)
     pipeline = TrackingPipeline(found, looks, tracker, budget=pass_budget(settings.vision))  # type: ignore[arg-type]
-    return Perception(pipeline, executor)
+    return Perception(pipeline, executor, settings.vision.overlap)

@@ -290,7 +290,7 @@ async def retracked(take: Take, settings: Any) -> list[dict[str, Any]]:
     frames = [r for r in take.records if r.get("type") == "frame"]
     enrolls = [r for r in take.records if r.get("type") == "enroll"]
 
-    async with AsyncTrackingPipeline(pipeline) as tracking:
+    async with AsyncTrackingPipeline(pipeline, overlap=settings.vision.overlap) as tracking:
 
         async def images() -> AsyncIterator[tuple[float, Frame]]:
             stream = read_mjpeg(take.folder / str(video))

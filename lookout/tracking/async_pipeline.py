@@ -19,10 +19,15 @@ TimedFrame = tuple[float, Frame]
 
 
 class AsyncTrackingPipeline:
-    """Never blocks the event loop: every stage runs in `executor` (own two-thread pool by default)."""
+    """Never blocks the event loop: every stage runs in `executor` (own two-thread pool by default).
 
-    def __init__(self, pipeline: TrackingPipeline, executor: Executor | None = None) -> None:
+    With `overlap` off, `track` detects each frame only after the previous one is associated."""
+
+    def __init__(
+        self, pipeline: TrackingPipeline, executor: Executor | None = None, overlap: bool = True
+    ) -> None:
         self.pipeline = pipeline
+        self.overlap = overlap
         self._own = executor is None
         self._executor = executor or ThreadPoolExecutor(max_workers=2, thread_name_prefix="lookout-track")
         self.last_times = StageTimes(0.0, 0.0, 0.0, 0, 0)
@@ -56,10 +61,11 @@ class AsyncTrackingPipeline:
         )
 
     async def track(self, frames: AsyncIterable[TimedFrame]) -> AsyncIterator[Observations]:
-        """One observation dict per (time, frame), in order; frame n+1 is detected while frame n is
-        associated.
+        """One observation dict per (time, frame), in order; with `overlap`, frame n+1 is detected while
+        frame n is associated.
 
-        The detection plan (regions of interest) for frame n+1 comes from the tracker state after frame n-1.
+        The detection plan (regions of interest) for frame n+1 comes from the tracker state after frame
+        n-1 (after frame n without overlap).
         """
         loop = asyncio.get_running_loop()
         plan: DetectionPlan | None = None
@@ -71,6 +77,8 @@ class AsyncTrackingPipeline:
                     plan = self.pipeline.plan(size)
                 previous = pending
                 pending = ((t, frame), loop.run_in_executor(self._executor, self._detect, frame, plan))
+                if not self.overlap:
+                    previous, pending = pending, None
                 if previous is not None:
                     out, plan = await self._finish(*previous)
                     yield out

@@ -138,6 +138,13 @@ class TrackerConfig:
     taken (embedding budget; a companion without a look is never taken for the actor)..."""
     bystander_look_s: float = 0.5
     """...each at most once in this long (a person's look changes slowly; embeddings are not free)."""
+    reachable_contests_only: bool = True
+    """True: the contrast test embeds a companion's detection only for an actor that could take it (a
+    lost one, or a tracked one within its IoU gate); False: for every actor it is a companion of. The
+    same associations either way (a tracked actor's pair beyond its gate is gated), fewer crops."""
+    batch_looks: bool = True
+    """True: the encodings an update keeps (gallery offers, companions' looks) are embedded in one call;
+    False: one call per actor (the same encodings up to the embedder's rounding, more calls)."""
     bystander_min_iou: float = 0.3
     """A detection continues an anonymous track when their IoU is at least this."""
     bystander_hold_s: float = 0.5

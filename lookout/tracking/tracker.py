@@ -56,7 +56,7 @@ class _LazyEmbeddings:
         self._rows: dict[int, npt.NDArray[np.float32]] = {}
 
     def get(self, indices: Sequence[int]) -> npt.NDArray[np.float32]:
-        missing = [j for j in indices if j not in self._rows]
+        missing = list(dict.fromkeys(j for j in indices if j not in self._rows))
         if missing:
             if callable(self._source):
                 rows = np.asarray(self._source(missing), dtype=np.float32)
@@ -207,6 +207,7 @@ class Tracker:
             matches, crowded, loose, doubtful = self._associate(tracks, detections, lazy, t, claims)
         cfg = self.config
         out: dict[str, ActorObservation] = {}
+        offers: list[tuple[_Track, int]] = []
         for i, track in enumerate(tracks):
             j = matches.get(i)
             before = track.status
@@ -238,18 +239,41 @@ class Tracker:
             track.last_box = det_box
             unsure = i in doubtful
             normal = before.state == "tracked" and track.status.state == "tracked" and not unsure
-            if normal and (not crowded[i] or not cfg.uncrowded_encodings_only):
-                self._offer(track, lazy, j, t)
+            if normal and (not crowded[i] or not cfg.uncrowded_encodings_only) and self._offer_due(track, t):
+                offers.append((track, j))
             if track.status.state == "tracked":
                 box = _clip(smoothed, frame_size)
                 out[track.actor] = ActorObservation(track.actor, box, "tracked", uncertain=unsure)
             else:
                 out[track.actor] = ActorObservation(track.actor, None, track.status.state)
+        looks: list[list[tuple[Bystander, int]]] = []
         if cfg.contrast_ratio > 0:
             self._bystanders.update(boxes, people, claims, set(matches.values()), t)
-            self._learn_companions(tracks, matches, boxes, lazy, t)
+            looks = self._learn_companions(tracks, matches, boxes, t)
+        self._keep_looks(offers, looks, lazy, t)
         self.embedded_last_update = lazy.computed
         return out
+
+    def _keep_looks(
+        self,
+        offers: list[tuple[_Track, int]],
+        looks: list[list[tuple[Bystander, int]]],
+        lazy: _LazyEmbeddings,
+        now: float,
+    ) -> None:
+        """Offer each (actor, detection)'s encoding to its gallery, and remember each group of companions'
+        looks; with batch_looks all of them are embedded in one call."""
+        if self.config.batch_looks:
+            lazy.get([j for _, j in offers] + [j for companions in looks for _, j in companions])
+        for track, j in offers:
+            if track.extending:
+                track.gallery.extend_enrollment(lazy.get([j])[0])
+            else:
+                track.gallery.offer(lazy.get([j])[0])
+        for companions in looks:
+            rows = lazy.get([j for _, j in companions])
+            for (bystander, _), row in zip(companions, rows, strict=True):
+                bystander.remember(row, now)
 
     def _follow_camera(self, motion: Affine) -> None:
         for track in self._tracks.values():
@@ -262,14 +286,15 @@ class Tracker:
         tracks: list[_Track],
         matches: dict[int, int],
         boxes: npt.NDArray[np.float64],
-        lazy: _LazyEmbeddings,
         now: float,
-    ) -> None:
+    ) -> list[list[tuple[Bystander, int]]]:
         """Everyone seen apart from an actor tracked on a detection this update is its companion (not it);
-        the looks of the nearest bystander_count are kept. A box overlapping the actor's may hold a part
-        of it (a split detection), so only boxes apart from it count."""
+        per such actor, the nearest bystander_count whose look is due, with their detections (the looks
+        to keep). A box overlapping the actor's may hold a part of it (a split detection), so only boxes
+        apart from it count."""
         cfg = self.config
         seen = self._bystanders.seen()
+        out: list[list[tuple[Bystander, int]]] = []
         for i, track in enumerate(tracks):
             j = matches.get(i)
             if j is None or track.status.state != "tracked" or not seen:
@@ -280,12 +305,15 @@ class Tracker:
             for bystander in everyone:
                 bystander.beside.add(track.actor)
             due = [
-                b for b in everyone[: cfg.bystander_count] if b.detection is not None and self._due(b, now)
+                (b, b.detection)
+                for b in everyone[: cfg.bystander_count]
+                if b.detection is not None and self._due(b, now)
             ]
+            for bystander, _ in due:
+                bystander.looked_at = now  # taken for this actor: not again for the next one
             if due:
-                looks = lazy.get([b.detection for b in due if b.detection is not None])
-                for bystander, row in zip(due, looks, strict=True):
-                    bystander.remember(row, now)
+                out.append(due)
+        return out
 
     def _due(self, bystander: Bystander, now: float) -> bool:
         """Whether a companion's look is to be taken again (never taken, or bystander_look_s ago)."""
@@ -333,6 +361,8 @@ class Tracker:
         waiting = [k.status.state == "lost" and k.status.lost_s + now - k.t < wait for k in tracks]
         allowed &= ~np.array(waiting, dtype=np.bool_)[:, None]  # just lost: no new evidence yet
         contested = self._contested(tracks, claims, m) & allowed
+        if cfg.reachable_contests_only:  # a tracked actor's pair beyond the IoU gate is gated anyway
+            contested &= ~tracked[:, None] | (iou_cost <= cfg.max_iou_cost)
         need = np.flatnonzero(costs.needs_embedding(iou_cost, tracked, allowed, cfg) | contested.any(axis=0))
         rows = costs.needs_costs(iou_cost, tracked, cfg) | contested.any(axis=1)
         min_cost = np.full((n, m), 2.0)
@@ -403,14 +433,16 @@ class Tracker:
             return track.smoother.predicted(now)
         return track.last_box
 
-    def _offer(self, track: _Track, lazy: _LazyEmbeddings, j: int, now: float) -> None:
+    def _offer_due(self, track: _Track, now: float) -> bool:
+        """Whether the actor's matched encoding is offered to its gallery now (always while extending its
+        enrollment, else gallery_interval_s after the last offer); records the offer."""
         if track.extending:
-            track.gallery.extend_enrollment(lazy.get([j])[0])
-            return
+            return True
         last = track.offered_at
         if last is None or now - last >= self.config.gallery_interval_s - TIME_TOLERANCE_S:
             track.offered_at = now
-            track.gallery.offer(lazy.get([j])[0])
+            return True
+        return False
 
     def _track(self, actor: str) -> _Track:
         try:

@@ -65,7 +65,7 @@ class QuantizedSource:
     """The build fails when the int8 model agrees with fp32 less than this on the check frames."""
     options: Mapping[str, Any] = field(default_factory=dict)
     """quantize_static settings: weight_type / activation_type (QInt8, QUInt8), per_channel,
-    reduce_range, keep_float (node groups left in fp32: "heads", "first")."""
+    reduce_range, keep_float (node groups left in fp32: "heads", "first", "first:N"), percentile."""
 
 
 @dataclass(frozen=True)
@@ -216,20 +216,22 @@ def activation_ranges(
 
 def float_nodes(model: onnx.ModelProto, groups: Sequence[str]) -> list[str]:
     """Names of the nodes left in fp32: "heads" (the convolutions that write the outputs), "first"
-    (the first convolution)."""
+    (the first convolution), "first:N" (the first N convolutions)."""
     producer = {out: node for node in model.graph.node for out in node.output}
+    convs = [n.name for n in model.graph.node if n.op_type == "Conv"]
     names: list[str] = []
     for group in groups:
+        kind, _, count = group.partition(":")
         if group == "heads":
             for output in model.graph.output:
                 node = producer[output.name]
                 while node.op_type == "Identity":
                     node = producer[node.input[0]]
                 names.append(node.name)
-        elif group == "first":
-            names.append(next(n.name for n in model.graph.node if n.op_type == "Conv"))
+        elif kind == "first" and (not count or (count.isdigit() and int(count) >= 1)):
+            names.extend(convs[: int(count or 1)])
         else:
-            raise ModelBuildError(f"keep_float: unknown node group {group!r} (heads or first)")
+            raise ModelBuildError(f"keep_float: unknown node group {group!r} (heads, first or first:N)")
     return names
 
 

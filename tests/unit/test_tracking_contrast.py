@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -133,3 +134,46 @@ def test_anonymous_tracks_follow_detections_no_actor_took() -> None:
 def test_nearest_orders_boxes_by_centre_distance() -> None:
     boxes = np.array([[100, 0, 10, 10], [20, 0, 10, 10], [50, 0, 10, 10]], dtype=np.float64)
     assert nearest(boxes, (0, 0, 10, 10), 2) == [1, 2]
+
+
+def _embedding_requests(config: TrackerConfig, steps: int = 10) -> tuple[list[list[list[int]]], list[Any]]:
+    """Two actors walking apart with a companion between them: per update, the detection indices of each
+    embedder call, and the observations."""
+    rng = np.random.default_rng(2)
+    looks = [_look(rng, np.eye(DIM)[k]) for k in range(3)]
+    tracker = Tracker(config)
+    tracker.enroll("red", (100, 100, 40, 100), looks[0])
+    tracker.enroll("blue", (500, 100, 40, 100), looks[2])
+    requests: list[list[list[int]]] = []
+    observed = []
+    for t in range(steps):
+        dets = [Detection((x + 2 * t, 100, 40, 100), 0.9) for x in (100, 300, 500)]
+        calls: list[list[int]] = []
+
+        def embed(indices: Any, calls: list[list[int]] = calls) -> np.ndarray:
+            calls.append(list(indices))
+            return np.stack([_look(rng, np.eye(DIM)[j], 0.0) for j in indices])
+
+        observed.append(_update(tracker, dets, embed, FRAME))
+        requests.append(calls)
+    return requests, observed
+
+
+def test_a_companion_far_beyond_a_tracked_actor_s_gate_is_embedded_only_for_its_look() -> None:
+    base = TrackerConfig(contrast_ratio=1.0, batch_looks=False)
+    eager, eager_obs = _embedding_requests(replace(base, reachable_contests_only=False))
+    lazy, lazy_obs = _embedding_requests(base)
+    assert lazy_obs == eager_obs
+    companion = [sum(1 in call for call in update) for update in lazy]
+    assert companion == [1, 0, 0, 0, 0, 1, 0, 0, 0, 0]  # its look, every bystander_look_s (0.5 s)
+    assert all(sum(1 in call for call in update) == 1 for update in eager[1:])  # for the contrast test
+
+
+def test_the_looks_an_update_keeps_are_embedded_in_one_call_and_a_shared_companion_once() -> None:
+    base = TrackerConfig(contrast_ratio=1.0)
+    batched, batched_obs = _embedding_requests(base)
+    apart, apart_obs = _embedding_requests(replace(base, batch_looks=False))
+    assert batched_obs == apart_obs
+    assert all(len(update) == 1 for update in batched)  # offers and the companion's look together
+    assert sorted(batched[0][0]) == [0, 1, 2]  # red's and blue's offers, the companion beside both once
+    assert len(apart[0]) == 3  # one call per offer, one for the companion's look

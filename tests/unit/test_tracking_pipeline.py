@@ -133,6 +133,19 @@ async def test_async_track_detects_the_next_frame_while_associating() -> None:
     assert all(overlapped)
 
 
+async def test_async_track_without_overlap_is_the_one_after_the_other_pipeline() -> None:
+    sync_detector, detector = ScriptedDetector(), ScriptedDetector()
+    sync = TrackingPipeline(sync_detector, ColourEmbedder())
+    sync.enroll(render(0), "red", point=(30, 70))
+    expected = [sync.step(render(t), t * DT) for t in range(1, 20)]
+    pipe = TrackingPipeline(detector, ColourEmbedder())
+    pipe.enroll(render(0), "red", point=(30, 70))
+    async with AsyncTrackingPipeline(pipe, overlap=False) as ap:
+        got = [obs async for obs in ap.track(_frames(20))]
+    assert got == expected
+    assert detector.rois == sync_detector.rois  # each frame's regions planned after the frame before
+
+
 async def test_async_track_does_not_block_the_event_loop() -> None:
     release = threading.Event()
 

@@ -174,8 +174,10 @@ def test_heads_are_the_convolutions_that_write_the_outputs() -> None:
     convs = [n.name for n in model.graph.node if n.op_type == "Conv"]
     assert float_nodes(model, ["heads"]) == [convs[-1]]
     assert float_nodes(model, ["first"]) == [convs[0]]
-    with pytest.raises(ModelBuildError, match="unknown node group"):
-        float_nodes(model, ["middle"])
+    assert float_nodes(model, ["first:2"]) == convs[:2]
+    for bad in ("middle", "first:0", "first:x"):
+        with pytest.raises(ModelBuildError, match="unknown node group"):
+            float_nodes(model, [bad])
 
 
 def test_detections_pair_one_to_one_by_label_and_overlap() -> None:
