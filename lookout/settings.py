@@ -96,6 +96,11 @@ class GimbalSettings(BaseModel):
         return value
 
 
+Precision = Literal["fp32", "int8", "mixed"]
+PRECISIONS: tuple[Precision, ...] = ("fp32", "int8", "mixed")
+"""vision.precision's choices (lookout.vision.factory.detector_models)."""
+
+
 class VisionSettings(BaseModel):
     """Detector and embedder settings."""
 
@@ -103,9 +108,10 @@ class VisionSettings(BaseModel):
     embedder_threads: int | None = Field(
         None, ge=1, description="onnxruntime intra-op threads of the CNN embedder (None: as `threads`)"
     )
-    precision: Literal["fp32", "int8"] = Field(
+    precision: Precision = Field(
         "fp32",
-        description="detector model: fp32, or int8 (static quantization, built by `lookout models build`)",
+        description="detector model: fp32, int8 (static quantization, built by `lookout models build`), or"
+        " mixed (the int8 full-frame pass, fp32 ROI passes)",
     )
     spinning: bool = Field(False, description="let onnxruntime threads spin while waiting for work")
     overlap: bool = Field(

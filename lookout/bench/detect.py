@@ -25,10 +25,10 @@ from lookout.bench import table_console
 from lookout.cli.config import settings_from_args
 from lookout.errors import DataError
 from lookout.observations import Box
+from lookout.settings import PRECISIONS
 from lookout.vision.base import Frame
-from lookout.vision.build import model_file
 from lookout.vision.detector import YoloDetector
-from lookout.vision.factory import DETECTOR_MODEL, precise
+from lookout.vision.factory import detector_files
 from lookout.vision.roi import plan_rois
 
 SEQUENCES = ("otb/Skating1", "otb/Subway", "otb/Crossing", "otb/Human3_f0001-0199", "uav123_10fps/group3_2")
@@ -166,8 +166,10 @@ def bench(args: argparse.Namespace) -> int:
         raise DataError(f"{root}: footage folder not found (set --data or LOOKOUT_DATA)")
     threads = args.threads or settings.vision.threads
     precision = args.precision or settings.vision.precision
+    full, roi = detector_files(settings, precision)
     detector = YoloDetector(
-        model_file(settings, precise(DETECTOR_MODEL, precision)),
+        full,
+        roi_model_path=roi,
         threads=threads,
         score_threshold=settings.vision.score_threshold,
         spinning=args.spinning,
@@ -252,7 +254,7 @@ def register(subparsers: Any) -> None:
     parser.add_argument("--threads", type=int, default=None, help="onnxruntime threads (default: settings)")
     parser.add_argument("--spinning", action="store_true", help="let onnxruntime threads spin")
     parser.add_argument(
-        "--precision", choices=("fp32", "int8"), default=None, help="detector model (default: settings)"
+        "--precision", choices=PRECISIONS, default=None, help="detector model (default: settings)"
     )
     parser.add_argument("--configs", default=None, help="comma-separated configuration names (default: all)")
     parser.set_defaults(func=bench)

@@ -20,6 +20,7 @@ from lookout.bench.metrics import score_frame
 from lookout.cli.config import settings_from_args
 from lookout.errors import DataError
 from lookout.observations import Box, Detection
+from lookout.settings import PRECISIONS
 from lookout.tracking.async_pipeline import AsyncTrackingPipeline
 from lookout.tracking.config import VARIANTS, TrackerConfig, appearance_gates
 from lookout.tracking.costs import iou_matrix
@@ -114,13 +115,14 @@ def _recall(
     args: argparse.Namespace, detector: RoiDetector, embedder: Embedder, root: Path
 ) -> dict[str, dict[str, float]]:
     """Per sequence: recall of the annotated person (visible frames with a tracked box of IoU >= 0.5)
-    and the benchmark's TP and FP ratios over every frame after the enrollment (product.md)."""
+    and the benchmark's TP and FP ratios over every frame after the enrollment (product.md), and the
+    crops embedded per frame."""
     out: dict[str, dict[str, float]] = {}
     for name in RECALL_SEQUENCES:
         footage = Footage.open(root / name)
         truth = footage.truth or []
         pipe = _pipeline(args, detector, embedder)
-        visible = found = 0
+        visible = found = embedded = 0
         outcomes: Counter[str] = Counter()
         for k, frame in enumerate(footage.frames()):
             if k == 0:
@@ -130,6 +132,7 @@ def _recall(
                 _enroll_actors(pipe, frame, first, args.recall_actors)
                 continue
             obs = pipe.step(frame, k / footage.fps)["actor1"]
+            embedded += pipe.last_times.embedded
             score = score_frame(obs.visible_box, truth[k], frame_size(frame))
             outcomes[score.outcome] += 1
             if truth[k] is not None:
@@ -141,6 +144,7 @@ def _recall(
             "TP": outcomes["TP"] / scored,
             "FP": outcomes["FP"] / scored,
             "frames": float(scored),
+            "embedded": embedded / scored,
         }
     return out
 
@@ -263,6 +267,8 @@ def _run(args: argparse.Namespace) -> int:
             result[metric] = {k: round(r[metric], 3) for k, r in per.items()}
             overall = sum(r[metric] * r["frames"] for r in per.values()) / frames_total
             result[metric + "_overall"] = round(overall, 3)
+        embedded = sum(r["embedded"] * r["frames"] for r in per.values()) / frames_total
+        result["embedded_per_frame"] = round(embedded, 3)
     if args.json:
         print(json.dumps(result))
     else:
@@ -287,7 +293,7 @@ def register(subparsers: Any) -> None:
         help="appearance embedder (default: settings); the tracker's appearance gates follow it",
     )
     parser.add_argument(
-        "--precision", choices=("fp32", "int8"), default=None, help="models (default: settings)"
+        "--precision", choices=PRECISIONS, default=None, help="detector model (default: settings)"
     )
     parser.add_argument(
         "--threads", type=int, default=None, metavar="N", help="detector intra-op threads (default: settings)"

@@ -167,8 +167,8 @@ def load_perception(settings: Settings) -> tuple[dict[str, object], Callable[[],
 
     v = settings.vision
     identity: dict[str, object] = {"vision": v.model_dump(mode="json")}
-    detector = factory.precise(factory.DETECTOR_MODEL, v.precision)
-    models = [detector] + ([factory.EMBEDDER_MODEL] if v.embedder != "histogram" else [])
+    detector = sorted(set(factory.detector_models(v.precision)))
+    models = detector + ([factory.EMBEDDER_MODEL] if v.embedder != "histogram" else [])
     for model in models:
         identity[model] = build.sha256_file(build.model_file(settings, model))
 

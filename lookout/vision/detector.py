@@ -77,6 +77,7 @@ class YoloDetector:
         nms_iou: float = 0.45,
         classes: Sequence[str] = DEFAULT_CLASSES,
         spinning: bool = False,
+        roi_model_path: Path | None = None,
     ) -> None:
         for name, size in (("input_size", input_size), ("roi_input_size", roi_input_size)):
             if size <= 0 or size % STRIDE:
@@ -87,6 +88,8 @@ class YoloDetector:
         self.roi_score_threshold = roi_score_threshold
         self.nms_iou = nms_iou
         self.session = make_session(model_path, threads, spinning)
+        self.roi_session = make_session(roi_model_path, threads, spinning) if roi_model_path else self.session
+        """The ROI passes' session: the full-frame pass's unless a separate `roi_model_path` is given."""
         meta = self.session.get_modelmeta().custom_metadata_map
         try:
             heads = json.loads(meta["yolo_heads"])
@@ -108,19 +111,26 @@ class YoloDetector:
         labels: list[npt.NDArray[np.int64]] = []
         if full_frame:
             blob, place = self.letterbox(frame, None, self.input_size, square=False)
-            self._collect(self._run(blob[None]), blob.shape[1], [place], frame, boxes, scores, labels)
+            outputs = self._run(self.session, blob[None])
+            self._collect(outputs, blob.shape[1], [place], frame, boxes, scores, labels)
         if rois:
             batch = [self.letterbox(frame, roi, self.roi_input_size, square=True) for roi in rois]
             blobs = np.stack([b for b, _ in batch])
             self._collect(
-                self._run(blobs), blobs.shape[2], [p for _, p in batch], frame, boxes, scores, labels
+                self._run(self.roi_session, blobs),
+                blobs.shape[2],
+                [p for _, p in batch],
+                frame,
+                boxes,
+                scores,
+                labels,
             )
         if not boxes:
             return []
         return self._merge(np.concatenate(boxes), np.concatenate(scores), np.concatenate(labels))
 
-    def _run(self, blobs: FloatArray) -> list[FloatArray]:
-        outputs = self.session.run(None, {self._input_name: blobs})
+    def _run(self, session: ort.InferenceSession, blobs: FloatArray) -> list[FloatArray]:
+        outputs = session.run(None, {self._input_name: blobs})
         return [np.asarray(o, dtype=np.float32) for o in outputs]
 
     def letterbox(

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from lookout.errors import ConfigError
 from lookout.settings import Settings
 from lookout.vision.base import Embedder
@@ -20,11 +22,28 @@ def precise(model: str, precision: str) -> str:
     return model if precision == "fp32" else f"{model}-{precision}"
 
 
+def detector_models(precision: str) -> tuple[str, str]:
+    """(full-frame pass model, ROI pass model) of the detector at `precision`: "mixed" is the int8
+    full-frame pass with fp32 ROI passes."""
+    if precision == "mixed":
+        return precise(DETECTOR_MODEL, "int8"), DETECTOR_MODEL
+    model = precise(DETECTOR_MODEL, precision)
+    return model, model
+
+
+def detector_files(settings: Settings, precision: str) -> tuple[Path, Path | None]:
+    """The built files of `detector_models(precision)`, the second None when it is the first."""
+    full, roi = detector_models(precision)
+    return model_file(settings, full), (model_file(settings, roi) if roi != full else None)
+
+
 def load_detector(settings: Settings) -> YoloDetector:
     """The tiny-YOLOv3 detector with the vision settings; ModelError when the model is not built."""
     v = settings.vision
+    full, roi = detector_files(settings, v.precision)
     return YoloDetector(
-        model_file(settings, precise(DETECTOR_MODEL, v.precision)),
+        full,
+        roi_model_path=roi,
         input_size=v.detector_input,
         roi_input_size=v.roi_input,
         threads=v.threads,

@@ -51,7 +51,7 @@ def test_box_maps_back_through_the_letterbox(model_path: Path, monkeypatch: pyte
     frame = np.zeros((360, 640, 3), np.uint8)  # letterboxed to 416 x 234 inside a 416 x 256 input
     seen: list[tuple[int, ...]] = []
 
-    def fake_run(blobs: Array) -> list[Array]:
+    def fake_run(session: object, blobs: Array) -> list[Array]:
         seen.append(blobs.shape)
         return [_head((8, 13), [(1, 0, 6, 3, 20.0)])]
 
@@ -74,7 +74,7 @@ def test_roi_passes_are_batched_cut_boxes_dropped_and_duplicates_merged(
     rois = [(100.0, 50.0, 224.0, 224.0), (400.0, 100.0, 224.0, 224.0)]
     calls: list[tuple[int, ...]] = []
 
-    def fake_run(blobs: Array) -> list[Array]:
+    def fake_run(session: object, blobs: Array) -> list[Array]:
         calls.append(blobs.shape)
         if blobs.shape[0] == 1:  # full frame: a car whose box equals the first ROI's person box
             return [_head((8, 13), [(1, 2, 6, 3, 20.0)])]
@@ -95,11 +95,13 @@ def test_roi_passes_are_batched_cut_boxes_dropped_and_duplicates_merged(
 def test_nms_keeps_the_best_of_overlapping_boxes(model_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     det = YoloDetector(model_path, input_size=224, threads=1, nms_iou=0.3)
     frame = np.zeros((224, 224, 3), np.uint8)
-    monkeypatch.setattr(det, "_run", lambda blobs: [_head((7, 7), [(1, 0, 3, 3, 20.0), (2, 0, 3, 3, 0.5)])])
+    monkeypatch.setattr(
+        det, "_run", lambda session, blobs: [_head((7, 7), [(1, 0, 3, 3, 20.0), (2, 0, 3, 3, 0.5)])]
+    )
     found = det.detect(frame)
     assert len(found) == 2  # anchors 40x80 and 80x160 on one cell: IoU 0.25, below the NMS IoU
     monkeypatch.setattr(
-        det, "_run", lambda blobs: [_head((7, 7), [(2, 0, 3, 3, 20.0), (2, 0, 4, 3, 0.5)])]
+        det, "_run", lambda session, blobs: [_head((7, 7), [(2, 0, 3, 3, 20.0), (2, 0, 4, 3, 0.5)])]
     )  # 80x160 boxes one cell (32 px) apart: IoU 0.43
     (best,) = det.detect(frame)
     assert best.score > 0.99
@@ -115,3 +117,24 @@ def test_bad_arguments_are_refused(model_path: Path, tmp_path: Path) -> None:
     det = YoloDetector(model_path, threads=1)
     with pytest.raises(VisionError, match="outside"):
         det.detect(np.zeros((100, 100, 3), np.uint8), [(500.0, 500.0, 50.0, 50.0)], full_frame=False)
+
+
+def test_roi_passes_run_on_their_own_model_when_given(
+    model_path: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The mixed precision: one model for the full-frame pass, another for the ROI passes."""
+    roi_model = tmp_path / "roi.onnx"
+    roi_model.write_bytes(model_path.read_bytes())
+    det = YoloDetector(model_path, input_size=416, roi_input_size=224, threads=1, roi_model_path=roi_model)
+    assert det.roi_session is not det.session
+    single = YoloDetector(model_path, threads=1)
+    assert single.roi_session is single.session
+    runs: list[tuple[str, int]] = []
+
+    def fake_run(session: object, blobs: Array) -> list[Array]:
+        runs.append(("roi" if session is det.roi_session else "full", blobs.shape[0]))
+        return [_head((8, 13) if blobs.shape[0] == 1 and blobs.shape[2] == 256 else (7, 7), [])]
+
+    monkeypatch.setattr(det, "_run", fake_run)
+    det.detect(np.zeros((360, 640, 3), np.uint8), [(100.0, 50.0, 224.0, 224.0)])
+    assert runs == [("full", 1), ("roi", 1)]
