@@ -13,20 +13,15 @@ from lookout.observations import ActorObservation, Box, Detection
 from lookout.tracking import costs
 from lookout.tracking.config import TIME_TOLERANCE_S, TrackerConfig
 from lookout.tracking.contrast import Bystander, Bystanders, nearest
+from lookout.tracking.embeddings import EmbeddingSource, LazyEmbeddings
 from lookout.tracking.gallery import Gallery
 from lookout.tracking.motion import Affine, warp_box
 from lookout.tracking.recovery import TrackStatus, step
 from lookout.tracking.smoothing import BoxSmoother
 from lookout.vision.roi import plan_rois
 
-EmbedFn = Callable[[Sequence[int]], npt.NDArray[np.float32]]
-"""Lazy embeddings: given detection indices, one unit row per index, in that order."""
-
-EmbeddingSource = npt.NDArray[np.float32] | EmbedFn
-
 LocateFn = Callable[[str, Box], Box | None]
 """Where an actor the detector missed is, found by its look near its predicted box, or None."""
-"""Either every detection's encoding (m x dim) or a function that computes the ones asked for."""
 
 Point = tuple[float, float]
 
@@ -45,34 +40,6 @@ class _Track:
     offered_at: float | None = None
     margin: float | None = None
     """Contrast of the last match that continued a companion's track: 1 - own distance / companion's."""
-
-
-class _LazyEmbeddings:
-    """Caches the encodings fetched from an EmbeddingSource, so each detection is embedded once."""
-
-    def __init__(self, source: EmbeddingSource, count: int) -> None:
-        self._source = source
-        self._count = count
-        self._rows: dict[int, npt.NDArray[np.float32]] = {}
-
-    def get(self, indices: Sequence[int]) -> npt.NDArray[np.float32]:
-        missing = list(dict.fromkeys(j for j in indices if j not in self._rows))
-        if missing:
-            if callable(self._source):
-                rows = np.asarray(self._source(missing), dtype=np.float32)
-            else:
-                if self._source.shape[0] != self._count:
-                    raise DataError(f"{self._source.shape[0]} embeddings for {self._count} detections")
-                rows = np.asarray(self._source[missing], dtype=np.float32)
-            if rows.ndim != 2 or rows.shape[0] != len(missing):
-                raise DataError(f"embedder returned shape {rows.shape} for {len(missing)} boxes")
-            self._rows.update(zip(missing, rows, strict=True))
-        return np.stack([self._rows[j] for j in indices]) if indices else np.empty((0, 0), np.float32)
-
-    @property
-    def computed(self) -> int:
-        """How many detections have been embedded so far."""
-        return len(self._rows)
 
 
 def select_enrollment(
@@ -194,7 +161,7 @@ class Tracker:
             self._follow_camera(motion)
         tracks = list(self._tracks.values())
         m = len(detections)
-        lazy = _LazyEmbeddings(embeddings, m)
+        lazy = LazyEmbeddings(embeddings, m)
         boxes = np.array([d.box for d in detections], dtype=np.float64).reshape(-1, 4)
         kinds = {t.kind for t in tracks}
         people = np.array([d.label in kinds for d in detections], dtype=np.bool_)
@@ -258,7 +225,7 @@ class Tracker:
         self,
         offers: list[tuple[_Track, int]],
         looks: list[list[tuple[Bystander, int]]],
-        lazy: _LazyEmbeddings,
+        lazy: LazyEmbeddings,
         now: float,
     ) -> None:
         """Offer each (actor, detection)'s encoding to its gallery, and remember each group of companions'
@@ -344,7 +311,7 @@ class Tracker:
         self,
         tracks: list[_Track],
         detections: Sequence[Detection],
-        lazy: _LazyEmbeddings,
+        lazy: LazyEmbeddings,
         now: float,
         claims: dict[int, int],
     ) -> tuple[dict[int, int], npt.NDArray[np.bool_], set[int], set[int]]:
@@ -410,7 +377,7 @@ class Tracker:
         contested: npt.NDArray[np.bool_],
         claims: dict[int, int],
         min_cost: npt.NDArray[np.float64],
-        lazy: _LazyEmbeddings,
+        lazy: LazyEmbeddings,
     ) -> npt.NDArray[np.float64]:
         """n x m margins where a detection continues a companion's track: 1 - (lowest distance to the
         actor's gallery) / (lowest distance to the companion's looks), -inf for a companion whose look

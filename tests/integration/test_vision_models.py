@@ -65,17 +65,18 @@ def test_manifest_records_sources_and_checksums(built_settings: Settings) -> Non
     assert int8["agreement"]["share"] >= int8["source"]["min_agreement"]
 
 
+@pytest.mark.parametrize("precision", ["int8", "mixed"])
 def test_int8_detector_boxes_match_fp32_on_the_shared_footage(
-    built_settings: Settings, tracking_root: Path
+    built_settings: Settings, tracking_root: Path, precision: str
 ) -> None:
     """Every 20th visible frame of the five single-target sequences, full-frame pass plus a region
-    around the annotated person: int8 finds at least 85 % of fp32's detections (same label, IoU >= 0.5)
-    and at least 80 % of those have boxes within IoU 0.9 of each other (measured: 0.90 and 0.88 of 282
-    on the project's VM)."""
+    around the annotated person: int8 (and mixed: int8 full-frame pass, fp32 ROI pass) finds at least
+    85 % of fp32's detections (same label, IoU >= 0.5) and at least 80 % of those have boxes within
+    IoU 0.9 of each other (measured for int8: 0.90 and 0.88 of 282 on the project's VM)."""
     fp32 = load_detector(built_settings)
     int8 = load_detector(
         built_settings.model_copy(
-            update={"vision": built_settings.vision.model_copy(update={"precision": "int8"})}
+            update={"vision": built_settings.vision.model_copy(update={"precision": precision})}
         )
     )
     ious: list[float] = []

@@ -10,7 +10,8 @@ import pytest
 from lookout.errors import DataError
 from lookout.observations import ActorObservation, Box, Detection
 from lookout.tracking.config import TUNED_FPS, TrackerConfig
-from lookout.tracking.tracker import EmbeddingSource, LocateFn, Tracker, select_enrollment
+from lookout.tracking.embeddings import EmbeddingSource
+from lookout.tracking.tracker import LocateFn, Tracker, select_enrollment
 
 DIM = 32
 FRAME = (640, 360)
