@@ -38,3 +38,21 @@ def test_speed_run_reports_its_stages_and_stays_within_the_budget(
     assert out["precision"] == "fp32"
     # the budget may spend at most one saved-up full pass beyond its average
     assert out["detector_pixels_mean"] <= BUDGET + FULL_PASS / frames
+    assert out["overlap"] is True
+    assert out["floor_threads"] == out["threads"]
+
+
+@pytest.mark.slow
+@pytest.mark.data
+def test_speed_switches_without_overlap_or_the_one_after_the_other_run(
+    tracking_root: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    argv = ["bench", "pipeline", "--json", "--no-recall", "--frames", "5", "--actors", "1"]
+    switches = ["--no-sync", "--no-overlap", "--threads", "1", "--floor-threads", "2", "--precision", "mixed"]
+    assert main([*argv, *switches, "--data", str(tracking_root)]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert (out["overlap"], out["threads"], out["floor_threads"], out["precision"]) == (False, 1, 2, "mixed")
+    assert out["frames"] == 5
+    assert out["frame_ratio"] == pytest.approx(out["frame_ms"] / out["floor_ms"], rel=0.01)
+    assert "frame_sync_ms" not in out  # no one-after-the-other run
+    assert "embedded_mean" not in out
