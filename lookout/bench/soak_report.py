@@ -16,11 +16,23 @@ WARM_UP_S = 60.0
 Rss = tuple[float, float | None, float | None]
 
 
+def _trend(t: np.ndarray, mb: np.ndarray) -> float | None:
+    """Median RSS over the run's last 5 minutes (a quarter of a shorter run) less the median over its first
+    minute: growth that sample-to-sample swings (buffers mapped and unmapped) do not inflate."""
+    span = float(t[-1] - t[0])
+    if span <= 0.0:
+        return None
+    first = mb[t < t[0] + min(60.0, span / 4)]
+    last = mb[t >= t[-1] - min(300.0, span / 4)]
+    return float(np.median(last) - np.median(first))
+
+
 def _rss(samples: list[Rss], column: int) -> dict[str, float | None]:
-    """RSS (MiB) after the warm-up minute, at the end, its growth and its fitted slope per 10 minutes."""
+    """RSS (MiB) after the warm-up minute, at the end, its growth (highest sample less the first), its
+    trend (see _trend) and its fitted slope per 10 minutes."""
     points = [(s[0], s[column]) for s in samples if s[column] is not None]
     if not points:
-        return {"after_warm_up_mb": None, "end_mb": None, "max_mb": None, "growth_mb": None}
+        return {"after_warm_up_mb": None, "end_mb": None, "max_mb": None, "growth_mb": None, "trend_mb": None}
     after = [p for p in points if p[0] >= WARM_UP_S] or points  # a short run: from the first sample
     t = np.array([p[0] for p in after])
     mb = np.array([float(p[1]) for p in after])  # type: ignore[arg-type]
@@ -30,6 +42,7 @@ def _rss(samples: list[Rss], column: int) -> dict[str, float | None]:
         "end_mb": float(mb[-1]),
         "max_mb": float(mb.max()),
         "growth_mb": float(mb.max() - mb[0]),
+        "trend_mb": _trend(t, mb),
         "slope_mb_per_10min": slope,
         "from_s": float(t[0]),
     }
@@ -174,6 +187,7 @@ def print_report(result: dict[str, Any]) -> None:
     rows = [
         ("host RSS after warm-up / end / growth (MiB)",
          f"{host['after_warm_up_mb'] or 0:.1f} / {host['end_mb'] or 0:.1f} / {host['growth_mb'] or 0:.2f}"),
+        ("host RSS trend: last 5 min's median less the first minute's (MiB)", f"{host['trend_mb'] or 0:.2f}"),
         ("control process RSS growth (MiB)", f"{ctrl['growth_mb'] or 0:.2f}"),
         ("control period mean / p99 |err| (ms), missed ticks",
          f"{control.get('period_mean_ms', 0):.2f} / {control.get('period_p99_abs_error_ms', 0):.2f}, "
