@@ -110,7 +110,8 @@ class FrameLog:
                     for tg in context.request.targets
                 ],
                 "actors": {
-                    a: {"box": o.box, "state": o.state} for a, o in context.observation.actors.items()
+                    a: {"box": o.box, "state": o.state, "visible": o.visible}
+                    for a, o in context.observation.actors.items()
                 },
                 "truth": context.truth,
                 "command": [context.command.yaw_dps, context.command.pitch_dps, context.command.roll_dps],
