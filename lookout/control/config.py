@@ -95,8 +95,11 @@ class ControllerConfig(_Frozen):
     # Weight ramps on visibility; a change of behavior membership ramps over the request's transition_s.
     appear_s: float = Field(1.0, gt=0.0)
     disappear_s: float = Field(1.0, gt=0.0)
-    # An actor tracked again this far (screen fraction) from its held augmented point appears anew.
+    # An actor tracked again farther from its held augmented point than reacquire_jump (screen fraction)
+    # plus reacquire_speed (screen fractions per second: a runner near the camera) times the time it was
+    # unseen is taken for someone else the tracker re-identified: it appears anew, its weight from zero.
     reacquire_jump: float = Field(0.15, gt=0.0)
+    reacquire_speed: float = Field(0.5, ge=0.0)
 
     pid_yaw: PidGains = PidGains()
     pid_pitch: PidGains = PidGains()
@@ -119,7 +122,13 @@ class ControllerConfig(_Frozen):
     shake_rms_dps: float = Field(4.0, ge=0.0)
 
     speed_smoothing_s: float = Field(0.1, gt=0.0)  # first-order low-pass on the commanded speed
-    framing_smoothing_s: float = Field(0.5, gt=0.0)  # first-order low-pass on the framing speed only
+    # The framing target (the world direction the tracked points ask for) is smoothed outside the camera's
+    # loop by a critically damped tracking filter that passes tracker noise like a first-order low-pass of
+    # this time constant; the camera's own turn reaches the PID at once (benchmarks.md, issue 14).
+    framing_smoothing_s: float = Field(0.5, gt=0.0)
+    # Share of the smoothed target's own angular speed sent as speed (1: a walking actor is followed
+    # without waiting for the PID's integral; 0: PID only).
+    target_feedforward: float = Field(1.0, ge=0.0)
     stop_below_dps: float = Field(0.01, ge=0.0)  # smaller speeds are sent as exactly zero
     max_dt_s: float = Field(0.5, gt=0.0)  # a longer gap between updates counts as this long
 

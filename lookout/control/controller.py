@@ -2,9 +2,11 @@
 
 Per frame and actor: tracked point -> augmented point (leniency Kalman filter, turned with the camera) and
 required point (S_z, then a critically damped glide) -> weighted Procrustes translation T^c -> angle error
-through the guide camera's pinhole -> PID plus feed-forward of the augmented points' motion, scaled by
+through the guide camera's pinhole -> the target smoothed outside the camera's loop (a critically damped
+tracking filter on the world direction T^c asks for; the camera's own turn passes at once) -> PID plus the
+smoothed target's speed (and optional feed-forward of the augmented points' motion), scaled by
 min(1, sum of weights). Pan, bank, shake and hold add or replace speeds; then velocity fading from the
-previous behavior, a speed low-pass, and the speed, acceleration and joint limits. The `standard`
+previous behavior, a short speed low-pass, and the speed, acceleration and joint limits. The `standard`
 ablation skips every filter, ramp, fade, low-pass and the acceleration limit.
 
 `update` folds in a new frame; `tick` evaluates the same control law between frames, at the gimbal's
@@ -24,17 +26,17 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field, replace
 
+from lookout.control.actors import ActorState, PointStep
 from lookout.control.config import ControllerConfig
-from lookout.control.geometry import angle_error, rotate_point, screen_angle
-from lookout.control.leniency import LeniencyFilter
+from lookout.control.geometry import angle_error
 from lookout.control.limits import clamp_speed, joint_soft_stop, slew
 from lookout.control.motions import BankDriver, PanDriver, Shake, lateral_acceleration, wrap_deg
 from lookout.control.pid import Pid
 from lookout.control.procrustes import weighted_mean, weighted_translation
-from lookout.control.request import ControlRequest, FramingTarget, RequestKind
-from lookout.control.required import RequiredPointFilter
+from lookout.control.request import ControlRequest, RequestKind
+from lookout.control.target import TargetFilter
 from lookout.control.weights import WeightRamp, smoothstep
-from lookout.control.zoom import AutoZoom, nearest_level, scale_point, scale_radii, zoom_scale
+from lookout.control.zoom import AutoZoom, nearest_level, zoom_scale
 from lookout.gimbal.interface import SpeedCommand, Telemetry
 from lookout.observations import FrameObservation, tracked_point
 
@@ -69,31 +71,6 @@ class ControlOutput:
     debug: ControllerDebug
 
 
-@dataclass(frozen=True, slots=True)
-class _Step:
-    scale: Point  # S_z
-    transition_s: float
-    dt: float
-    turn: Point  # camera (yaw, pitch) turn since the previous update, deg
-    jump: bool  # required points may jump now (behavior or zoom change): no target velocity
-    frame_dt: float | None  # time since the previous frame for a new frame, None between frames
-
-
-@dataclass(slots=True)
-class _Actor:
-    weight: WeightRamp
-    leniency: LeniencyFilter | None = None
-    required: RequiredPointFilter | None = None
-    target: Point = (0.5, 0.5)
-    member: bool = False
-    ramp_s: float = 1.0
-    visible: bool = False
-    tracked: Point | None = None
-    rate: Point = (0.0, 0.0)  # smoothed world angular velocity of the augmented point (deg/s)
-    frame_target: Point = (0.5, 0.5)  # the target as the last frame's request gave it
-    target_velocity: Point = (0.0, 0.0)  # of the required point (a path), screen fractions per second
-
-
 class Controller:
     """Pure synchronous controller: `update` once per guide-camera frame, `tick` at the gimbal rate."""
 
@@ -103,6 +80,7 @@ class Controller:
         self._pid = (Pid(self.config.pid_yaw), Pid(self.config.pid_pitch))
         self._bank = BankDriver(self.config.bank_smoothing_s)
         self._auto_zoom = AutoZoom(self.config.zoom_levels)
+        self._target = TargetFilter(self.config.framing_smoothing_s)
         self.reset()
 
     @property
@@ -112,7 +90,7 @@ class Controller:
 
     def reset(self) -> None:
         """Forget everything: the next update starts from rest, as after manual mode."""
-        self._actors: dict[str, _Actor] = {}
+        self._actors: dict[str, ActorState] = {}
         self._last_t: float | None = None  # time of the previous evaluation (frame or tick)
         self._frame_t: float | None = None  # time of the previous frame
         self._request: ControlRequest | None = None
@@ -124,7 +102,7 @@ class Controller:
         self._fade_from: Speeds = (0.0, 0.0, 0.0)
         self._fade_start = 0.0
         self._pan: PanDriver | None = None
-        self._framing_speed: Point = (0.0, 0.0)  # (yaw, pitch) deg/s, low-passed
+        self._target.reset()
         self._level = 1.0  # zoom level of the previous update
         self._frame_size: tuple[int, int] | None = None  # the guide camera's, from its frames
         self.scale: Point = (1.0, 1.0)  # S_z in use: cues judge the star frame with it
@@ -196,13 +174,6 @@ class Controller:
         self._seen_angles = angles
         assert self._observation is not None
         yaw, pitch, debug = self._framing(t, request, self._observation, dt, frame_dt, changed, turn, first)
-        if self.full and request.kind in ("frame", "bank"):
-            # The framing speed follows noisy 10-30 Hz tracks: a low-pass over a few frames keeps their
-            # steps out of the motion (planned motions, pan and bank, need no such filter).
-            a = dt / (self.config.framing_smoothing_s + dt) if dt > 0.0 else 0.0
-            old = self._framing_speed
-            self._framing_speed = (old[0] + a * (yaw - old[0]), old[1] + a * (pitch - old[1]))
-            yaw, pitch = self._framing_speed
         if request.kind == "pan" and self._pan is not None:
             yaw, pitch = self._pan.speeds((angles[0], angles[1]))
         elif request.kind == "hold":
@@ -250,8 +221,7 @@ class Controller:
         if previous is None or previous.kind not in ("frame", "bank"):
             for pid in self._pid:
                 pid.reset()
-        if previous is None or previous.kind not in ("frame", "bank"):
-            self._framing_speed = (self._output[0], self._output[1])
+            self._target.reset()
         self._pan = None
         self._auto_zoom.reset(nearest_level(request.zoom, self.config.zoom_levels))
         if request.kind == "pan" and request.pan is not None:
@@ -286,7 +256,8 @@ class Controller:
             ]
             level = self._auto_zoom.update(t, heights, request.zoom_height, lambda z: self._scale(z)[1])
         scale = self.scale = self._scale(level)
-        step = _Step(scale, request.transition_s, dt, turn, changed or level != self._level, frame_dt)
+        jump = changed or level != self._level
+        step = PointStep(scale, request.transition_s, dt, turn, jump, frame_dt, self._half())
         self._level = level
         for actor_id in members:
             if actor_id not in self._actors:
@@ -295,7 +266,7 @@ class Controller:
                 # that start smooth); a repeated or backward timestamp later must not skip the ramp.
                 ramp = WeightRamp(binary=cfg.ablation != "none", weight=1.0 if first and seen else 0.0)
                 ramp_s = request.transition_s if changed else cfg.appear_s
-                self._actors[actor_id] = _Actor(ramp, ramp_s=ramp_s, visible=seen)
+                self._actors[actor_id] = ActorState(ramp, ramp_s=ramp_s, visible=seen)
         tracked: dict[str, Point] = {}
         augmented: dict[str, Point] = {}
         required: dict[str, Point] = {}
@@ -307,7 +278,7 @@ class Controller:
             visible = obs.box is not None and obs.visible and all(math.isfinite(v) for v in obs.box)
             if visible and obs.box is not None:
                 now_at = tracked_point(obs.box, observation.frame_size)
-                if not actor.visible and self._jumped(actor, now_at):
+                if not actor.visible and actor.jumped(now_at, cfg, self.full):
                     # Back far from where it was held: a re-identification, not motion. It appears anew,
                     # its weight ramping in from zero (a new augmented point at the new place).
                     actor.weight = WeightRamp(binary=cfg.ablation != "none")
@@ -315,14 +286,15 @@ class Controller:
             if visible != actor.visible:
                 actor.ramp_s = cfg.appear_s if visible else cfg.disappear_s
                 actor.visible = visible
-            self._update_points(actor, target, step)
+            actor.unseen_s = 0.0 if visible else actor.unseen_s + dt
+            actor.advance(target, step, cfg, self.full)
             weight = actor.weight.step(
                 visible and target is not None and actor.tracked is not None, actor.ramp_s, dt
             )
             if target is None and weight <= 0.0:
                 del self._actors[actor_id]
                 continue
-            point = self._augmented_point(actor)
+            point = actor.augmented_point(self.full)
             if point is None or actor.required is None:
                 continue
             augmented[actor_id], required[actor_id], weights[actor_id] = point, actor.required.point, weight
@@ -338,6 +310,7 @@ class Controller:
         if error is None:
             for pid in self._pid:
                 pid.reset()
+            self._target.reset()
         else:
             centre = weighted_mean([required[i] for i in ids], [weights[i] for i in ids])
             tx, ty = self._half()
@@ -345,11 +318,15 @@ class Controller:
                 angle_error(centre[0] + error[0], centre[0], tx),
                 angle_error(centre[1] + error[1], centre[1], ty),
             )
+            if self.full:
+                error_deg = self._target.update(error_deg, turn, dt, confidence)
             total = sum(weights[i] for i in ids)
             ff = [
                 cfg.feedforward * sum(weights[i] * self._actors[i].rate[axis] for i in ids) / total
                 for axis in (0, 1)
             ]
+            if self.full:  # the smoothed target's own speed: the camera keeps pace without the I term
+                ff = [f + cfg.target_feedforward * r for f, r in zip(ff, self._target.rate, strict=True)]
             yaw = confidence * (self._pid[0].update(error_deg[0], dt, cfg.yaw.max_speed_dps) + ff[0])
             pitch = confidence * (self._pid[1].update(error_deg[1], dt, cfg.pitch.max_speed_dps) + ff[1])
         debug = ControllerDebug(
@@ -366,64 +343,6 @@ class Controller:
         )
         return yaw, pitch, debug
 
-    def _update_points(self, actor: _Actor, target: FramingTarget | None, step: _Step) -> None:
-        if target is not None and step.frame_dt is not None:
-            new = scale_point(target.at, step.scale)
-            velocity = (0.0, 0.0)
-            if actor.member and not step.jump and step.frame_dt > 0.0:
-                old = actor.frame_target
-                velocity = ((new[0] - old[0]) / step.frame_dt, (new[1] - old[1]) / step.frame_dt)
-            actor.target = actor.frame_target = new
-            actor.target_velocity = velocity
-        if step.frame_dt is not None:
-            actor.member = target is not None
-        if not self.full:
-            actor.required = RequiredPointFilter(actor.target)  # raw: no glide
-            return
-        if actor.required is None:
-            actor.required = RequiredPointFilter(actor.target)
-        else:
-            # Between frames a path's target moves on at its last velocity.
-            since = 0.0 if step.frame_dt is not None else step.dt
-            v = actor.target_velocity if actor.member else (0.0, 0.0)
-            actor.target = (actor.target[0] + v[0] * since, actor.target[1] + v[1] * since)
-            actor.required.update(actor.target, step.transition_s, step.dt, v)
-        if actor.leniency is not None and self.config.compensate_camera_rotation and step.turn != (0.0, 0.0):
-            half = self._half()
-            actor.leniency.move_to(rotate_point(actor.leniency.point, step.turn, half))
-        if step.frame_dt is None or not actor.visible or actor.tracked is None:
-            return  # between frames, and while the actor is not seen, the augmented point holds
-        if actor.leniency is None or actor.weight.weight <= 0.0:
-            radii = scale_radii(target.leniency if target is not None else (0.05, 0.05), step.scale)
-            cfg = self.config
-            actor.leniency = LeniencyFilter(
-                actor.tracked, radii, cfg.eta, cfg.measurement_variance, cfg.leniency_reference_hz
-            )
-            actor.rate = (0.0, 0.0)
-            return
-        if target is not None:
-            actor.leniency.set_radii(scale_radii(target.leniency, step.scale))
-        before = actor.leniency.point
-        after = actor.leniency.update(actor.tracked, step.frame_dt)
-        if step.frame_dt > 0.0:
-            # The augmented point's own angular velocity (camera turn removed above), low-passed.
-            half = self._half()
-            alpha = step.frame_dt / (self.config.feedforward_tau_s + step.frame_dt)
-            most = self.config.feedforward_max_dps  # a faster apparent move is a tracker jump
-            rate = [
-                r + alpha * (_clip((screen_angle(a, k) - screen_angle(b, k)) / step.frame_dt, most) - r)
-                for r, a, b, k in zip(actor.rate, after, before, half, strict=True)
-            ]
-            actor.rate = (rate[0], rate[1])
-
-    def _jumped(self, actor: _Actor, point: Point) -> bool:
-        """True when a reappearing actor's tracked point is farther than reacquire_jump from its held
-        augmented point (screen fractions; the standard ablation has no augmented point)."""
-        if not self.full or actor.leniency is None or actor.weight.weight <= 0.0:
-            return False
-        held = actor.leniency.point
-        return math.hypot(point[0] - held[0], point[1] - held[1]) > self.config.reacquire_jump
-
     def _scale(self, level: float) -> Point:
         """S_z at zoom `level` for the guide camera's frames (1 when points stay in guide space)."""
         cfg = self.config
@@ -434,11 +353,6 @@ class Controller:
     def _half(self) -> Point:
         """The guide camera's half tangents for the frames it delivers."""
         return self.config.guide.half_tangents(1.0, self._frame_size)
-
-    def _augmented_point(self, actor: _Actor) -> Point | None:
-        if not self.full:
-            return actor.tracked if actor.visible else None
-        return actor.leniency.point if actor.leniency is not None else None
 
     def _roll_speed(self, request: ControlRequest, telemetry: Telemetry | None, angles: Speeds) -> float:
         if telemetry is None:
@@ -464,10 +378,6 @@ class Controller:
             value = joint_soft_stop(value, joint, limits)
             out.append(0.0 if abs(value) < cfg.stop_below_dps else value)
         return (out[0], out[1], out[2])
-
-
-def _clip(value: float, most: float) -> float:
-    return max(-most, min(most, value))
 
 
 def _clamped(dt: float, most: float) -> float:

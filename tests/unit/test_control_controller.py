@@ -429,3 +429,15 @@ def test_an_actor_reacquired_far_away_ramps_in_anew() -> None:
     assert np.all(np.diff([o.debug.weights["a"] for o in far[22:]]) > 0.0)
     # The turn toward it eases in instead of leaping at the acceleration limit.
     assert np.all(speeds(far)[22:26, 0] < 0.5 * speeds(old)[22:26, 0])
+
+
+def test_an_actor_back_after_a_longer_loss_may_have_walked_there() -> None:
+    """group3_2, frame 78: back 0.25 of the frame from its held point after 0.6 s unseen, the actor had
+    walked there (it was no re-identification); it keeps its faded weight instead of ramping in from zero."""
+    c = Controller()
+    points = [(0.5, 0.5)] * 20 + [None] * 6 + [(0.75, 0.5)] * 4
+    request = frame(("a", (0.5, 0.5)))
+    outs = [c.update(k * DT, request, obs(k * DT, a=p)) for k, p in enumerate(points)]
+    assert outs[25].debug.weights["a"] > 0.3  # faded over the 0.6 s it was unseen, not gone
+    assert outs[26].debug.weights["a"] > outs[25].debug.weights["a"]  # ramping back up, not restarted
+    assert outs[26].debug.augmented["a"][0] < 0.7  # its augmented point moving on, not a new one at 0.75

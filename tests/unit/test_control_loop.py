@@ -62,3 +62,17 @@ def test_a_runner_who_turns_back_through_a_dropout_stays_in_frame() -> None:
     standard = run_loop("standard", fps=10.0, walk=runner, duration_s=16.0, dropout=(5.0, 6.0))
     assert full.in_frame_ratio == 1.0
     assert full.jerk_rms <= 0.3 * standard.jerk_rms  # the instant reversal itself needs a hard turn
+
+
+@pytest.mark.parametrize("fps", [10.0, 30.0])
+def test_the_camera_turns_to_a_moved_actor_without_swinging_far_past_it(fps: float) -> None:
+    """The framing smoothing sits outside the camera's loop: a 0.5 s low-pass on the speed inside it made
+    the camera swing 49 % past an actor who stepped 10 deg aside; the target filter alone allows 13.5 %."""
+
+    def step(t: float) -> tuple[float, float]:
+        return (0.0 if t < 1.0 else 10.0), 0.0
+
+    result = run_loop("none", fps=fps, walk=step, duration_s=8.0, dropout=(99.0, 99.0), noise=0.0)
+    yaw = result.angles[:, 0] - result.angles[0, 0]
+    assert yaw.max() <= 13.0
+    assert abs(yaw[-1] - 10.0) < 0.5
