@@ -99,7 +99,7 @@ class ControllerConfig(_Frozen):
     # plus reacquire_speed (screen fractions per second: a runner near the camera) times the time it was
     # unseen is taken for someone else the tracker re-identified: it appears anew, its weight from zero.
     reacquire_jump: float = Field(0.15, gt=0.0)
-    reacquire_speed: float = Field(0.5, ge=0.0)
+    reacquire_speed: float = Field(0.0, ge=0.0)  # 0: the distance alone (0.5 measured with "target")
 
     pid_yaw: PidGains = PidGains()
     pid_pitch: PidGains = PidGains()
@@ -122,12 +122,13 @@ class ControllerConfig(_Frozen):
     shake_rms_dps: float = Field(4.0, ge=0.0)
 
     speed_smoothing_s: float = Field(0.1, gt=0.0)  # first-order low-pass on the commanded speed
-    # The framing target (the world direction the tracked points ask for) is smoothed outside the camera's
-    # loop by a critically damped tracking filter that passes tracker noise like a first-order low-pass of
-    # this time constant; the camera's own turn reaches the PID at once (benchmarks.md, issue 14).
+    # Framing smoothing over framing_smoothing_s. "speed": a first-order low-pass on the framing speed,
+    # inside the camera's loop (its lag makes the PID overshoot: damping about 0.45 at 0.5 s). "target":
+    # the framing target (the world direction the tracked points ask for) through a critically damped
+    # tracking filter outside the loop, with the camera's own turn passed at once and the target's own
+    # speed fed forward (target_feedforward) while it is seen. Measured in docs/benchmarks.md (issue 14).
+    framing_filter: Literal["speed", "target"] = "speed"
     framing_smoothing_s: float = Field(0.5, gt=0.0)
-    # Share of the smoothed target's own angular speed sent as speed (1: a walking actor is followed
-    # without waiting for the PID's integral; 0: PID only).
     target_feedforward: float = Field(1.0, ge=0.0)
     stop_below_dps: float = Field(0.01, ge=0.0)  # smaller speeds are sent as exactly zero
     max_dt_s: float = Field(0.5, gt=0.0)  # a longer gap between updates counts as this long

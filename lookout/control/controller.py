@@ -33,7 +33,7 @@ from lookout.control.limits import clamp_speed, joint_soft_stop, slew
 from lookout.control.motions import BankDriver, PanDriver, Shake, lateral_acceleration, wrap_deg
 from lookout.control.pid import Pid
 from lookout.control.procrustes import weighted_mean, weighted_translation
-from lookout.control.request import ControlRequest, RequestKind
+from lookout.control.request import ControlRequest, RequestKind, is_new_behavior
 from lookout.control.target import TargetFilter
 from lookout.control.weights import WeightRamp, smoothstep
 from lookout.control.zoom import AutoZoom, nearest_level, zoom_scale
@@ -103,6 +103,7 @@ class Controller:
         self._fade_start = 0.0
         self._pan: PanDriver | None = None
         self._target.reset()
+        self._framing_speed: Point = (0.0, 0.0)  # (yaw, pitch) deg/s, low-passed
         self._level = 1.0  # zoom level of the previous update
         self._frame_size: tuple[int, int] | None = None  # the guide camera's, from its frames
         self.scale: Point = (1.0, 1.0)  # S_z in use: cues judge the star frame with it
@@ -160,7 +161,7 @@ class Controller:
         if self._last_t is None or t > self._last_t:
             self._last_t = t
         angles = self._camera_angles(telemetry, dt)
-        changed = behavior_changed or _new_behavior(self._request, request)
+        changed = behavior_changed or is_new_behavior(self._request, request)
         if changed:
             self._begin_behavior(t, request, angles)
         self._request = request
@@ -174,6 +175,13 @@ class Controller:
         self._seen_angles = angles
         assert self._observation is not None
         yaw, pitch, debug = self._framing(t, request, self._observation, dt, frame_dt, changed, turn, first)
+        if self.full and request.kind in ("frame", "bank") and self.config.framing_filter == "speed":
+            # A low-pass over a few frames on the framing speed keeps the 10-30 Hz tracks' steps out of the
+            # motion (planned motions, pan and bank, need none); inside the loop it lags (framing_filter).
+            a = dt / (self.config.framing_smoothing_s + dt) if dt > 0.0 else 0.0
+            old = self._framing_speed
+            self._framing_speed = (old[0] + a * (yaw - old[0]), old[1] + a * (pitch - old[1]))
+            yaw, pitch = self._framing_speed
         if request.kind == "pan" and self._pan is not None:
             yaw, pitch = self._pan.speeds((angles[0], angles[1]))
         elif request.kind == "hold":
@@ -222,6 +230,7 @@ class Controller:
             for pid in self._pid:
                 pid.reset()
             self._target.reset()
+            self._framing_speed = (self._output[0], self._output[1])
         self._pan = None
         self._auto_zoom.reset(nearest_level(request.zoom, self.config.zoom_levels))
         if request.kind == "pan" and request.pan is not None:
@@ -318,14 +327,17 @@ class Controller:
                 angle_error(centre[0] + error[0], centre[0], tx),
                 angle_error(centre[1] + error[1], centre[1], ty),
             )
-            if self.full:
+            smooth_target = self.full and cfg.framing_filter == "target"
+            if smooth_target:
                 error_deg = self._target.update(error_deg, turn, dt, confidence)
             total = sum(weights[i] for i in ids)
             ff = [
                 cfg.feedforward * sum(weights[i] * self._actors[i].rate[axis] for i in ids) / total
                 for axis in (0, 1)
             ]
-            if self.full:  # the smoothed target's own speed: the camera keeps pace without the I term
+            if smooth_target and any(self._actors[i].visible for i in ids):
+                # The smoothed target's own speed keeps the camera at pace without the I term, but only
+                # while the motion is seen: an unseen actor's last speed is no measurement of where it goes.
                 ff = [f + cfg.target_feedforward * r for f, r in zip(ff, self._target.rate, strict=True)]
             yaw = confidence * (self._pid[0].update(error_deg[0], dt, cfg.yaw.max_speed_dps) + ff[0])
             pitch = confidence * (self._pid[1].update(error_deg[1], dt, cfg.pitch.max_speed_dps) + ff[1])
@@ -383,16 +395,3 @@ class Controller:
 def _clamped(dt: float, most: float) -> float:
     """A time step in [0, most]: a repeated or backward timestamp counts as no time."""
     return min(max(dt, 0.0), most)
-
-
-def _new_behavior(previous: ControlRequest | None, request: ControlRequest) -> bool:
-    """True when `request` cannot be the same behavior as `previous` (a path only moves its points)."""
-    if previous is None:
-        return True
-    return (
-        previous.kind != request.kind
-        or [t.actor for t in previous.targets] != [t.actor for t in request.targets]
-        or (previous.zoom, previous.zoom_height, previous.shake, previous.bank_gain, previous.transition_s)
-        != (request.zoom, request.zoom_height, request.shake, request.bank_gain, request.transition_s)
-        or previous.pan != request.pan
-    )

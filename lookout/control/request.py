@@ -42,3 +42,16 @@ class ControlRequest:
     shake: float = 0.0
     transition_s: float = 1.0
     zoom_height: float | None = None  # automatic zoom: the framed actors this tall in the star frame
+
+
+def is_new_behavior(previous: ControlRequest | None, request: ControlRequest) -> bool:
+    """True when `request` cannot be the same behavior as `previous` (a path only moves its points)."""
+    if previous is None:
+        return True
+    return (
+        previous.kind != request.kind
+        or [t.actor for t in previous.targets] != [t.actor for t in request.targets]
+        or (previous.zoom, previous.zoom_height, previous.shake, previous.bank_gain, previous.transition_s)
+        != (request.zoom, request.zoom_height, request.shake, request.bank_gain, request.transition_s)
+        or previous.pan != request.pan
+    )

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
 import numpy as np
@@ -65,10 +65,13 @@ def run_loop(
     at: tuple[float, float] = (0.5, 0.45),
     leniency: tuple[float, float] = (0.05, 0.05),
     walk: Callable[[float], tuple[float, float]] = actor_world,
+    config: Mapping[str, object] | None = None,
 ) -> LoopResult:
-    """Frame one actor with the given controller ablation; the camera follows the command ideally."""
+    """Frame one actor with the given controller ablation (and `config` settings); the camera follows the
+    command ideally."""
     rng = np.random.default_rng(seed)
-    controller = Controller(ControllerConfig(ablation=ablation, guide=GUIDE), seed=seed)  # type: ignore[arg-type]
+    settings = {"ablation": ablation, "guide": GUIDE, **(config or {})}
+    controller = Controller(ControllerConfig.model_validate(settings), seed=seed)
     request = ControlRequest(kind="frame", targets=(FramingTarget("a", at, leniency),), transition_s=1.0)
     dt = 1.0 / fps
     yaw, pitch = walk(0.0)

@@ -433,8 +433,9 @@ def test_an_actor_reacquired_far_away_ramps_in_anew() -> None:
 
 def test_an_actor_back_after_a_longer_loss_may_have_walked_there() -> None:
     """group3_2, frame 78: back 0.25 of the frame from its held point after 0.6 s unseen, the actor had
-    walked there (it was no re-identification); it keeps its faded weight instead of ramping in from zero."""
-    c = Controller()
+    walked there (it was no re-identification); with reacquire_speed it keeps its faded weight instead of
+    ramping in from zero."""
+    c = Controller(ControllerConfig(reacquire_speed=0.5))
     points = [(0.5, 0.5)] * 20 + [None] * 6 + [(0.75, 0.5)] * 4
     request = frame(("a", (0.5, 0.5)))
     outs = [c.update(k * DT, request, obs(k * DT, a=p)) for k, p in enumerate(points)]

@@ -65,14 +65,22 @@ def test_a_runner_who_turns_back_through_a_dropout_stays_in_frame() -> None:
 
 
 @pytest.mark.parametrize("fps", [10.0, 30.0])
-def test_the_camera_turns_to_a_moved_actor_without_swinging_far_past_it(fps: float) -> None:
-    """The framing smoothing sits outside the camera's loop: a 0.5 s low-pass on the speed inside it made
-    the camera swing 49 % past an actor who stepped 10 deg aside; the target filter alone allows 13.5 %."""
+def test_the_target_filter_turns_to_a_moved_actor_without_swinging_far_past_it(fps: float) -> None:
+    """framing_filter "target" smooths outside the camera's loop: the 0.5 s low-pass on the speed inside
+    it ("speed") swings the camera about 49 % past an actor who steps 10 deg aside; the target's own
+    critically damped filter alone would allow 13.5 %."""
 
     def step(t: float) -> tuple[float, float]:
         return (0.0 if t < 1.0 else 10.0), 0.0
 
-    result = run_loop("none", fps=fps, walk=step, duration_s=8.0, dropout=(99.0, 99.0), noise=0.0)
-    yaw = result.angles[:, 0] - result.angles[0, 0]
-    assert yaw.max() <= 13.0
-    assert abs(yaw[-1] - 10.0) < 0.5
+    def turn(framing_filter: str) -> np.ndarray:
+        config = {"framing_filter": framing_filter}
+        result = run_loop(
+            "none", fps=fps, walk=step, duration_s=8.0, dropout=(99.0, 99.0), noise=0.0, config=config
+        )
+        return result.angles[:, 0] - result.angles[0, 0]
+
+    inside, outside = turn("speed"), turn("target")
+    assert inside.max() > 14.0
+    assert outside.max() <= 13.0
+    assert abs(outside[-1] - 10.0) < 0.5
