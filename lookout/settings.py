@@ -177,6 +177,11 @@ class ControlSettings(BaseModel):
     controller: Literal["full", "standard", "binary-weights"] = Field(
         "full", description="full, or an ablation: standard (raw points to PID) or binary-weights"
     )
+    framing_filter: Literal["speed", "target"] = Field(
+        "speed",
+        description="framing smoothing: speed (low-pass on the framing speed, inside the camera's loop) or "
+        "target (the target filtered outside the loop, with reacquire_speed; docs/benchmarks.md, issue 14)",
+    )
 
 
 def _data_home() -> Path:

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from lookout.control.config import Ablation, CameraIntrinsics, ControllerConfig
-from lookout.settings import CameraSettings, Settings
+from lookout.settings import CameraSettings, ControlSettings, Settings
 
 ABLATIONS: dict[str, Ablation] = {"full": "none", "standard": "standard", "binary-weights": "binary-weights"}
 
@@ -16,8 +16,20 @@ def guide_intrinsics(camera: CameraSettings) -> CameraIntrinsics:
     return CameraIntrinsics(hfov_deg=camera.hfov_deg)
 
 
+def framing_options(control: ControlSettings) -> dict[str, object]:
+    """The ControllerConfig fields behind `control.framing_filter` (the target filter is measured with
+    the re-acquisition reach that grows with the time unseen)."""
+    if control.framing_filter == "target":
+        return {"framing_filter": "target", "reacquire_speed": 0.5}
+    return {"framing_filter": "speed"}
+
+
 def controller_config(settings: Settings) -> ControllerConfig:
     """The controller `lookout run` and LookOut use: the configured variant over the guide camera."""
-    return ControllerConfig(
-        ablation=ABLATIONS[settings.control.controller], guide=guide_intrinsics(settings.camera)
+    return ControllerConfig.model_validate(
+        {
+            "ablation": ABLATIONS[settings.control.controller],
+            "guide": guide_intrinsics(settings.camera),
+            **framing_options(settings.control),
+        }
     )

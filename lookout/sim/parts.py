@@ -9,6 +9,7 @@ from typing import Any
 
 from lookout.control.config import AxisLimits, CameraIntrinsics, ControllerConfig
 from lookout.control.controller import Controller, ControllerDebug
+from lookout.control.from_settings import framing_options
 from lookout.control.request import ControlRequest
 from lookout.control.zoom import star_view
 from lookout.gimbal.interface import Telemetry
@@ -169,7 +170,8 @@ class RealPartsFactory:
             await gimbal.open()
         else:
             gimbal = SteppedGimbal(emulated, limits, watchdog_s=max(0.25, 2.5 / fps))
-        controller = Controller(controller_config(ablate, camera, options.free_yaw))
+        config = controller_config(ablate, camera, options.free_yaw)
+        controller = Controller(config.model_copy(update=framing_options(self.settings.control)))
         return Parts(
             pipeline=PipelineAdapter(pipeline, {a.id: a.kind for a in self.script.actors}),
             runner=RunnerAdapter(self.script, lambda obs: star_view(obs, controller.scale)),

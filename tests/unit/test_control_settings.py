@@ -70,6 +70,16 @@ def test_the_controller_setting_picks_the_variant(name: str, ablation: str, tmp_
     assert controller_config(load_settings(toml)).ablation == ablation
 
 
+@pytest.mark.parametrize(("name", "reach"), [("speed", 0.0), ("target", 0.5)])
+def test_the_framing_filter_setting_picks_where_the_smoothing_sits(
+    name: str, reach: float, tmp_path: Path
+) -> None:
+    toml = tmp_path / "lookout.toml"
+    toml.write_text(f'[control]\nframing_filter = "{name}"\n')
+    config = controller_config(load_settings(toml))
+    assert (config.framing_filter, config.reacquire_speed) == (name, reach)
+
+
 def test_run_rejects_an_unknown_controller(capsys: pytest.CaptureFixture[str]) -> None:
     with pytest.raises(SystemExit):
         main(["run", "--script", "x.json", "--emulate", "--controller", "lazy"])
