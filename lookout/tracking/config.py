@@ -7,7 +7,8 @@ recovery_continuity and frozen_enrollment are LookOut's (IMPROVEMENTS), not the 
 
 Every duration is in seconds of frame time (the frames' timestamps), never a count of updates, so the
 tracker behaves the same at any frame rate. The defaults keep the behaviour tuned on the shared footage
-at TUNED_FPS: a coast of 3 updates there is coast_s 0.3 (docs/benchmarks.md, Time base).
+at TUNED_FPS, the rate of 8 of the 9 shared takes they were tuned on: a coast of 3 updates there is
+coast_s 0.1 (docs/benchmarks.md, Time base).
 
 The dataclass defaults are the paper's tracker. IMPROVEMENTS are LookOut's measured changes to it (docs/
 benchmarks.md, Tracker pipeline): every variant but "paper" has them, and for_embedder (the product
@@ -30,26 +31,27 @@ ABLATIONS = ("full", "no_recovery", "faulty_encodings", "greedy_encodings", "sim
 VARIANTS = (*ABLATIONS, "paper")
 """Every named tracker variant: Table 2's, plus "paper", the paper's tracker without IMPROVEMENTS."""
 
-TUNED_FPS = 10.0
-"""The frame rate at which the durations below equal the update counts they were tuned as."""
+TUNED_FPS = 30.0
+"""The frame rate at which the durations below equal the update counts they were tuned as (the rate of
+the shared footage they were tuned on: OTB and TinyTLP are 30 fps)."""
 
 TIME_TOLERANCE_S = 1e-6
 """Durations are compared with this slack, so 3 frame intervals of 0.1 s reach 0.3 s."""
 
 IMPROVEMENTS: dict[str, object] = {
-    "coast_s": 0.3,
+    "coast_s": 3 / TUNED_FPS,
     "iou_reference": "predicted",
-    "template_s": 3.0,
+    "template_s": 30 / TUNED_FPS,
     "loose_recovery_margin": 0.05,
-    "loose_after_s": 0.4,
+    "loose_after_s": 4 / TUNED_FPS,
     "tracked_first": True,
     "recovery_continuity": True,
     "frozen_enrollment": True,
     "contrast_ratio": 1.0,
 }
 """LookOut's changes to the paper's tracker, each kept because it measured better on the shared footage:
-coast through 0.3 s of missed detections, follow a look found by the template locator for up to 3 s,
-measure IoU against the Kalman prediction, recover an actor lost for more than 0.4 s whose look
+coast through 0.1 s of missed detections, follow a look found by the template locator for up to 1 s,
+measure IoU against the Kalman prediction, recover an actor lost for more than 0.13 s whose look
 has drifted a little when no look-alike is beside it (over a longer recovery), assign tracked
 actors before lost ones (tuned as 3 updates, 30, 4 at TUNED_FPS), chain a recovery's matches, keep the
 enrollment encodings out of the gallery's thinning, and take a detection that continues a companion's
@@ -83,6 +85,7 @@ DURATIONS = (
     "template_s",
     "bystander_hold_s",
     "bystander_look_s",
+    "smooth_independent_s",
 )
 """The TrackerConfig fields that are durations in seconds."""
 
@@ -113,13 +116,13 @@ class TrackerConfig:
     gallery_interval_s: float = 0.0
     """Offer the matched encoding to the gallery when at least this long has passed since the last offer
     (0: every uncrowded tracked update; a repeated frame's encoding is no distinct one anyway)."""
-    short_loss_s: float = 0.4
+    short_loss_s: float = 4 / TUNED_FPS
     """A loss of at most this long (from the last match to the last miss) is short (4 updates)."""
-    recovery_short_s: float = 0.1
+    recovery_short_s: float = 1 / TUNED_FPS
     """After a short loss, the sequential matches of a recovery must span this long before the actor is
     tracked again: the paper's R = 2 matches at TUNED_FPS. A time span, not a count of matches, because
     two matches of two near-identical frames 1/60 s apart are hardly more evidence than one."""
-    recovery_long_s: float = 0.3
+    recovery_long_s: float = 3 / TUNED_FPS
     """The same after a long loss (R = 4 at TUNED_FPS)."""
     recovery_wait_s: float = 1 / 30
     """A lost actor is matched again only from this long after it was lost (one frame at 30 fps, so no
@@ -148,7 +151,7 @@ class TrackerConfig:
     bystander_min_iou: float = 0.3
     """A detection continues an anonymous track when their IoU is at least this."""
     bystander_hold_s: float = 0.5
-    """An anonymous track unseen for longer than this ends (5 updates at TUNED_FPS)."""
+    """An anonymous track unseen for longer than this ends (set in seconds, by reason: a short occlusion)."""
     camera_motion: bool = False
     """True: predictions move with the camera (estimated from the frames) before association (False: the
     paper, boxes predicted as if the camera stood still)."""
@@ -158,7 +161,7 @@ class TrackerConfig:
     actor's detection)."""
     loose_recovery_margin: float = 0.0
     """Added to both appearance gates for a lost or recovering actor (0: the strict gates only)..."""
-    loose_recovery_s: float = 0.7
+    loose_recovery_s: float = 7 / TUNED_FPS
     """...and the span of a recovery in which any match needed that margin (R = 8 at TUNED_FPS)..."""
     loose_after_s: float = 0.0
     """...for an actor lost for more than this long (0: any lost or recovering actor)."""
@@ -184,15 +187,20 @@ class TrackerConfig:
     """False is the "Greedy Encodings" ablation: every offered encoding joins the gallery."""
     history: History = "managed"
     """"last_l" is the "Simple History" ablation: the gallery keeps the last L_k encodings only."""
-    smooth_process_noise: float = 1000.0
+    smooth_process_noise: float = TUNED_FPS**3
     """Kalman process noise on box centre and size: white-acceleration density (px^2/s^3), the speed
-    variance added per second; 1000 is the tuned 1 px per update at TUNED_FPS (smoothing.py)."""
-    smooth_measurement_noise: float = 1.6
-    """Kalman measurement noise of a detector box times the frame interval (px^2 s): each box's variance
-    is this over the interval, 4 px std at TUNED_FPS, so the smoothing lag in seconds is rate-free."""
+    variance added per second, the same at any rate; 27000 is the tuned 1 px per update at TUNED_FPS
+    (smoothing.py)."""
+    smooth_measurement_noise: float = 16.0
+    """Kalman measurement noise: the variance of one detector box's centre and size (px^2; the tuned 4 px
+    std), the same at any rate up to 1 / smooth_independent_s..."""
+    smooth_independent_s: float = 1 / TUNED_FPS
+    """...and boxes closer together than this carry correlated errors: each box's variance is then scaled
+    by this over the frame interval, so faster frames add no information per second (the tuned rate:
+    the fastest at which the shared takes' boxes were smoothed as independent)."""
     roi_scale: float = 1.5
     """Side of a region of interest in box heights (as VisionSettings.roi_scale, measured by vision)."""
-    roi_growth: float = 2.5
+    roi_growth: float = 0.25 * TUNED_FPS
     """A lost actor's region widens by this fraction of its side per second lost (0.25 per update)..."""
     roi_max_growth: float = 2.0
     """...up to this factor: a wider crop is shrunk so much that small people vanish (measured)."""

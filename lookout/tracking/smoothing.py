@@ -1,10 +1,13 @@
 """Kalman smoothing of an actor's output box (constant velocity on centre and size, filterpy).
 
-Time is in seconds. The process noise is filterpy's piecewise white acceleration over each frame interval
-dt with variance density / dt: the speed noise added per second, and the position-speed coupling, are the
-same at any frame rate (as with continuous white noise), and at TUNED_FPS it is exactly the noise the
-smoother was tuned with. A box's measurement variance is a density over the interval, so the filter
-settles in the same time at any frame rate.
+Time is in seconds. The process noise is a property of how people move, not of the camera: a white
+acceleration density q (px^2/s^3), given to filterpy's piecewise white acceleration over each frame
+interval dt as variance q / dt, so the speed variance added per second (q) is the same at any frame rate;
+at TUNED_FPS it is exactly the 1 px per update the smoother was tuned with. The measurement noise is a
+property of the detector: one box's error variance r (px^2), whatever the rate. Boxes closer together than
+`independent_s` have correlated errors (the person and the image barely changed), so there a box's
+variance is r * independent_s / dt and faster frames add no information per second (a frame repeated
+three times at three times the rate is smoothed like the one frame).
 """
 
 from __future__ import annotations
@@ -14,7 +17,6 @@ from filterpy.common import Q_discrete_white_noise
 from filterpy.kalman import KalmanFilter
 
 from lookout.observations import Box
-from lookout.tracking.config import TUNED_FPS
 
 INITIAL_SPEED_STD = 160.0
 """Prior std (px/s) of a new box's speed and growth: a few box widths a second."""
@@ -34,15 +36,17 @@ def _box(z: np.ndarray) -> Box:
 class BoxSmoother:
     """Smooths noisy detector boxes of one actor, advanced to each frame's time `t` (seconds)."""
 
-    def __init__(self, box: Box, t: float, process_noise: float, measurement_noise: float) -> None:
+    def __init__(
+        self, box: Box, t: float, process_noise: float, measurement_noise: float, independent_s: float
+    ) -> None:
         kf = KalmanFilter(dim_x=8, dim_z=4)
         kf.H = np.eye(4, 8)
-        # The box's own variance as one box at the tuned rate gives it.
-        kf.P = np.diag([measurement_noise * TUNED_FPS] * 4 + [INITIAL_SPEED_STD**2] * 4)
+        kf.P = np.diag([measurement_noise] * 4 + [INITIAL_SPEED_STD**2] * 4)
         kf.x = np.concatenate([_measurement(box), np.zeros(4)])[:, None]
         self._kf = kf
         self._q = process_noise
         self._r = measurement_noise
+        self._independent_s = independent_s
         self.t = t
         """The time of the filter's state."""
 
@@ -61,7 +65,8 @@ class BoxSmoother:
         dt = self._advance(t)
         if dt <= 0:
             return self.box
-        self._kf.update(_measurement(box), R=np.eye(4) * (self._r / dt))
+        correlated = max(1.0, self._independent_s / dt)
+        self._kf.update(_measurement(box), R=np.eye(4) * (self._r * correlated))
         return self.box
 
     def warp(self, motion: np.ndarray) -> None:

@@ -107,7 +107,7 @@ class Tracker:
             gallery=Gallery(encodings, cfg, self._rng),
             status=TrackStatus(),
             last_box=box,
-            smoother=BoxSmoother(box, now, cfg.smooth_process_noise, cfg.smooth_measurement_noise),
+            smoother=_smoother(box, now, cfg),
             t=now,
         )
 
@@ -197,9 +197,7 @@ class Tracker:
                 continue
             det_box = detections[j].box
             if before.state == "lost":
-                track.smoother = BoxSmoother(
-                    det_box, t, cfg.smooth_process_noise, cfg.smooth_measurement_noise
-                )
+                track.smoother = _smoother(det_box, t, cfg)
                 smoothed = track.smoother.box
             else:
                 smoothed = track.smoother.update(det_box, t)
@@ -424,3 +422,9 @@ def _clip(box: Box, frame_size: tuple[int, int]) -> Box:
     x0, y0 = max(0.0, x), max(0.0, y)
     x1, y1 = min(float(fw), x + w), min(float(fh), y + h)
     return (x0, y0, max(x1 - x0, 1.0), max(y1 - y0, 1.0))
+
+
+def _smoother(box: Box, t: float, cfg: TrackerConfig) -> BoxSmoother:
+    return BoxSmoother(
+        box, t, cfg.smooth_process_noise, cfg.smooth_measurement_noise, cfg.smooth_independent_s
+    )

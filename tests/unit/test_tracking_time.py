@@ -22,19 +22,46 @@ def _walk(k: float) -> Box:
     return (100.0 + 40.0 * k, 100.0, 40.0, 100.0)  # 40 px per second
 
 
-def test_the_smoothed_box_does_not_depend_on_the_frame_rate() -> None:
-    boxes = {}
-    for fps in (10.0, 30.0, 60.0):
-        smoother = BoxSmoother(_walk(0), 0.0, 1000.0, 1.6)
-        for k in range(1, int(2 * fps) + 1):
-            t = k / fps
-            x, y, w, h = _walk(t)
-            box = smoother.update((x + (4.0 if k % 2 else -4.0), y, w, h), t)  # jittery detector
-        boxes[fps] = (box, smoother.predicted(2.5))
-    for fps in (30.0, 60.0):
-        assert boxes[fps][0] == pytest.approx(boxes[10.0][0], abs=1.5)
-    for _, ahead in boxes.values():
-        assert ahead == pytest.approx(_walk(2.5), abs=4.0)  # the speed in px/s too: 0.5 s ahead
+def _smoothed(fps: float, repeat: int = 1) -> tuple[Box, Box]:
+    """A jittery detector on a walker for 2 s at `fps`, each box given `repeat` times at `repeat` x fps;
+    (the last smoothed box, the prediction for 2.5 s)."""
+    cfg = TrackerConfig()
+    smoother = BoxSmoother(
+        _walk(0), 0.0, cfg.smooth_process_noise, cfg.smooth_measurement_noise, cfg.smooth_independent_s
+    )
+    for k in range(1, int(2 * fps) + 1):
+        x, y, w, h = _walk(k / fps)
+        for c in range(repeat):
+            box = smoother.update((x + (4.0 if k % 2 else -4.0), y, w, h), k / fps + c / (repeat * fps))
+    return box, smoother.predicted(2.5)
+
+
+def test_above_the_tuned_rate_the_smoothed_box_does_not_depend_on_the_frame_rate() -> None:
+    at_tuned, _ = _smoothed(30.0)
+    for fps in (60.0, 90.0):
+        assert _smoothed(fps)[0] == pytest.approx(at_tuned, abs=1.5)
+    # a frame repeated three times at three times the rate is one box's worth of information
+    assert _smoothed(30.0, repeat=3)[0] == pytest.approx(at_tuned, abs=1.0)
+    for fps in (30.0, 60.0, 90.0):  # the speed in px/s too: 0.5 s ahead, despite the last box's 4 px jitter
+        assert _smoothed(fps)[1] == pytest.approx(_walk(2.5), abs=10.0)
+
+
+def test_below_the_tuned_rate_each_box_is_one_detector_box() -> None:
+    # At 10 fps a box is trusted as much as one at 30 fps (its error does not shrink with fewer frames),
+    # so a jump in the detections moves the box as far in one update, not three times as far.
+    cfg = TrackerConfig()
+    moved = {}
+    for fps in (10.0, 30.0):
+        smoother = BoxSmoother(
+            _walk(0), 0.0, cfg.smooth_process_noise, cfg.smooth_measurement_noise, cfg.smooth_independent_s
+        )
+        for k in range(1, int(fps) + 1):
+            smoother.update(_walk(0), k / fps)
+        x, y, w, h = _walk(0)
+        moved[fps] = smoother.update((x + 20.0, y, w, h), 1.0 + 1 / fps)[0] - x
+    assert 0.0 < moved[10.0] < 20.0
+    assert moved[10.0] > moved[30.0]  # a longer interval lets the walker have moved more
+    assert moved[10.0] < 3 * moved[30.0]
 
 
 @pytest.mark.parametrize("fps", [10.0, 30.0, 60.0])
