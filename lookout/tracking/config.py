@@ -85,7 +85,7 @@ DURATIONS = (
     "template_s",
     "bystander_hold_s",
     "bystander_look_s",
-    "smooth_independent_s",
+    "independent_s",
 )
 """The TrackerConfig fields that are durations in seconds."""
 
@@ -193,11 +193,12 @@ class TrackerConfig:
     (smoothing.py)."""
     smooth_measurement_noise: float = 16.0
     """Kalman measurement noise: the variance of one detector box's centre and size (px^2; the tuned 4 px
-    std), the same at any rate up to 1 / smooth_independent_s..."""
-    smooth_independent_s: float = 1 / TUNED_FPS
-    """...and boxes closer together than this carry correlated errors: each box's variance is then scaled
-    by this over the frame interval, so faster frames add no information per second (the tuned rate:
-    the fastest at which the shared takes' boxes were smoothed as independent)."""
+    std), the same at any rate up to 1 / independent_s (smoothing.py)."""
+    independent_s: float = 1 / TUNED_FPS
+    """Frames closer together than this are not independent looks (the person and the image barely
+    changed): above that rate a box's variance grows as this over the interval and the life cycle runs on
+    frame time; below it, a frame is one look, as on the 30 fps takes the constants were tuned on
+    (recovery.step)."""
     roi_scale: float = 1.5
     """Side of a region of interest in box heights (as VisionSettings.roi_scale, measured by vision)."""
     roi_growth: float = 0.25 * TUNED_FPS

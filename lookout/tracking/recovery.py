@@ -10,7 +10,8 @@ from lookout.tracking.config import TIME_TOLERANCE_S, TrackerConfig
 
 @dataclass(frozen=True, slots=True)
 class TrackStatus:
-    """Where one actor's track stands after an update; times are seconds of frame time."""
+    """Where one actor's track stands after an update; times are seconds of frame time, a frame farther
+    than independent_s from the last counting as independent_s (`step`)."""
 
     state: TrackState = "tracked"
     unseen_s: float = 0.0
@@ -47,7 +48,12 @@ def step(
     recovery whose span is fixed then: recovery_short_s when lost for at most short_loss_s, else
     recovery_long_s. A miss in recovery loses the actor again; sequential matches spanning the needed
     time make it tracked.
+
+    The life cycle weighs evidence: how long the detector has missed or matched the actor. Updates closer
+    together than independent_s are not independent looks, so time counts there; farther apart, an update
+    is one look and counts as independent_s (at 10 fps a coast of 3 looks lasts 3 frames, as tuned).
     """
+    dt = min(dt, config.independent_s)
     if status.state == "tracked":
         if matched:
             return TrackStatus("tracked")

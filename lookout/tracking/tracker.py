@@ -426,5 +426,5 @@ def _clip(box: Box, frame_size: tuple[int, int]) -> Box:
 
 def _smoother(box: Box, t: float, cfg: TrackerConfig) -> BoxSmoother:
     return BoxSmoother(
-        box, t, cfg.smooth_process_noise, cfg.smooth_measurement_noise, cfg.smooth_independent_s
+        box, t, cfg.smooth_process_noise, cfg.smooth_measurement_noise, cfg.independent_s
     )

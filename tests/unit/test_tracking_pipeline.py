@@ -11,10 +11,11 @@ import pytest
 
 from lookout.observations import Box, Detection
 from lookout.tracking.async_pipeline import AsyncTrackingPipeline
+from lookout.tracking.config import TUNED_FPS
 from lookout.tracking.pipeline import TrackingPipeline
 from lookout.vision.roi import PassBudget
 
-DT = 0.1  # frames at the rate the tracker's defaults were tuned at
+DT = 1 / TUNED_FPS  # frames at the rate the tracker's defaults were tuned at
 
 W, H = 320, 180
 COLOURS = [(0, 0, 255), (255, 0, 0), (0, 255, 0)]

@@ -10,7 +10,7 @@ import pytest
 from lookout.annotations import DEFAULT_FPS, fps_from_path
 from lookout.errors import DataError
 from lookout.observations import Box, Detection
-from lookout.tracking.config import TrackerConfig
+from lookout.tracking.config import TUNED_FPS, TrackerConfig
 from lookout.tracking.smoothing import BoxSmoother
 from lookout.tracking.tracker import Tracker
 
@@ -27,7 +27,7 @@ def _smoothed(fps: float, repeat: int = 1) -> tuple[Box, Box]:
     (the last smoothed box, the prediction for 2.5 s)."""
     cfg = TrackerConfig()
     smoother = BoxSmoother(
-        _walk(0), 0.0, cfg.smooth_process_noise, cfg.smooth_measurement_noise, cfg.smooth_independent_s
+        _walk(0), 0.0, cfg.smooth_process_noise, cfg.smooth_measurement_noise, cfg.independent_s
     )
     for k in range(1, int(2 * fps) + 1):
         x, y, w, h = _walk(k / fps)
@@ -53,7 +53,7 @@ def test_below_the_tuned_rate_each_box_is_one_detector_box() -> None:
     moved = {}
     for fps in (10.0, 30.0):
         smoother = BoxSmoother(
-            _walk(0), 0.0, cfg.smooth_process_noise, cfg.smooth_measurement_noise, cfg.smooth_independent_s
+            _walk(0), 0.0, cfg.smooth_process_noise, cfg.smooth_measurement_noise, cfg.independent_s
         )
         for k in range(1, int(fps) + 1):
             smoother.update(_walk(0), k / fps)
@@ -64,14 +64,16 @@ def test_below_the_tuned_rate_each_box_is_one_detector_box() -> None:
     assert moved[10.0] < 3 * moved[30.0]
 
 
-@pytest.mark.parametrize("fps", [10.0, 30.0, 60.0])
-def test_coasting_lasts_coast_s_whatever_the_frame_rate(fps: float) -> None:
+@pytest.mark.parametrize("fps", [10.0, 30.0, 60.0, 90.0])
+def test_coasting_lasts_coast_s_from_the_tuned_rate_up_and_as_many_looks_below(fps: float) -> None:
     tracker = Tracker(TrackerConfig(coast_s=0.3))
     tracker.enroll("red", _walk(0), LOOK, t=0.0)
     tracker.update([Detection(_walk(0.1), 0.9)], LOOK, FRAME, t=1 / fps)
-    states = [tracker.update([], LOOK[:0], FRAME, t=(k + 1) / fps)["red"].state for k in range(1, int(fps))]
+    updates = range(1, 3 * int(fps))
+    states = [tracker.update([], LOOK[:0], FRAME, t=(k + 1) / fps)["red"].state for k in updates]
     held = states.index("lost")
-    assert held == round(0.3 * fps)  # unmatched for 0.3 s, then lost
+    # unmatched for 0.3 s, then lost; below TUNED_FPS each frame is one look and counts as 1 / TUNED_FPS
+    assert held == round(0.3 * max(fps, TUNED_FPS))
 
 
 def test_frame_times_must_increase() -> None:
