@@ -1,13 +1,15 @@
 """Kalman smoothing of an actor's output box (constant velocity on centre and size, filterpy).
 
-Time is in seconds. The process noise is a property of how people move, not of the camera: a white
-acceleration density q (px^2/s^3), given to filterpy's piecewise white acceleration over each frame
-interval dt as variance q / dt, so the speed variance added per second (q) is the same at any frame rate;
-at TUNED_FPS it is exactly the 1 px per update the smoother was tuned with. The measurement noise is a
-property of the detector: one box's error variance r (px^2), whatever the rate. Boxes closer together than
+Time is in seconds. The process noise is a white acceleration density q (px^2/s^3), given to filterpy's
+piecewise white acceleration over each frame interval dt as variance q / dt, so the speed variance added
+per second is the same at any rate; at TUNED_FPS it is the 1 px per update the smoother was tuned with.
+The measurement noise is one detector box's error variance r (px^2). Boxes closer together than
 `independent_s` have correlated errors (the person and the image barely changed), so there a box's
 variance is r * independent_s / dt and faster frames add no information per second (a frame repeated
-three times at three times the rate is smoothed like the one frame).
+three times at three times the rate is smoothed like the one frame). Farther apart, a frame is one look,
+as in the tracker's life cycle (recovery.step): the motion noise per frame is that between looks at
+TUNED_FPS, as the counts were tuned on the 10 fps take too (docs/benchmarks.md, Time base: the per-second
+density there moved group3_2's closed-loop framing error p95 from 1.36x to about 2x of standard's).
 """
 
 from __future__ import annotations
@@ -90,7 +92,9 @@ class BoxSmoother:
         dt = t - self.t
         if dt <= 0:
             return 0.0
-        block = Q_discrete_white_noise(dim=2, dt=dt, var=self._q / dt)
+        # Farther apart than independent_s, a frame is one look: as much motion noise as between looks.
+        q = self._q * (min(dt, self._independent_s) / dt) ** 3
+        block = Q_discrete_white_noise(dim=2, dt=dt, var=q / dt)
         q = np.zeros((8, 8))
         for k in range(4):
             q[np.ix_([k, k + 4], [k, k + 4])] = block

@@ -46,22 +46,19 @@ def test_above_the_tuned_rate_the_smoothed_box_does_not_depend_on_the_frame_rate
         assert _smoothed(fps)[1] == pytest.approx(_walk(2.5), abs=10.0)
 
 
-def test_below_the_tuned_rate_each_box_is_one_detector_box() -> None:
-    # At 10 fps a box is trusted as much as one at 30 fps (its error does not shrink with fewer frames),
-    # so a jump in the detections moves the box as far in one update, not three times as far.
+def test_below_the_tuned_rate_a_frame_is_smoothed_as_one_look() -> None:
+    # The same jittery boxes, one per frame, at 10 fps and at the tuned rate: smoothed alike per frame.
     cfg = TrackerConfig()
-    moved = {}
-    for fps in (10.0, 30.0):
+    last = {}
+    for fps in (10.0, TUNED_FPS):
         smoother = BoxSmoother(
             _walk(0), 0.0, cfg.smooth_process_noise, cfg.smooth_measurement_noise, cfg.independent_s
         )
-        for k in range(1, int(fps) + 1):
-            smoother.update(_walk(0), k / fps)
-        x, y, w, h = _walk(0)
-        moved[fps] = smoother.update((x + 20.0, y, w, h), 1.0 + 1 / fps)[0] - x
-    assert 0.0 < moved[10.0] < 20.0
-    assert moved[10.0] > moved[30.0]  # a longer interval lets the walker have moved more
-    assert moved[10.0] < 3 * moved[30.0]
+        for k in range(1, 61):
+            x, y, w, h = _walk(k / 10.0)  # 4 px per frame
+            box = smoother.update((x + (4.0 if k % 2 else -4.0), y, w, h), k / fps)
+        last[fps] = box
+    assert last[10.0] == pytest.approx(last[TUNED_FPS], abs=0.5)
 
 
 @pytest.mark.parametrize("fps", [10.0, 30.0, 60.0, 90.0])
