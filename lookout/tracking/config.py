@@ -6,9 +6,10 @@ on the shared footage and chosen by recall and wrong boxes (docs/benchmarks.md, 
 recovery_continuity and frozen_enrollment are LookOut's (IMPROVEMENTS), not the paper's.
 
 Every duration is in seconds of frame time (the frames' timestamps), never a count of updates, so the
-tracker behaves the same at any frame rate. The defaults keep the behaviour tuned on the shared footage
-at TUNED_FPS, the rate of 8 of the 9 shared takes they were tuned on: a coast of 3 updates there is
-coast_s 0.1 (docs/benchmarks.md, Time base).
+tracker behaves the same at any frame rate from 1 / independent_s (TUNED_FPS) up; below it a frame is one
+look and counts as independent_s, as the constants were tuned there too (the 10 fps take). The defaults
+keep the behaviour tuned on the shared footage at TUNED_FPS, the rate of 8 of the 9 shared takes: a coast
+of 3 updates there is coast_s 0.1 (docs/benchmarks.md, Time base).
 
 The dataclass defaults are the paper's tracker. IMPROVEMENTS are LookOut's measured changes to it (docs/
 benchmarks.md, Tracker pipeline): every variant but "paper" has them, and for_embedder (the product
@@ -176,6 +177,9 @@ class TrackerConfig:
     `uncertain`): the tracker follows the box but control, cues and its gallery do not use it (0: never).
     The margin is the dynamic cost of the actor's next-best
     candidate detection minus its match's (costs.assignment_margins)."""
+    identity_margin: Literal["assignment", "contrast"] = "assignment"
+    """Which margin min_identity_margin reads: "assignment" (above) or "contrast", the contrast test's
+    1 - own / companion distance of a match that continued a companion's track (no companion: sure)."""
     iou_reference: IouReference = "last"
     """What a tracked actor's IoU cost is measured against: its "last" detection (the paper) or its
     Kalman-"predicted" box for this update."""

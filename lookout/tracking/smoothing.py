@@ -93,8 +93,8 @@ class BoxSmoother:
         if dt <= 0:
             return 0.0
         # Farther apart than independent_s, a frame is one look: as much motion noise as between looks.
-        q = self._q * (min(dt, self._independent_s) / dt) ** 3
-        block = Q_discrete_white_noise(dim=2, dt=dt, var=q / dt)
+        density = self._q * (min(dt, self._independent_s) / dt) ** 3
+        block = Q_discrete_white_noise(dim=2, dt=dt, var=density / dt)
         q = np.zeros((8, 8))
         for k in range(4):
             q[np.ix_([k, k + 4], [k, k + 4])] = block
