@@ -48,7 +48,7 @@ IMPROVEMENTS: dict[str, object] = {
     "tracked_first": True,
     "recovery_continuity": True,
     "frozen_enrollment": True,
-    "contrast_ratio": 1.0,
+    "contrast_ratio": 0.9,
 }
 """LookOut's changes to the paper's tracker, each kept because it measured better on the shared footage:
 coast through 0.1 s of missed detections, follow a look found by the template locator for up to 1 s,
@@ -56,8 +56,8 @@ measure IoU against the Kalman prediction, recover an actor lost for more than 0
 has drifted a little when no look-alike is beside it (over a longer recovery), assign tracked
 actors before lost ones (tuned as 3 updates, 30, 4 at TUNED_FPS), chain a recovery's matches, keep the
 enrollment encodings out of the gallery's thinning, and take a detection that continues a companion's
-anonymous track only when it is nearer the actor's gallery than that companion's looks (contrast 1.0,
-chosen leave-one-out, docs/benchmarks.md "Identity by contrast")."""
+anonymous track only when its distance to the actor's gallery is at most 0.9 times that to the
+companion's looks (chosen leave-one-out on the 30 fps reading, docs/benchmarks.md "Identity by contrast")."""
 
 
 APPEARANCE_GATES: dict[str, tuple[float, float]] = {
@@ -177,9 +177,6 @@ class TrackerConfig:
     `uncertain`): the tracker follows the box but control, cues and its gallery do not use it (0: never).
     The margin is the dynamic cost of the actor's next-best
     candidate detection minus its match's (costs.assignment_margins)."""
-    identity_margin: Literal["assignment", "contrast"] = "assignment"
-    """Which margin min_identity_margin reads: "assignment" (above) or "contrast", the contrast test's
-    1 - own / companion distance of a match that continued a companion's track (no companion: sure)."""
     iou_reference: IouReference = "last"
     """What a tracked actor's IoU cost is measured against: its "last" detection (the paper) or its
     Kalman-"predicted" box for this update."""

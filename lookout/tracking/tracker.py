@@ -356,9 +356,7 @@ class Tracker:
         strict = costs.within_gates(min_cost, avg_cost, cfg)
         loose = {i for i, j in pairs if not tracked[i] and not strict[i, j]}
         doubtful: set[int] = set()
-        if cfg.min_identity_margin > 0 and cfg.identity_margin == "contrast":
-            doubtful = {i for i, j in pairs if tracked[i] and contrast[i, j] < cfg.min_identity_margin}
-        elif cfg.min_identity_margin > 0:
+        if cfg.min_identity_margin > 0:
             margins = costs.assignment_margins(cost_among(np.ones(m, dtype=np.bool_)), pairs)
             doubtful = {i for i, j in pairs if tracked[i] and margins[i] < cfg.min_identity_margin}
         return dict(pairs), costs.crowded(iou_cost, cfg.tau_overlap), loose, doubtful
