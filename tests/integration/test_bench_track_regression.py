@@ -13,12 +13,13 @@ from lookout.settings import load_settings
 
 SEQUENCE = "otb/Human3_f0001-0199"
 RUNS = 3
-RECORDED_TP = 0.232
-"""LookOut's TP ratio on SEQUENCE (mean of RUNS seeds) when this test was last calibrated: main at ce5d0f2
-(time base with the update counts read at 10 fps, contrast test), re-recorded by `lookout bench track`. It
-is a regression from 0.717 (tracker 77843ab, update counts at 30 fps): reading the counts at 30 fps brings
-Human3 back to 142 of 199 TP frames in the development harness (docs/benchmarks.md, Time base), not yet
-merged. Earlier: 0.288 (0c71fc9, harness on a 12e0068 recording), 0.278 (tracker 1c27a85), 0.490 (3514d4a)."""
+RECORDED_TP = 0.409
+"""LookOut's TP ratio on SEQUENCE (mean of RUNS seeds) when this test was last calibrated: main at ac5b56e
+(the update counts read at the 30 fps they were tuned at, contrast 0.9), re-recorded by `lookout bench
+track`'s recording path (the ROI passes follow the new tracker). The development harness on a frozen
+12e0068 recording gives 0.717 for the same tracker: the re-recording's detections, not the tracker, make
+the difference. Earlier: 0.232 (ce5d0f2, durations read at 10 fps), 0.288 (0c71fc9, harness), 0.278
+(1c27a85), 0.490 (3514d4a)."""
 MARGIN = 0.03
 
 

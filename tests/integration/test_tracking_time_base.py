@@ -1,8 +1,10 @@
-"""The tracker's durations are in seconds: real footage with every frame repeated three times at three
-times the rate gives the same result per original frame."""
+"""The tracker's durations are in seconds from the tuned rate up: real footage with every frame repeated
+three times at three times the rate gives the same result per original frame. (Below the tuned rate a
+frame is one look, so the 10 fps take is given at 30 fps here; docs/benchmarks.md, Time base.)"""
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 
 import pytest
@@ -16,18 +18,22 @@ from lookout.bench.track import load_perception
 from lookout.settings import load_settings
 
 REPEAT = 3
-SEQUENCES = ("uav123_10fps/group3_2", "otb/Human3_f0001-0199")
-"""A 10 fps aerial take with full occlusions (losses and recoveries) and a 30 fps one with a walker
-hidden by a pole (coasting and the template locator)."""
+SEQUENCES = (("uav123_10fps/group3_2", 30.0), ("otb/Human3_f0001-0199", None))
+"""An aerial take with full occlusions (losses and recoveries), given at 30 fps (it is 10 fps: below the
+tuned rate a frame counts as one look, so there 10 -> 30 fps is not meant to be invariant), and a 30 fps
+one with a walker hidden by a pole (coasting and the template locator); (name, rate to give it at)."""
 
 
 @pytest.mark.slow
 @pytest.mark.data
-@pytest.mark.parametrize("name", SEQUENCES)
-def test_three_times_the_frame_rate_gives_the_same_result_per_frame(tracking_root: Path, name: str) -> None:
+@pytest.mark.parametrize(("name", "fps"), SEQUENCES)
+def test_three_times_the_frame_rate_gives_the_same_result_per_frame(
+    tracking_root: Path, name: str, fps: float | None
+) -> None:
     settings = load_settings(vision={"threads": 1})
     identity, perception = load_perception(settings)
     sequence = load(tracking_root / name, tracking_root)
+    sequence = replace(sequence, fps=fps or sequence.fps)
     recording, _ = load_or_record(
         sequence, perception, identity, settings.cache, "lookout", embedder=settings.vision.embedder
     )
