@@ -92,12 +92,13 @@ def iou(a: Box, b: Box) -> float:
     return inter / union if union > 0 else 0.0
 
 
-def load_samples(folder: Path, every: int) -> list[Sample]:
-    """Every `every`-th visible frame of a single-target sequence folder, with the previous frame's box."""
+def load_samples(folder: Path, every: int, offset: int = 0) -> list[Sample]:
+    """Every `every`-th visible frame of a single-target sequence folder from the `offset`-th, with the
+    previous frame's box."""
     single = read_single(folder)
     visible = [i for i, box in enumerate(single.boxes) if box is not None]
     out = []
-    for i in visible[::every]:
+    for i in visible[offset::every]:
         file, box = single.files[i], single.boxes[i]
         image = cv2.imread(str(file), cv2.IMREAD_COLOR)
         if image is None or box is None:
@@ -176,7 +177,9 @@ def bench(args: argparse.Namespace) -> int:
     )
     configs = [c for c in CONFIGS if not args.configs or c.name in args.configs.split(",")]
     console = Console(stderr=True)
-    samples = {seq: load_samples(root / seq, args.every) for seq in SEQUENCES}
+    if not 0 <= args.offset < args.every:
+        raise DataError(f"--offset {args.offset}: must be at least 0 and below --every {args.every}")
+    samples = {seq: load_samples(root / seq, args.every, args.offset) for seq in SEQUENCES}
     warm = next(iter(samples.values()))[0].frame
     detector.detect(warm, [(0, 0, 64, 64)])
     results: dict[str, Any] = {}
@@ -208,6 +211,7 @@ def bench(args: argparse.Namespace) -> int:
         "threads": threads,
         "spinning": args.spinning,
         "every": args.every,
+        "offset": args.offset,
         "frames": {k: len(v) for k, v in samples.items()},
         "configs": results,
     }
@@ -251,6 +255,9 @@ def register(subparsers: Any) -> None:
     )
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("--every", type=int, default=5, help="use every N-th visible frame")
+    parser.add_argument(
+        "--offset", type=int, default=0, help="start at this visible frame (frames apart from --offset 0's)"
+    )
     parser.add_argument("--threads", type=int, default=None, help="onnxruntime threads (default: settings)")
     parser.add_argument("--spinning", action="store_true", help="let onnxruntime threads spin")
     parser.add_argument(
