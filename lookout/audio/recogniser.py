@@ -13,6 +13,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from lookout.audio.denoise import spectral_subtract
 from lookout.audio.microphone import SAMPLE_RATE, AudioBlock, Microphone
 from lookout.errors import AudioError
 
@@ -29,6 +30,13 @@ DECODER_OPTIONS: dict[str, Any] = {"beam": 1e-20, "wbeam": 1e-15, "pbeam": 1e-20
 
 DEFAULT_THRESHOLD = 0.2
 """Confidence a phrase needs when none was calibrated for it (chosen on the tuning part of the set)."""
+
+ENDPOINT_WINDOW_S = 0.12
+"""The endpointer ends an utterance after 90 % of this much non-speech, judged in 10 ms frames by its most
+aggressive voice detector (chosen on the tuning streams: 0.2 s after a phrase ends, against 0.46 s with
+PocketSphinx's defaults of 0.3 s, 30 ms, loose; no more phrases split; docs/benchmarks.md)."""
+VAD_MODE = 3
+VAD_FRAME_S = 0.01
 
 
 @dataclass(frozen=True, slots=True)
@@ -115,6 +123,8 @@ class PocketSphinxRecogniser:
         decoder_options: Mapping[str, Any] | None = None,
         thresholds: Thresholds | None = None,
         verify: bool = True,
+        denoise: bool = True,
+        endpoint_window_s: float = ENDPOINT_WINDOW_S,
     ) -> None:
         self.phrases = tuple(dict.fromkeys(normalise_phrase(p) for p in phrases if normalise_phrase(p)))
         if not self.phrases:
@@ -144,12 +154,14 @@ class PocketSphinxRecogniser:
 
             self._verifier = Verifier(self.phrases, self.fillers, options)
         self._speech: list[bytes] = []
-        self._cmn = ""
+        self._denoise = denoise
         # PocketSphinx fails on digital silence (exact zeros, as in synthetic or muted audio); a faint
         # noise floor, far below any real microphone's, makes such input decode like a real room.
         self._noise_floor = noise_floor
         self._rng = np.random.default_rng(seed)
-        self._endpointer = pocketsphinx.Endpointer(sample_rate=SAMPLE_RATE)
+        self._endpointer = pocketsphinx.Endpointer(
+            window=endpoint_window_s, vad_mode=VAD_MODE, sample_rate=SAMPLE_RATE, frame_length=VAD_FRAME_S
+        )
         self._frame_bytes: int = self._endpointer.frame_bytes
         self._pending = b""
         self._stream_s = 0.0  # audio fed to the endpointer, in seconds
@@ -206,7 +218,6 @@ class PocketSphinxRecogniser:
         speech = self._endpointer.end_stream(self._pending)
         self._pending = b""
         if speech is not None:
-            self._decoder.process_raw(speech)
             self._speech.append(speech)
         result = self._end_utterance(self._stream_s)
         return [result] if result is not None else []
@@ -219,7 +230,6 @@ class PocketSphinxRecogniser:
             return None
         if not was_in_speech:
             self._start_utterance()
-        self._decoder.process_raw(speech)
         self._speech.append(speech)
         if self._endpointer.in_speech:
             return None
@@ -230,12 +240,17 @@ class PocketSphinxRecogniser:
             self._active = self._wanted
             self._search(self._active)
             self._decoder.activate_search(self._searches[self._active])
-        self._cmn = self._decoder.get_cmn(False)
         self._speech = []
-        self._decoder.start_utt()
 
     def _end_utterance(self, end_s: float) -> Heard | None:
+        # The whole utterance is decoded at its end: the decoder's batch CMN waits for it anyway, and the
+        # noise is estimated from all of it.
+        samples = np.frombuffer(b"".join(self._speech), dtype=np.int16)
+        speech = (spectral_subtract(samples) if self._denoise else samples).tobytes()
+        self._decoder.start_utt()
+        self._decoder.process_raw(speech, full_utt=True)
         self._decoder.end_utt()
+        cmn = self._decoder.get_cmn(False)
         hyp = self._decoder.hyp()
         text = hyp.hypstr if hyp is not None else ""
         phrase = match_command(text.split(), self._active)
@@ -244,7 +259,7 @@ class PocketSphinxRecogniser:
             return None
         confidence = math.inf
         if self._verifier is not None:
-            confidence = self._verifier.confidence(phrase, b"".join(self._speech), self._cmn)
+            confidence = self._verifier.confidence(phrase, speech, cmn)
         heard = Heard(t=end_s + self._clock_offset, phrase=phrase, text=text, confidence=confidence)
         self.candidates.append(heard)
         accepted = self.accept_all or confidence >= self.thresholds.of(phrase)

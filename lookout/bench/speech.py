@@ -20,7 +20,7 @@ from typing import Any
 from rich.table import Table
 
 from lookout.audio.microphone import BLOCK_SAMPLES, SAMPLE_RATE, AudioBlock
-from lookout.audio.recogniser import DEFAULT_THRESHOLD, PocketSphinxRecogniser, Thresholds
+from lookout.audio.recogniser import DEFAULT_THRESHOLD, ENDPOINT_WINDOW_S, PocketSphinxRecogniser, Thresholds
 from lookout.bench import table_console
 from lookout.bench.speech_set import VOICES, Clip, Stream, build_set, load_samples, piper_python, setup_piper
 from lookout.settings import load_settings
@@ -38,10 +38,11 @@ class Scored:
     latency_s: float
 
 
-def decode_stream(stream: Stream, verify: bool) -> tuple[list[list[Scored]], float, float]:
-    """Per clip, the scored phrases; and the CPU time and audio length (s) of the stream."""
+def decode_stream(stream: Stream, options: dict[str, Any]) -> tuple[list[list[Scored]], float, float]:
+    """Per clip, the scored phrases; and the CPU time and audio length (s) of the stream (`options`: the
+    recogniser's keyword arguments)."""
     samples = load_samples(stream)
-    recogniser = PocketSphinxRecogniser(stream.phrases, thresholds=Thresholds(-float("inf")), verify=verify)
+    recogniser = PocketSphinxRecogniser(stream.phrases, thresholds=Thresholds(-float("inf")), **options)
     found: list[tuple[float, str, float, float]] = []  # (t, phrase, confidence, decided at)
     cpu = time.process_time()
     for start in range(0, len(samples), BLOCK_SAMPLES):
@@ -78,12 +79,14 @@ def count(rows: Sequence[Row], threshold: float) -> dict[str, Any]:
     return out
 
 
-def decode_set(streams: Sequence[Stream], verify: bool, jobs: int) -> tuple[list[Row], float, float]:
+def decode_set(
+    streams: Sequence[Stream], options: dict[str, Any], jobs: int
+) -> tuple[list[Row], float, float]:
     """Every clip of `streams` decoded (`jobs` streams at once); and the CPU time and audio length (s)."""
     rows: list[Row] = []
     cpu = audio = 0.0
     with ProcessPoolExecutor(jobs) as pool:
-        decoded = pool.map(decode_stream, streams, [verify] * len(streams))
+        decoded = pool.map(decode_stream, streams, [options] * len(streams))
         for stream, (per_clip, c, a) in zip(streams, decoded, strict=True):
             cpu, audio = cpu + c, audio + a
             v = stream.voice
@@ -149,13 +152,17 @@ def _bench(args: argparse.Namespace) -> int:
         streams = build_set(settings.cache, voices, python)
         if args.tuning_only:
             streams = [s for s in streams if any(c.tune for c in s.clips)]
-        rows, cpu, audio = decode_set(streams, not args.no_verify, args.jobs)
+        options = {"verify": not args.no_verify, "denoise": not args.no_denoise,
+                   "endpoint_window_s": args.endpoint_window}  # fmt: skip
+        rows, cpu, audio = decode_set(streams, options, args.jobs)
     if args.raw:
         save_rows(Path(args.raw), rows, cpu, audio)
     threshold = args.threshold
     report: dict[str, Any] = {
         "threshold": threshold,
         "verify": not args.no_verify,
+        "denoise": not args.no_denoise,
+        "endpoint_window_s": args.endpoint_window,
         "cpu_per_audio": cpu / audio,
     }
     parts = {"tuning": [r for r in rows if r.clip.tune], "held-out": [r for r in rows if not r.clip.tune]}
@@ -233,6 +240,12 @@ def register(subparsers: Any) -> None:
         "--sweep", type=float, nargs="*", help="also count these thresholds on the tuning part"
     )
     parser.add_argument("--no-verify", action="store_true", help="the grammar alone (no confidence check)")
+    parser.add_argument(
+        "--no-denoise", action="store_true", help="decode without the utterance's noise removal"
+    )
+    parser.add_argument(
+        "--endpoint-window", type=float, default=ENDPOINT_WINDOW_S, help="the endpointer's window (s)"
+    )
     parser.add_argument("--setup-piper", action="store_true", help="first make the Piper voice environment")
     parser.add_argument("--misses", action="store_true", help="list every error (with --json)")
     parser.add_argument(
