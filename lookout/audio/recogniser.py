@@ -7,6 +7,7 @@ import logging
 import math
 import os
 import re
+from collections import deque
 from collections.abc import AsyncIterator, Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Protocol
@@ -37,6 +38,8 @@ aggressive voice detector (chosen on the tuning streams: 0.2 s after a phrase en
 PocketSphinx's defaults of 0.3 s, 30 ms, loose; no more phrases split; docs/benchmarks.md)."""
 VAD_MODE = 3
 VAD_FRAME_S = 0.01
+PRE_ROLL_S = 0.2
+"""Audio before the detected speech start that an utterance is decoded with (quiet onsets, noise estimate)."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -154,6 +157,8 @@ class PocketSphinxRecogniser:
 
             self._verifier = Verifier(self.phrases, self.fillers, options)
         self._speech: list[bytes] = []
+        """The raw frames of the utterance: its pre-roll, then every frame up to the end decision, so a
+        quiet last consonant that the voice detector calls silence is still decoded ("neck" or "next")."""
         self._denoise = denoise
         # PocketSphinx fails on digital silence (exact zeros, as in synthetic or muted audio); a faint
         # noise floor, far below any real microphone's, makes such input decode like a real room.
@@ -163,6 +168,7 @@ class PocketSphinxRecogniser:
             window=endpoint_window_s, vad_mode=VAD_MODE, sample_rate=SAMPLE_RATE, frame_length=VAD_FRAME_S
         )
         self._frame_bytes: int = self._endpointer.frame_bytes
+        self._recent: deque[bytes] = deque(maxlen=max(1, round(PRE_ROLL_S / self._endpointer.frame_length)))
         self._pending = b""
         self._stream_s = 0.0  # audio fed to the endpointer, in seconds
         self._clock_offset = 0.0  # clock time minus endpointer time, from the latest block
@@ -215,10 +221,9 @@ class PocketSphinxRecogniser:
         """End of the stream: returns the command of an utterance still open."""
         if not self._endpointer.in_speech:
             return []
-        speech = self._endpointer.end_stream(self._pending)
+        self._endpointer.end_stream(self._pending)
+        self._speech.append(self._pending)
         self._pending = b""
-        if speech is not None:
-            self._speech.append(speech)
         result = self._end_utterance(self._stream_s)
         return [result] if result is not None else []
 
@@ -227,10 +232,11 @@ class PocketSphinxRecogniser:
         speech = self._endpointer.process(frame)
         self._stream_s += len(frame) / (2 * SAMPLE_RATE)
         if speech is None:
+            self._recent.append(frame)
             return None
         if not was_in_speech:
             self._start_utterance()
-        self._speech.append(speech)
+        self._speech.append(frame)
         if self._endpointer.in_speech:
             return None
         return self._end_utterance(self._endpointer.speech_end)
@@ -240,7 +246,8 @@ class PocketSphinxRecogniser:
             self._active = self._wanted
             self._search(self._active)
             self._decoder.activate_search(self._searches[self._active])
-        self._speech = []
+        self._speech = list(self._recent)
+        self._recent.clear()
 
     def _end_utterance(self, end_s: float) -> Heard | None:
         # The whole utterance is decoded at its end: the decoder's batch CMN waits for it anyway, and the

@@ -32,8 +32,8 @@ def synthesise(text: str, voice: str = "en-us", words_per_minute: int = 160) -> 
                 check=True,
                 capture_output=True,
             )
-            subprocess.run(
-                ["sox", str(raw), "-r", str(SAMPLE_RATE), "-c", "1", "-b", "16", str(out), *pad],
+            subprocess.run(  # -D: no dither, so the same text always gives the same samples
+                ["sox", "-D", str(raw), "-r", str(SAMPLE_RATE), "-c", "1", "-b", "16", str(out), *pad],
                 check=True,
                 capture_output=True,
             )

@@ -80,13 +80,16 @@ def count(rows: Sequence[Row], threshold: float) -> dict[str, Any]:
 
 
 def decode_set(
-    streams: Sequence[Stream], options: dict[str, Any], jobs: int
+    streams: Sequence[Stream], options: dict[str, Any], jobs: int, kws: bool = False
 ) -> tuple[list[Row], float, float]:
-    """Every clip of `streams` decoded (`jobs` streams at once); and the CPU time and audio length (s)."""
+    """Every clip of `streams` decoded (`jobs` streams at once), by the recogniser or (`kws`) PocketSphinx's
+    keyphrase search; and the CPU time and audio length (s)."""
+    from lookout.bench.speech_kws import kws_scores
+
     rows: list[Row] = []
     cpu = audio = 0.0
     with ProcessPoolExecutor(jobs) as pool:
-        decoded = pool.map(decode_stream, streams, [options] * len(streams))
+        decoded = pool.map(kws_scores if kws else decode_stream, streams, [options] * len(streams))
         for stream, (per_clip, c, a) in zip(streams, decoded, strict=True):
             cpu, audio = cpu + c, audio + a
             v = stream.voice
@@ -154,13 +157,14 @@ def _bench(args: argparse.Namespace) -> int:
             streams = [s for s in streams if any(c.tune for c in s.clips)]
         options = {"verify": not args.no_verify, "denoise": not args.no_denoise,
                    "endpoint_window_s": args.endpoint_window}  # fmt: skip
-        rows, cpu, audio = decode_set(streams, options, args.jobs)
+        rows, cpu, audio = decode_set(streams, options, args.jobs, args.kws)
     if args.raw:
         save_rows(Path(args.raw), rows, cpu, audio)
     threshold = args.threshold
     report: dict[str, Any] = {
         "threshold": threshold,
         "verify": not args.no_verify,
+        "kws": args.kws,
         "denoise": not args.no_denoise,
         "endpoint_window_s": args.endpoint_window,
         "cpu_per_audio": cpu / audio,
@@ -238,6 +242,9 @@ def register(subparsers: Any) -> None:
     parser.add_argument("--threshold", type=float, default=DEFAULT_THRESHOLD, help="confidence threshold")
     parser.add_argument(
         "--sweep", type=float, nargs="*", help="also count these thresholds on the tuning part"
+    )
+    parser.add_argument(
+        "--kws", action="store_true", help="PocketSphinx's keyphrase search instead (scores in its units)"
     )
     parser.add_argument("--no-verify", action="store_true", help="the grammar alone (no confidence check)")
     parser.add_argument(
