@@ -4,7 +4,11 @@ utterance's own quietest frames.
 PocketSphinx's own noise removal tracks the noise floor across the stream and misses noise that starts
 with the speech (a generator, traffic, wind on the microphone); with 15 dB pink noise over a phrase it
 heard about half the phrases of the speech set. Estimating the noise from the utterance itself (a low
-percentile of each frequency bin's power) removes such noise too (docs/benchmarks.md, "Speech").
+percentile of each frequency bin's power) reduces such noise too (docs/benchmarks.md, "Speech").
+
+The subtraction is mild: the 10th percentile of a noise bin's power is about a tenth of its mean, so
+about 15 % of the mean noise power is taken off, and bins near the noise floor are cut most. These are the
+first settings tried (on the tuning streams and one Piper stream); they were not tuned further.
 """
 
 from __future__ import annotations

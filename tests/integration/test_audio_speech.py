@@ -63,7 +63,8 @@ async def test_commands_are_heard_once_at_the_end_of_their_utterance(voice: str,
     heard = await heard_in(path, COMMANDS)
     assert [h.phrase for h in heard] == HEARD[voice]
     for h, end in zip(heard, ends[1:], strict=True):
-        assert end - 0.3 <= h.t <= end + 0.6, (h, end)
+        # The voice detector (its most aggressive mode) calls espeak's quiet last consonant silence.
+        assert end - 0.45 <= h.t <= end + 0.6, (h, end)
 
 
 @pytest.mark.usefixtures("speech_tools")
