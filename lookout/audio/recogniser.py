@@ -14,7 +14,6 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from lookout.audio.denoise import spectral_subtract
 from lookout.audio.microphone import SAMPLE_RATE, AudioBlock, Microphone
 from lookout.errors import AudioError
 
@@ -126,7 +125,6 @@ class PocketSphinxRecogniser:
         decoder_options: Mapping[str, Any] | None = None,
         thresholds: Thresholds | None = None,
         verify: bool = True,
-        denoise: bool = True,
         endpoint_window_s: float = ENDPOINT_WINDOW_S,
     ) -> None:
         self.phrases = tuple(dict.fromkeys(normalise_phrase(p) for p in phrases if normalise_phrase(p)))
@@ -159,7 +157,6 @@ class PocketSphinxRecogniser:
         self._speech: list[bytes] = []
         """The raw frames of the utterance: its pre-roll, then every frame up to the end decision, so a
         quiet last consonant that the voice detector calls silence is still decoded ("neck" or "next")."""
-        self._denoise = denoise
         # PocketSphinx fails on digital silence (exact zeros, as in synthetic or muted audio); a faint
         # noise floor, far below any real microphone's, makes such input decode like a real room.
         self._noise_floor = noise_floor
@@ -250,10 +247,8 @@ class PocketSphinxRecogniser:
         self._recent.clear()
 
     def _end_utterance(self, end_s: float) -> Heard | None:
-        # The whole utterance is decoded at its end: the decoder's batch CMN waits for it anyway, and the
-        # noise is estimated from all of it.
-        samples = np.frombuffer(b"".join(self._speech), dtype=np.int16)
-        speech = (spectral_subtract(samples) if self._denoise else samples).tobytes()
+        # The whole utterance is decoded at its end: the decoder's batch CMN waits for it anyway.
+        speech = b"".join(self._speech)
         self._decoder.start_utt()
         self._decoder.process_raw(speech, full_utt=True)
         self._decoder.end_utt()

@@ -155,8 +155,7 @@ def _bench(args: argparse.Namespace) -> int:
         streams = build_set(settings.cache, voices, python)
         if args.tuning_only:
             streams = [s for s in streams if any(c.tune for c in s.clips)]
-        options = {"verify": not args.no_verify, "denoise": not args.no_denoise,
-                   "endpoint_window_s": args.endpoint_window}  # fmt: skip
+        options = {"verify": not args.no_verify, "endpoint_window_s": args.endpoint_window}
         rows, cpu, audio = decode_set(streams, options, args.jobs, args.kws)
     if args.raw:
         save_rows(Path(args.raw), rows, cpu, audio)
@@ -165,7 +164,6 @@ def _bench(args: argparse.Namespace) -> int:
         "threshold": threshold,
         "verify": not args.no_verify,
         "kws": args.kws,
-        "denoise": not args.no_denoise,
         "endpoint_window_s": args.endpoint_window,
         "cpu_per_audio": cpu / audio,
     }
@@ -247,9 +245,6 @@ def register(subparsers: Any) -> None:
         "--kws", action="store_true", help="PocketSphinx's keyphrase search instead (scores in its units)"
     )
     parser.add_argument("--no-verify", action="store_true", help="the grammar alone (no confidence check)")
-    parser.add_argument(
-        "--no-denoise", action="store_true", help="decode without the utterance's noise removal"
-    )
     parser.add_argument(
         "--endpoint-window", type=float, default=ENDPOINT_WINDOW_S, help="the endpointer's window (s)"
     )

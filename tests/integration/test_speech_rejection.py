@@ -92,7 +92,9 @@ async def test_near_misses_during_a_step_neither_move_nor_stop_the_camera() -> N
 
 
 @pytest.mark.usefixtures("speech_tools")
-@pytest.mark.xfail(strict=True, reason="measured: 'lookout neck' passes the check as 'lookout next' (0.5)")
-async def test_lookout_neck_during_a_step_does_not_advance_it() -> None:
-    snapshots, heard, _ = await _talk_during_a_step(["lookout neck"])
+@pytest.mark.xfail(
+    strict=True, reason="measured: 'lookout neck' after 'lookout shop' passes the check as next"
+)
+async def test_every_near_miss_including_lookout_neck_leaves_the_step_alone() -> None:
+    snapshots, heard, _ = await _talk_during_a_step(NEAR_MISSES)
     assert snapshots == [("automatic", 0)], f"near-misses acted: {heard}"
