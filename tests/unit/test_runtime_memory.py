@@ -2,33 +2,41 @@
 
 from __future__ import annotations
 
-import ctypes
-import ctypes.util
+import subprocess
 import sys
+import textwrap
 
 import pytest
 
-from lookout.runtime.memory import map_large_buffers
+# Run in a fresh interpreter: a long-lived process (pytest after many tests) may have a free heap chunk
+# big enough for the frame, which glibc uses before it considers mapping anything.
+CHECK = textwrap.dedent(
+    """
+    import ctypes, ctypes.util
+    from lookout.runtime.memory import map_large_buffers
 
-_FIELDS = "arena ordblks smblks hblks hblkhd usmblks fsmblks uordblks fordblks keepcost"
+    class MallInfo2(ctypes.Structure):
+        _fields_ = [(n, ctypes.c_size_t) for n in
+                    "arena ordblks smblks hblks hblkhd usmblks fsmblks uordblks fordblks keepcost".split()]
 
-
-class _MallInfo2(ctypes.Structure):
-    _fields_ = [(name, ctypes.c_size_t) for name in _FIELDS.split()]
+    libc = ctypes.CDLL(ctypes.util.find_library("c"))
+    libc.malloc.restype = ctypes.c_void_p
+    libc.free.argtypes = [ctypes.c_void_p]
+    libc.mallinfo2.restype = MallInfo2
+    assert map_large_buffers()
+    libc.free(libc.malloc(8 << 20))  # unset, glibc would now heap-allocate anything up to 8 MiB
+    before = libc.mallinfo2().hblkhd
+    frame = libc.malloc(1920 * 1080 * 3)  # one 1080p BGR frame
+    mapped = libc.mallinfo2().hblkhd - before
+    libc.free(frame)
+    print(mapped, libc.mallinfo2().hblkhd - before)
+    """
+)
 
 
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="glibc's allocator")
 def test_after_a_big_buffer_is_freed_a_frame_sized_one_is_still_mapped() -> None:
-    libc = ctypes.CDLL(ctypes.util.find_library("c"))
-    libc.malloc.restype = ctypes.c_void_p
-    libc.free.argtypes = [ctypes.c_void_p]
-    libc.mallinfo2.restype = _MallInfo2
-    assert map_large_buffers()
-    libc.free(libc.malloc(8 << 20))  # unset, glibc would now heap-allocate anything up to 8 MiB
-    before = libc.mallinfo2().hblkhd
-    frame = libc.malloc(921_600)  # one 640x480 RGB frame
-    try:
-        assert libc.mallinfo2().hblkhd >= before + 921_600, "the frame is mapped, so freeing it returns it"
-    finally:
-        libc.free(frame)
-    assert libc.mallinfo2().hblkhd == before
+    done = subprocess.run([sys.executable, "-c", CHECK], capture_output=True, text=True, check=True)
+    mapped, left = (int(v) for v in done.stdout.split())
+    assert mapped >= 1920 * 1080 * 3, "the frame is mapped, so freeing it gives it back"
+    assert left == 0
