@@ -178,6 +178,15 @@ def _serve(service: EmulatorService, link: str | None) -> None:
         service.stop()
 
 
+def _protocol_option(parser: Any) -> None:
+    parser.add_argument(
+        "--protocol",
+        choices=PROTOCOLS,
+        default=None,
+        help="gimbal protocol (default: gimbal.protocol setting)",
+    )
+
+
 def register(subparsers: Any) -> None:
     """Add the `gimbal` command group."""
     parser = subparsers.add_parser(
@@ -187,23 +196,13 @@ def register(subparsers: Any) -> None:
 
     info = sub.add_parser("info", help="print board, firmware and current angles")
     info.add_argument("--port", help=PORT_HELP + " (default: gimbal.port)")
-    info.add_argument(
-        "--protocol",
-        choices=PROTOCOLS,
-        default=None,
-        help="gimbal protocol (default: gimbal.protocol setting)",
-    )
+    _protocol_option(info)
     info.add_argument("--baud", type=int, default=None)
     info.set_defaults(func=_cmd_info)
 
     jog = sub.add_parser("jog", help="turn at fixed speeds for a while, then stop and release")
     jog.add_argument("--port", help=PORT_HELP + " (default: gimbal.port)")
-    jog.add_argument(
-        "--protocol",
-        choices=PROTOCOLS,
-        default=None,
-        help="gimbal protocol (default: gimbal.protocol setting)",
-    )
+    _protocol_option(jog)
     jog.add_argument("--yaw", type=float, default=0.0, help="yaw speed, deg/s")
     jog.add_argument("--pitch", type=float, default=0.0, help="pitch speed, deg/s")
     jog.add_argument("--seconds", type=float, default=1.0)

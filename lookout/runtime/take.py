@@ -14,7 +14,6 @@ everything up to the last frame. `lookout replay` reads it back (lookout/runtime
 
 from __future__ import annotations
 
-import contextlib
 import platform
 import sys
 from collections import deque
@@ -156,7 +155,8 @@ class TakeRecorder:
         """One tracked frame: what the runner and the controller were given and what they decided."""
         video_index = None
         if self._video is not None:
-            self._check_video()
+            if (failed := self._video_failure()) is not None:
+                raise failed  # a failed write stops the log here
             video_index = self._queued
             self._queued += 1
             self._encoding.append(self._encoder.submit(self._video.write, frame.image))
@@ -209,14 +209,13 @@ class TakeRecorder:
         if not self._closed:
             self._events.write(event.model_dump(mode="json"))
 
-    def _check_video(self) -> None:
-        """Raise the first failed guide-video write among those finished (each is checked once)."""
+    def _video_failure(self) -> BaseException | None:
+        """The first failed guide-video write among those finished so far (each is looked at once)."""
         while self._encoding and self._encoding[0].done():
             failed = self._encoding.popleft().exception()
             if failed is not None and self._video_error is None:
                 self._video_error = failed
-        if self._video_error is not None:
-            raise self._video_error  # a failed write stops the log here
+        return self._video_error
 
     def close(self, reason: str | None = None, **counts: int) -> None:
         """Finish every file and note the end (and `counts`, e.g. camera frames dropped) in take.json."""
@@ -227,9 +226,7 @@ class TakeRecorder:
         for writer in (self._frames, self._telemetry, self._events, self._video):
             if writer is not None:
                 writer.close()
-        with contextlib.suppress(Exception):
-            self._check_video()
-        failed = self._video_error
+        failed = self._video_failure()
         if self._info:
             self._info.update(
                 ended=datetime.now(UTC).isoformat(),
