@@ -187,7 +187,8 @@ def add_noise(samples: Samples, snr_db: float, rng: np.random.Generator) -> Samp
     loud = x[np.abs(x) > 0.05 * max(np.abs(x).max(), 1.0)]
     rms = float(np.sqrt(np.mean(loud**2))) if len(loud) else 1000.0
     noisy = x + pink_noise(len(x), rng) * rms / 10 ** (snr_db / 20)
-    return np.clip(noisy, -32768, 32767).astype(np.int16)
+    out: Samples = np.clip(noisy, -32768, 32767).astype(np.int16)
+    return out
 
 
 def build_stream(voice: Voice, script: str, folder: Path, piper: Path) -> Stream:

@@ -19,7 +19,7 @@ default) is "full" with the embedder's gates.
 from __future__ import annotations
 
 from dataclasses import dataclass, fields, replace
-from typing import Literal
+from typing import Literal, get_args
 
 from lookout.errors import ConfigError
 
@@ -224,7 +224,7 @@ class TrackerConfig:
         for name in DURATIONS:
             if not getattr(self, name) >= 0:
                 problems.append(f"{name} must be at least 0 seconds")
-        if self.iou_reference not in ("last", "predicted"):
+        if self.iou_reference not in get_args(IouReference):
             problems.append(f"iou_reference must be 'last' or 'predicted', not {self.iou_reference!r}")
         if self.bystander_count < 0:
             problems.append("bystander_count must be at least 0")
@@ -244,7 +244,7 @@ class TrackerConfig:
             problems.append("roi_scale must be positive")
         if self.roi_max_growth < 1:
             problems.append("roi_max_growth must be at least 1")
-        if self.history not in ("managed", "last_l"):
+        if self.history not in get_args(History):
             problems.append(f"history must be 'managed' or 'last_l', not {self.history!r}")
         if problems:
             raise ConfigError("invalid tracker config: " + "; ".join(problems))
