@@ -89,8 +89,8 @@ async def test_the_page_shows_live_frames_follows_a_cue_and_its_button_switches_
         await page.wait_for("window.lookout && window.lookout.frames >= 2", 30.0)
         shown = await page.js("window.lookout.frames")
         await page.wait_for(f"window.lookout.frames >= {shown + 5}", 30.0)  # the view keeps updating
-        width = await page.js("document.getElementById('view').naturalWidth")
-        assert width == 640
+        # The size of the frame last shown: the element's own naturalWidth reads 0 while the next one loads.
+        assert await page.js("window.lookout.size") == [640, 360]
         assert await page.js("document.getElementById('mode').textContent") == "manual"
         assert await page.js("document.getElementById('step').textContent") == "1"
 
