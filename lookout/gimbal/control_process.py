@@ -21,8 +21,9 @@ from typing import TYPE_CHECKING, Any
 from lookout.gimbal import commands as c
 from lookout.gimbal.codec import encode_v2
 from lookout.gimbal.commands import Cmd, Vec3
+from lookout.gimbal.failsafe import CHECK_ALLOWANCE_PERIODS, AwakeSilence
 from lookout.gimbal.interface import SpeedCommand, Telemetry
-from lookout.gimbal.safety import ControlStep, RequestWatchdog
+from lookout.gimbal.safety import ControlStep
 from lookout.gimbal.ticker import TickStats, run_ticks, set_realtime
 from lookout.gimbal.wire import write_all
 
@@ -260,7 +261,9 @@ def _child_main(memfd: int, pipe_w: int, parent_pid: int, port: str, config: Dri
             with contextlib.suppress(OSError):
                 state["fd"] = os.open(port, os.O_WRONLY | os.O_NOCTTY | os.O_NONBLOCK)
 
-    host = RequestWatchdog(config.host_timeout_s)
+    # Only time this process was awake counts against the host: a pause of ours is not the host's stall.
+    host = AwakeSilence(time.monotonic(), CHECK_ALLOWANCE_PERIODS / config.control_hz)
+    host_lost = {"now": False}
     zero, release = c.build_control(c.Control.speeds(0.0, 0.0, 0.0)), c.build_control(c.Control.release())
 
     def tick() -> bool:
@@ -271,15 +274,15 @@ def _child_main(memfd: int, pipe_w: int, parent_pid: int, port: str, config: Dri
         now = time.monotonic()
         shared.beat_control(now)
         relink()
-        host.post(shared.host_beat())
-        change = host.update(now)
-        if change == "fired":  # the host hung (stopped, or its event loop blocked): stop, then release
+        lost = host.check(now, shared.host_beat()) > config.host_timeout_s
+        if lost and not host_lost["now"]:  # the host hung (stopped, or its event loop blocked)
             send("event", "host_stalled")
             write(zero)
-        elif change == "recovered":
+        elif host_lost["now"] and not lost:
             send("event", "host_recovered")
             step.core.reset()
-        if not host.fresh(now):
+        host_lost["now"] = lost
+        if lost:
             stats.record(time.perf_counter())
             write(release)
             return True

@@ -17,6 +17,7 @@ from lookout.gimbal import commands as c
 from lookout.gimbal.commands import Cmd, Vec3
 from lookout.gimbal.control_process import ControlProcess
 from lookout.gimbal.driver_config import DriverConfig, event_text
+from lookout.gimbal.failsafe import CHECK_ALLOWANCE_PERIODS, AwakeSilence
 from lookout.gimbal.interface import SpeedCommand, Telemetry
 from lookout.gimbal.safety import ControlStep
 from lookout.gimbal.ticker import AsyncTicker, ThreadTicker, TickStats
@@ -176,25 +177,23 @@ class ControlRunner:
     async def _monitor(self) -> None:
         """Beat for the control process; stop, release and report when the control loop's beat stops."""
         period, timeout = self.config.heartbeat_period_s, self.config.control_timeout_s
-        last = since = time.monotonic()
+        last = time.monotonic()
+        silence = AwakeSilence(last, CHECK_ALLOWANCE_PERIODS * period)  # our own pauses are not its silence
         while not self.stopping and not self.halted:
             await asyncio.sleep(period)
             now = time.monotonic()
             proc = self.process
             if proc is not None:
                 proc.shared.beat_host(now)
-            if now - last > timeout:  # this process itself stalled: the control loop had no chance to beat
-                since = now
-                if proc is None:
-                    ms = round((now - last) * 1000)
-                    text = (
-                        f"LookOut stalled for {ms} ms, its control thread with it; the board's own"
-                        f" {self.config.board_timeout_ms} ms timeout stops the gimbal in such a stall"
-                    )
-                    self._emit("host_stalled", text, False)
+            elif now - last > timeout:  # this process itself stalled: the control thread with it
+                text = (
+                    f"LookOut stalled for {round((now - last) * 1000)} ms, its control thread with it; the"
+                    f" board's own {self.config.board_timeout_ms} ms timeout stops the gimbal in such a stall"
+                )
+                self._emit("host_stalled", text, False)
             last = now
             beat = proc.shared.control_beat() if proc is not None else self._beat
-            silent = now - max(beat, since)
+            silent = silence.check(now, beat)
             if beat > 0.0 and silent > timeout:  # 0: the control process has not ticked yet
                 self._control_stalled(silent)
                 return

@@ -10,6 +10,8 @@ BOARD_TIMEOUT_PERIODS = 3.0
 """The board timeout must span at least this many control periods."""
 HEARTBEAT_MAX_S = 0.25
 """The longest either process may go without the other's heartbeat before it stops the gimbal."""
+CHECK_ALLOWANCE_PERIODS = 2.0
+"""A heartbeat check charges the watched loop at most this many of the checker's own periods per check."""
 
 
 def board_timeout_problem(timeout_ms: int, control_hz: float) -> str | None:
@@ -42,3 +44,30 @@ def heartbeat_problem(name: str, timeout_s: float) -> str | None:
     if not 0.0 < timeout_s <= HEARTBEAT_MAX_S:
         return f"{name} must be in (0, {HEARTBEAT_MAX_S:g}] s (it cannot be switched off), got {timeout_s:g}"
     return None
+
+
+class AwakeSilence:
+    """How long a watched loop has gone without a heartbeat, counted only over time its checker was awake.
+
+    A check that comes more than `allowance_s` after the previous one means the checker itself was not
+    running for the excess (the whole process paused, or the machine starved it), so the watched loop
+    probably was not either: that excess is not charged to it, which gives it a fresh chance once both
+    run again. A loop that stays silent while the checker runs is charged in full.
+    """
+
+    def __init__(self, start: float, allowance_s: float) -> None:
+        self.allowance_s = allowance_s
+        self._checked = start
+        self._beat = 0.0
+        self.silent_s = 0.0
+
+    def check(self, now: float, beat: float) -> float:
+        """The charged silence at `now`, given the watched loop's latest beat time (0 = never beat)."""
+        awake = min(max(now - self._checked, 0.0), self.allowance_s)
+        self._checked = now
+        if beat > self._beat:  # it beat since the last check: only the awake time after that beat counts
+            self._beat = beat
+            self.silent_s = min(max(now - beat, 0.0), awake)
+        else:
+            self.silent_s += awake
+        return self.silent_s
