@@ -49,8 +49,8 @@ NEEDS_ZERO = frozenset({"unplug", "noise", "camera_stall", "inference_stall"})
 """Faults that take control away: the board must come to zero speed. A refused reload must change nothing."""
 LINK_FAULTS = frozenset({"unplug", "noise"})
 STALLS = frozenset({"camera_stall", "inference_stall"})
-"""Faults the daemon can only see as data that stops coming: it sends the last controller output until
-DaemonOptions.command_ttl_s after the last tracking result."""
+"""Faults the daemon can only see as data that stops coming: it ramps the last controller output down to
+zero within DaemonOptions.command_ttl_s of the last tracking result or camera frame."""
 ZERO_BUDGET_S = 0.3
 MOVING_DPS = 2.0
 VOICE_WAIT_S = 15.0  # how long to wait for the WAV's "lookout go" before commanding automatic
@@ -100,7 +100,7 @@ class FaultRecord:
     target_before_dps: float
     zero_ms: float | None = None  # injection to every target speed zero at the board, for good
     first_zero_ms: float | None = None  # injection to the first sample with every target speed zero
-    after_stale_ms: float | None = None  # stalls: zero after the last controller output went stale
+    after_last_result_ms: float | None = None  # stalls: zero after the last tracking result came
     after_last_control_ms: float | None = None  # link faults: zero after the injection or, if later, the
     # last CONTROL the board took during the fault
     stopped_ms: float | None = None  # injection to every actual speed below 1 deg/s
@@ -265,7 +265,7 @@ async def _fault(run: _Run, kind: str, index: int, t0: float) -> FaultRecord:
         record.after_last_control_ms = (zero - max(start, heard or start)) * 1e3
     if zero is not None and kind in STALLS:
         fresh = max((t for t in run.results if t <= zero), default=start)  # the daemon's last fresh data
-        record.after_stale_ms = (zero - fresh - run.lo.options.command_ttl_s) * 1e3
+        record.after_last_result_ms = (zero - fresh) * 1e3
     record.recovered_s = await _recovered(run, cleared)
     record.window = (start, cleared + (record.recovered_s or RECOVER_S))
     return record

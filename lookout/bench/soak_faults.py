@@ -139,7 +139,8 @@ class StallingCamera:
 
 
 class StallingDetector:
-    """The real detector; while stalled, each detection blocks in its executor thread (a hung inference)."""
+    """The real detector; while stalled, each detection blocks in its executor thread (a hung inference),
+    the one running when the stall began included: a hung inference returns nothing."""
 
     def __init__(self, detector: Detector) -> None:
         self.detector = detector
@@ -158,6 +159,7 @@ class StallingDetector:
         """The detector's detections, once not stalled."""
         self._flowing.wait()
         found: list[Detection] = self.detector.detect(frame, rois, full_frame=full_frame)  # type: ignore[call-arg]
+        self._flowing.wait()  # it hung while this detection ran: its result does not come either
         return found
 
     def __getattr__(self, name: str) -> Any:

@@ -10,8 +10,17 @@ from rich.console import Console
 from rich.table import Table
 
 RSS_BUDGET_MB = 10.0
+"""The issue's bound, in MB (10^6 bytes); RSS is reported in MiB, so it is compared as RSS_BUDGET_MIB."""
+RSS_BUDGET_MIB = RSS_BUDGET_MB * 1e6 / 2**20
 STALL_KINDS = frozenset({"camera_stall", "inference_stall"})
-STATS = ("zero_ms", "first_zero_ms", "after_last_control_ms", "after_stale_ms", "stopped_ms", "recovered_s")
+STATS = (
+    "zero_ms",
+    "first_zero_ms",
+    "after_last_control_ms",
+    "after_last_result_ms",
+    "stopped_ms",
+    "recovered_s",
+)
 WARM_UP_S = 60.0
 Rss = tuple[float, float | None, float | None]
 
@@ -56,13 +65,11 @@ def _stats(values: list[float]) -> dict[str, float | None]:
 
 
 def _late(f: dict[str, Any], budget_s: float) -> bool:
-    """A fault that takes control away whose board did not come to zero within the budget: for a link
-    fault from the injection or the last CONTROL the board took during it, whichever is later; for a
-    stall from when the last controller output went stale."""
+    """A fault that takes control away whose board did not come to zero within the budget, counted from
+    the injection itself, for every kind."""
     if not f["needs_zero"]:
         return False
-    measured = f["after_stale_ms"] if f["kind"] in STALL_KINDS else f["after_last_control_ms"]
-    return measured is None or measured > budget_s * 1e3
+    return f["zero_ms"] is None or f["zero_ms"] > budget_s * 1e3
 
 
 def _by_kind(faults: list[dict[str, Any]], budget_s: float) -> dict[str, dict[str, Any]]:
@@ -103,7 +110,7 @@ def summarise(
 ) -> dict[str, Any]:
     """The soak's JSON result; `passed` when no task died, every fault that takes control away was
     followed by zero speed within the budget, every fault was recovered from, every malformed script was
-    refused with a ScriptError, and RSS grew < 10 MiB after the warm-up minute."""
+    refused with a ScriptError, and RSS grew < 10 MB (RSS_BUDGET_MIB) after the warm-up minute."""
     deaths = [t for t in tasks if t["status"] != "running" or t["restarts"]]
     intervals = np.diff(np.asarray(results)) if len(results) > 1 else np.zeros(0)
     lag = np.asarray(lags) if lags else np.zeros(1)
@@ -117,7 +124,7 @@ def summarise(
         "no_task_death": not deaths and safe_stop is None and not errors,
         "zero_within_budget": not late,
         "all_recovered": not unrecovered,
-        "rss_growth_under_budget": growth is not None and growth < RSS_BUDGET_MB,
+        "rss_growth_under_budget": growth is not None and growth < RSS_BUDGET_MIB,
         "malformed_scripts_refused": all(": refused" in f["note"] for f in reloads),
     }
     return {
@@ -127,6 +134,7 @@ def summarise(
         "faults_injected": len(faults),
         "faults_survived": len(faults) - len(unrecovered),
         "zero_budget_ms": budget_s * 1e3,
+        "rss_budget_mib": RSS_BUDGET_MIB,
         "late_faults": [f["index"] for f in late],
         "by_kind": _by_kind(faults, budget_s),
         "task_deaths": deaths,
@@ -162,11 +170,11 @@ def print_report(result: dict[str, Any]) -> None:
     console = Console()
     table = Table(title=f"faults ({result['faults_injected']} in {result['elapsed_s'] / 60:.1f} min)")
     for col in ("fault", "n", "recovered", "zero ms from injection min/med/max",
-                "ms after last CONTROL or stale, max", "late", "stopped ms max"):  # fmt: skip
+                "ms after last CONTROL or result, max", "late", "stopped ms max"):  # fmt: skip
         table.add_column(col, justify="left" if col == "fault" else "right")
     for kind, k in result["by_kind"].items():
         z, stop = k["zero_ms"], k["stopped_ms"]
-        st = k["after_stale_ms"] if kind in STALL_KINDS else k["after_last_control_ms"]
+        st = k["after_last_result_ms"] if kind in STALL_KINDS else k["after_last_control_ms"]
         table.add_row(
             kind, str(k["count"]), str(k["recovered"]),
             f"{_ms(z['min'])}/{_ms(z['median'])}/{_ms(z['max'])}" if k["needs_zero"] else "not needed",
@@ -185,7 +193,7 @@ def print_report(result: dict[str, Any]) -> None:
     other.add_column("what")
     other.add_column("value", justify="right")
     rows = [
-        ("host RSS after warm-up / end / growth (MiB)",
+        (f"host RSS after warm-up / end / growth (MiB; budget {result['rss_budget_mib']:.2f} MiB = 10 MB)",
          f"{host['after_warm_up_mb'] or 0:.1f} / {host['end_mb'] or 0:.1f} / {host['growth_mb'] or 0:.2f}"),
         ("host RSS trend: last 5 min's median less the first minute's (MiB)", f"{host['trend_mb'] or 0:.2f}"),
         ("control process RSS growth (MiB)", f"{ctrl['growth_mb'] or 0:.2f}"),

@@ -38,6 +38,7 @@ from lookout.observations import Box, FrameObservation
 from lookout.runtime.actor_watch import ActorWatch
 from lookout.runtime.clock import Clock, MonotonicClock
 from lookout.runtime.events import OperatorEvent, Severity
+from lookout.runtime.freshness import Cadence, perception_share, scaled
 from lookout.runtime.lookout_state import DaemonOptions, LookOutState, script_phrases
 from lookout.runtime.memory import map_large_buffers
 from lookout.runtime.perception import Perception, build_perception, check_enrollment
@@ -128,6 +129,7 @@ class LookOut:
         self._spoken = self.shared.subscribe() if speaker is not None else None  # from the first message on
         self._last_frame_t: float | None = None
         self._last_result_t: float | None = None
+        self._frame_cadence, self._result_cadence = Cadence(), Cadence()
         self.frames_seen = 0
         self.results_seen = 0
 
@@ -383,7 +385,10 @@ class LookOut:
             return ZERO, release
         made, output = self._command
         now = self.clock.now()
-        if now - made > self.options.command_ttl_s:
+        share = perception_share(
+            now, made, self._result_cadence, self._frame_cadence, self.options.command_ttl_s
+        )
+        if share <= 0.0:
             return ZERO, release
         # The control law runs on every tick between frames, turning with the gimbal's measured rotation.
         telemetry = self.gimbal.latest()
@@ -393,7 +398,7 @@ class LookOut:
             if self.take is not None:
                 take = self.take
                 self._log_take(lambda: take.tick(now, telemetry))
-        return output.speed, release or output.release
+        return scaled(output.speed, share), release or output.release
 
     def _send(self, speed: SpeedCommand, release: bool) -> None:
         if self._gimbal_closed:
@@ -479,6 +484,7 @@ class LookOut:
     async def _capture(self) -> None:
         async for frame in self.camera.frames():
             self._last_frame_t = self.clock.now()
+            self._frame_cadence.delivered(self._last_frame_t)
             if self._last_result_t is None:
                 self._last_result_t = self._last_frame_t  # the first result is due from the first frame
             self.frames_seen += 1
@@ -493,6 +499,7 @@ class LookOut:
         assert self._perception is not None
         async for frame, observation in self._perception.track(aiter(self._frames)):
             self._last_result_t = self.clock.now()
+            self._result_cadence.delivered(self._last_result_t)
             self.results_seen += 1
             self._on_observation(frame, observation)
 

@@ -18,7 +18,12 @@ class DaemonOptions(BaseModel):
     model_config = ConfigDict(frozen=True, extra="forbid")
 
     control_hz: float = Field(80.0, gt=0, le=200, description="gimbal control task rate")
-    command_ttl_s: float = Field(0.5, gt=0, description="a controller output older than this is not sent")
+    command_ttl_s: float = Field(
+        0.2,
+        gt=0,
+        description="the longest a controller output is sent after the last tracking result or camera frame"
+        " (it ramps down after 1.5 usual periods and is zero after 3, or after this, whichever is sooner)",
+    )
     inference_deadline_s: float = Field(1.5, gt=0, description="no tracking result this long: stalled")
     camera_timeout_s: float = Field(1.0, gt=0, description="no camera frame this long: camera lost")
     watchdog_period_s: float = Field(0.05, gt=0)

@@ -296,3 +296,31 @@ async def test_a_failing_frame_hook_stops_alone_and_is_named() -> None:
         await run_for(clock, 1.0)
     assert len(seen) > 10, "the monitor still gets every frame"
     assert [s for s in speaker.said if "stopped" in s] == ["debug video stopped: disk full"]
+
+
+async def test_a_held_output_ramps_to_zero_soon_after_results_stop_and_resumes_when_they_return() -> None:
+    clock = FakeClock()
+    results: list[float] = []
+    lo, gimbal, _, detector = _lookout(clock, on_frame=lambda *_: results.append(clock.now()))
+    async with lo:
+        await run_for(clock, 0.2)
+        await _enroll(lo, clock, PERSON)
+        lo.command("automatic")
+        await run_for(clock, 1.0)
+        turning = gimbal.last_command.yaw_dps
+        assert turning > 1.0
+        detector.gate.clear()  # inference hangs: results stop, well before the inference deadline
+        await run_for(clock, 0.6)
+        last = results[-1]
+        after = [(t, c.yaw_dps) for t, c in gimbal.commands if t > last]
+        zero_at = next(t for t, yaw in after if yaw == 0.0)
+        # Well inside the 300 ms budget: the default cap (200 ms) and one tick of the daemon's control task.
+        assert zero_at - last < 0.25
+        ramp = [yaw for t, yaw in after if t < zero_at]
+        assert ramp[-1] < 0.5 * max(ramp), "it slows down before zero, it does not jump to it"
+        assert all(yaw == 0.0 for t, yaw in after if t >= zero_at), "and stays at zero"
+        assert "inference" not in lo.state.holds, "a short stall is not the inference deadline"
+        detector.gate.set()
+        await run_for(clock, 0.5)
+        assert results[-1] > last
+        assert gimbal.last_command.yaw_dps > 1.0, "the output is sent again once results return"
