@@ -39,6 +39,8 @@ VAD_MODE = 3
 VAD_FRAME_S = 0.01
 PRE_ROLL_S = 0.2
 """Audio before the detected speech start that an utterance is decoded with (quiet onsets, noise estimate)."""
+CANDIDATES_KEPT = 1000
+"""Scored utterances kept for inspection; a long take hears many, only the latest are kept."""
 
 
 @dataclass(frozen=True, slots=True)
@@ -142,8 +144,8 @@ class PocketSphinxRecogniser:
         self._check_words(self.fillers, "filler word")
         self.thresholds = thresholds or Thresholds()
         self.accept_all = False
-        self.candidates: list[Heard] = []
-        """Every phrase the grammar mapped an utterance to, scored, accepted or not (latest last)."""
+        self.candidates: deque[Heard] = deque(maxlen=CANDIDATES_KEPT)
+        """The latest phrases the grammar mapped an utterance to, scored, accepted or not (latest last)."""
         self._searches: dict[tuple[str, ...], str] = {}
         self._active = self.phrases
         self._wanted = self.phrases

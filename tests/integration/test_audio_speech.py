@@ -11,7 +11,7 @@ import pytest
 
 from lookout.audio.microphone import SAMPLE_RATE, WavMicrophone, read_wav
 from lookout.audio.recogniser import Heard, PocketSphinxRecogniser, listen
-from lookout.audio.synth import synthesise_stream, write_wav
+from lookout.audio.synth import synthesise, synthesise_stream, write_wav
 from lookout.cli import main
 from lookout.runtime.clock import FakeClock
 
@@ -99,3 +99,19 @@ def test_cli_say_writes_speech_the_recogniser_understands(
     assert len(samples) > SAMPLE_RATE // 2
     assert np.abs(samples).max() > 1000
     assert "wrote" in capsys.readouterr().out
+
+
+@pytest.mark.usefixtures("speech_tools")
+async def test_a_long_take_keeps_only_the_latest_scored_utterances(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    from lookout.audio import recogniser as module
+
+    monkeypatch.setattr(module, "CANDIDATES_KEPT", 2)
+    path, ends = write_stream(
+        [WARM_UP, "lookout go", "lookout stop", "lookout again"], "en-gb-x-rp", 160, tmp_path
+    )
+    recogniser = PocketSphinxRecogniser(COMMANDS)
+    heard = [h async for h in listen(WavMicrophone(path, FakeClock()), recogniser)]
+    assert [h.phrase for h in heard] == ["lookout go", "lookout stop", "lookout again"]
+    assert [c.phrase for c in recogniser.candidates] == ["lookout stop", "lookout again"], "the latest two"
