@@ -168,10 +168,12 @@ class StallingDetector:
 
 def line_noise(
     server: PtyServer[Emulator], seconds: float, rng: random.Random, corrupt_rate: float = 0.3
-) -> None:
+) -> float:
     """For `seconds` (blocking): the board's line corrupts bytes both ways at `corrupt_rate`, and bursts of
-    random bytes with fake frame headers reach the host every 50 ms."""
+    random bytes with fake frame headers reach the host every 50 ms; returns when the corruption began
+    (perf_counter)."""
     with server.lock:
+        began = time.perf_counter()
         clean = server.emulator.config
         server.emulator.config = dataclasses.replace(clean, corrupt_rate=corrupt_rate)
     try:
@@ -186,6 +188,7 @@ def line_noise(
     finally:
         with server.lock:
             server.emulator.config = clean
+    return began
 
 
 def _board_main(conn: Connection, link: str, seed: int) -> None:
@@ -197,15 +200,17 @@ def _board_main(conn: Connection, link: str, seed: int) -> None:
     monitor.start()
     rng = random.Random(seed)
 
-    def timed(action: Callable[[], Any]) -> float:
-        started = time.perf_counter()
-        action()
-        return started
+    def unplug() -> float:
+        # Timed once the board holds its line: bytes it took before that were on the wire before the pull.
+        with server.lock:
+            began = time.perf_counter()
+            server.unplug()
+        return began
 
     calls: dict[str, Callable[..., Any]] = {  # faults answer when they began, on the board's side
-        "unplug": lambda: timed(server.unplug),
+        "unplug": unplug,
         "replug": server.replug,
-        "noise": lambda seconds: timed(lambda: line_noise(server, seconds, rng)),
+        "noise": lambda seconds: line_noise(server, seconds, rng),
         "now": monitor.now,
         "first": monitor.first,
         "settled": monitor.settled,
