@@ -18,7 +18,7 @@ from lookout.tracking.async_pipeline import AsyncTrackingPipeline
 from lookout.tracking.config import TrackerConfig
 from lookout.tracking.pipeline import TrackingPipeline, embedder_kind, frame_size
 from lookout.tracking.tracker import Point, Tracker
-from lookout.vision.base import Detector, Embedder, Frame
+from lookout.vision.base import Detector, Embedder, Frame, reserve_memory
 from lookout.vision.roi import pass_budget
 
 log = logging.getLogger(__name__)
@@ -152,6 +152,10 @@ async def build_perception(
     looks: Embedder = (
         embedder if embedder is not None else await asyncio.to_thread(load_embedder, settings, embedder_name)
     )
+    # Memory for the largest batches now: a long run's resident size must not climb each time a frame
+    # first needs more regions or embeddings than any before it.
+    await asyncio.to_thread(reserve_memory, found)
+    await asyncio.to_thread(reserve_memory, looks)
     if tracker is None:
         config = TrackerConfig.for_embedder(embedder_kind(looks), roi_scale=settings.vision.roi_scale)
         tracker = Tracker(config)

@@ -30,3 +30,10 @@ class Embedder(Protocol):
     def embed(self, frame: Frame, boxes: Sequence[Box]) -> npt.NDArray[np.float32]:
         """One unit-length row of `dim` floats per box (shape len(boxes) x dim)."""
         ...
+
+
+def reserve_memory(model: object) -> None:
+    """Have a detector or embedder reserve its inference memory now, if it has any to reserve."""
+    reserve = getattr(model, "reserve", None)
+    if callable(reserve):
+        reserve()

@@ -24,6 +24,9 @@ PAD_VALUE = 127
 EDGE_MARGIN = 0.01
 """An ROI detection within this fraction of the crop side of an inner crop edge is cut off: dropped."""
 
+MAX_ROI_BATCH = 4
+"""ROI passes run in batches of at most this many, so the largest input (and onnxruntime's memory
+arena, which keeps its high-water mark) is bounded and can be reserved up front (`reserve`)."""
 MAX_LOG_SCALE = 8.0
 """Box size logits are capped here (a box at most e^8 anchors wide) so exp cannot overflow."""
 
@@ -113,8 +116,9 @@ class YoloDetector:
             blob, place = self.letterbox(frame, None, self.input_size, square=False)
             outputs = self._run(self.session, blob[None])
             self._collect(outputs, blob.shape[1], [place], frame, boxes, scores, labels)
-        if rois:
-            batch = [self.letterbox(frame, roi, self.roi_input_size, square=True) for roi in rois]
+        for start in range(0, len(rois), MAX_ROI_BATCH):
+            chunk = rois[start : start + MAX_ROI_BATCH]
+            batch = [self.letterbox(frame, roi, self.roi_input_size, square=True) for roi in chunk]
             blobs = np.stack([b for b, _ in batch])
             self._collect(
                 self._run(self.roi_session, blobs),
@@ -128,6 +132,15 @@ class YoloDetector:
         if not boxes:
             return []
         return self._merge(np.concatenate(boxes), np.concatenate(scores), np.concatenate(labels))
+
+    def reserve(self) -> None:
+        """Run the largest ROI batch once, so onnxruntime's arena reaches its working size now rather
+        than minutes into a take, when a frame first needs that many regions (the full-frame pass's
+        size follows the camera and is reached on the first frame)."""
+        side = self.roi_input_size
+        blobs = np.zeros((MAX_ROI_BATCH, 3, side, side), np.float32)
+        for _ in range(2):  # the second run of a shape allocates its planned memory pattern
+            self._run(self.roi_session, blobs)
 
     def _run(self, session: ort.InferenceSession, blobs: FloatArray) -> list[FloatArray]:
         outputs = session.run(None, {self._input_name: blobs})

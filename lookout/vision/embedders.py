@@ -11,7 +11,7 @@ import numpy.typing as npt
 
 from lookout.errors import VisionError
 from lookout.observations import Box
-from lookout.vision.base import Embedder, Frame
+from lookout.vision.base import Embedder, Frame, reserve_memory
 from lookout.vision.detector import make_session
 
 FloatArray = npt.NDArray[np.float32]
@@ -73,6 +73,14 @@ class CnnEmbedder:
         ]
         return unit_rows(np.concatenate(out))
 
+    def reserve(self) -> None:
+        """Run one full batch, so onnxruntime's arena reaches its working size now rather than minutes
+        into a take, when a frame first has that many boxes to embed (it keeps its high-water mark)."""
+        h, w = self.input_size
+        blob = np.zeros((self.max_batch, 3, h, w), np.float32)
+        for _ in range(2):  # the second run of a shape allocates its planned memory pattern
+            self.session.run(None, {self._input: blob})
+
     def blob(self, frame: Frame, boxes: Sequence[Box]) -> FloatArray:
         """The network input of `boxes`: each crop resized to `input_size`, RGB in [0, 1], NCHW."""
         h, w = self.input_size
@@ -124,6 +132,11 @@ class FusedEmbedder:
         self.parts = list(parts)
         self._scales = [float(np.sqrt(w / total)) for w in weights]
         self.dim = sum(p.dim for p in parts)
+
+    def reserve(self) -> None:
+        """Reserve each part's working memory (see CnnEmbedder.reserve)."""
+        for part in self.parts:
+            reserve_memory(part)
 
     def embed(self, frame: Frame, boxes: Sequence[Box]) -> FloatArray:
         """One unit row per box."""

@@ -11,7 +11,7 @@ import pytest
 
 from lookout.audio.microphone import SAMPLE_RATE, WavMicrophone, read_wav
 from lookout.audio.recogniser import Heard, PocketSphinxRecogniser, listen
-from lookout.audio.synth import synthesise, synthesise_stream, write_wav
+from lookout.audio.synth import synthesise_stream, write_wav
 from lookout.cli import main
 from lookout.runtime.clock import FakeClock
 
@@ -108,7 +108,7 @@ async def test_a_long_take_keeps_only_the_latest_scored_utterances(
     from lookout.audio import recogniser as module
 
     monkeypatch.setattr(module, "CANDIDATES_KEPT", 2)
-    path, ends = write_stream(
+    path, _ = write_stream(
         [WARM_UP, "lookout go", "lookout stop", "lookout again"], "en-gb-x-rp", 160, tmp_path
     )
     recogniser = PocketSphinxRecogniser(COMMANDS)

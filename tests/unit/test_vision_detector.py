@@ -11,7 +11,8 @@ import pytest
 
 from lookout.errors import ModelError, VisionError
 from lookout.vision.darknet import darknet_to_onnx
-from lookout.vision.detector import YoloDetector
+from lookout.vision import detector as detector_module
+from lookout.vision.detector import MAX_ROI_BATCH, YoloDetector
 
 # one yolo head of stride 32 (five stride-2 pools), 3 anchors, 3 classes
 CFG = (
@@ -138,3 +139,29 @@ def test_roi_passes_run_on_their_own_model_when_given(
     monkeypatch.setattr(det, "_run", fake_run)
     det.detect(np.zeros((360, 640, 3), np.uint8), [(100.0, 50.0, 224.0, 224.0)])
     assert runs == [("full", 1), ("roi", 1)]
+
+
+def test_roi_passes_run_in_bounded_batches_and_reserve_runs_the_largest_twice(
+    model_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # onnxruntime's arena keeps its high-water mark: a batch larger than any before it grows the
+    # process for good, so batches are bounded and the largest is run (twice: the second run of a shape
+    # allocates its memory pattern) before the first frame.
+    det = YoloDetector(model_path, input_size=416, roi_input_size=224, threads=1)
+    real_run = det._run
+    shapes: list[tuple[int, ...]] = []
+
+    def recording_run(session: object, blobs: Array) -> list[Array]:
+        shapes.append(blobs.shape)
+        return real_run(session, blobs)  # type: ignore[arg-type]
+
+    monkeypatch.setattr(det, "_run", recording_run)
+    det.reserve()
+    assert shapes == [(MAX_ROI_BATCH, 3, 224, 224)] * 2
+    shapes.clear()
+    frame = np.random.default_rng(0).integers(0, 255, (360, 640, 3), np.uint8)
+    rois = [(40.0 * k, 50.0, 224.0, 224.0) for k in range(2 * MAX_ROI_BATCH + 1)]
+    found = det.detect(frame, rois, full_frame=False)
+    assert [s[0] for s in shapes] == [MAX_ROI_BATCH, MAX_ROI_BATCH, 1]
+    monkeypatch.setattr(detector_module, "MAX_ROI_BATCH", 100)
+    assert det.detect(frame, rois, full_frame=False) == found, "batching does not change what is found"

@@ -62,3 +62,15 @@ def test_fused_cosine_is_the_weighted_mean_of_the_parts() -> None:
 def test_unknown_embedder_kind_is_a_config_error() -> None:
     with pytest.raises(ConfigError, match="unknown embedder"):
         load_embedder(load_settings(), "sift")
+
+
+def test_a_fused_embedder_reserves_the_memory_of_the_parts_that_have_any() -> None:
+    reserved: list[str] = []
+
+    class Reserving(HistogramEmbedder):
+        def reserve(self) -> None:
+            reserved.append("cnn")
+
+    fused = FusedEmbedder([HistogramEmbedder(), Reserving()], [0.5, 0.5])
+    fused.reserve()  # the histogram part has nothing to reserve
+    assert reserved == ["cnn"]
