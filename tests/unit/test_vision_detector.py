@@ -10,8 +10,8 @@ import onnx
 import pytest
 
 from lookout.errors import ModelError, VisionError
-from lookout.vision.darknet import darknet_to_onnx
 from lookout.vision import detector as detector_module
+from lookout.vision.darknet import darknet_to_onnx
 from lookout.vision.detector import MAX_ROI_BATCH, YoloDetector
 
 # one yolo head of stride 32 (five stride-2 pools), 3 anchors, 3 classes
