@@ -190,8 +190,9 @@ async def test_camera_that_stops_delivering_makes_the_gimbal_safe(
         reason = await asyncio.wait_for(lo.wait(), 30.0)
         assert "capture" in reason
         assert await _until(lambda: _released(emulator), 2.0)
-        speed = emulator.emulator.joint_speeds[2]
-        assert abs(speed) < 1.0
+        # Zero was sent before the release; a camera that ends mid-turn leaves the motors to come to rest.
+        assert await _until(lambda: abs(emulator.emulator.joint_speeds[2]) < 1.0, 1.0)
+        assert all(abs(s) < 1e-9 for s in emulator.emulator.target_speeds)
     assert any("camera lost" in s for s in speaker.said), speaker.said
 
 
