@@ -40,7 +40,7 @@ from lookout.runtime.clock import Clock, MonotonicClock
 from lookout.runtime.events import OperatorEvent, Severity
 from lookout.runtime.freshness import Cadence, perception_share, scaled
 from lookout.runtime.lookout_state import DaemonOptions, LookOutState, script_phrases
-from lookout.runtime.memory import map_large_buffers
+from lookout.runtime.memory import limit_arenas, map_large_buffers
 from lookout.runtime.perception import Perception, build_perception, check_enrollment
 from lookout.runtime.queues import FifoChannel, LatestChannel
 from lookout.runtime.state import SharedState
@@ -140,7 +140,8 @@ class LookOut:
         if self._started:
             raise RuntimeError("LookOut already started")
         self._started = True
-        map_large_buffers()  # before the models and the first frames are allocated
+        map_large_buffers()  # before the models, their threads and the first frames are allocated
+        limit_arenas()
         self._perception = await build_perception(
             self.settings,
             self._executor,

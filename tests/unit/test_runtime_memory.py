@@ -40,3 +40,48 @@ def test_after_a_big_buffer_is_freed_a_frame_sized_one_is_still_mapped() -> None
     mapped, left = (int(v) for v in done.stdout.split())
     assert mapped >= 1920 * 1080 * 3, "the frame is mapped, so freeing it gives it back"
     assert left == 0
+
+
+ARENAS = textwrap.dedent(
+    """
+    import ctypes, ctypes.util, os, sys, tempfile, threading
+    from lookout.runtime.memory import limit_arenas
+
+    libc = ctypes.CDLL(ctypes.util.find_library("c"))
+    libc.malloc.restype = ctypes.c_void_p
+    libc.fopen.restype = ctypes.c_void_p
+    libc.fopen.argtypes = [ctypes.c_char_p, ctypes.c_char_p]
+    libc.malloc_info.argtypes = [ctypes.c_int, ctypes.c_void_p]
+    libc.fclose.argtypes = [ctypes.c_void_p]
+    if sys.argv[1] == "limit":
+        assert limit_arenas(2)
+    start, held = threading.Barrier(8), []
+
+    def work():
+        start.wait()
+        held.append(libc.malloc(1024))  # each thread's first allocation picks (or makes) its arena
+
+    threads = [threading.Thread(target=work) for _ in range(8)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    path = os.path.join(tempfile.mkdtemp(), "info.xml")
+    f = libc.fopen(path.encode(), b"w")
+    libc.malloc_info(0, f)
+    libc.fclose(f)
+    print(open(path).read().count("<heap nr="))
+    """
+)
+
+
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="glibc's allocator")
+def test_threads_share_at_most_two_malloc_arenas() -> None:
+    def heaps(mode: str) -> int:
+        done = subprocess.run(
+            [sys.executable, "-c", ARENAS, mode], capture_output=True, text=True, check=True
+        )
+        return int(done.stdout)
+
+    assert heaps("limit") <= 2
+    assert heaps("default") > 2, "without the setting, threads get arenas of their own"
