@@ -38,7 +38,7 @@ from lookout.gimbal.simplebgc import SimpleBGCGimbal
 from lookout.runtime.clock import MonotonicClock
 from lookout.runtime.daemon import LookOut
 from lookout.runtime.lookout_state import DaemonOptions
-from lookout.runtime.perception import load_detector
+from lookout.runtime.perception import load_detector, load_embedder
 from lookout.script.loader import parse_script
 from lookout.settings import Settings
 
@@ -357,6 +357,7 @@ async def soak(cfg: SoakConfig, settings: Settings, progress: Callable[[str], No
         board = await asyncio.to_thread(BoardProcess, folder / "gimbal", cfg.seed)
         try:
             detector = StallingDetector(await asyncio.to_thread(load_detector, settings))
+            embedder = detector.embedder(await asyncio.to_thread(load_embedder, settings, None))
             camera = StallingCamera(FolderCamera(cfg.footage, clock, cfg.fps, loop=True), clock)
             microphone = WavMicrophone(
                 await asyncio.to_thread(_speech, folder), clock, realtime=True, loop=True
@@ -365,7 +366,7 @@ async def soak(cfg: SoakConfig, settings: Settings, progress: Callable[[str], No
             results: array[float] = array("d")
             lo = LookOut(
                 settings, parse_script(soak_script()), camera, gimbal, microphone, FakeSpeaker(), clock,
-                detector, options=DaemonOptions(**cfg.options),
+                detector, embedder=embedder, options=DaemonOptions(**cfg.options),
                 on_frame=lambda *_: results.append(time.perf_counter()),
             )  # fmt: skip
             run = _Run(cfg, lo, board, camera, detector, gimbal, folder)

@@ -18,12 +18,15 @@ from multiprocessing.connection import Connection
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+import numpy.typing as npt
+
 from lookout.camera.base import CameraFrame, GuideCamera
 from lookout.gimbal.emulator import Emulator, EmulatorConfig
 from lookout.gimbal.pty_server import PtyServer
 from lookout.observations import Box, Detection
 from lookout.runtime.clock import Clock
-from lookout.vision.base import Detector, Frame
+from lookout.vision.base import Detector, Embedder, Frame
 
 Sample = tuple[float, float, float, int]
 """(perf_counter time, largest |target speed| of any axis, largest |actual speed| (deg/s), CONTROLs taken)."""
@@ -140,12 +143,17 @@ class StallingCamera:
 
 class StallingDetector:
     """The real detector; while stalled, each detection blocks in its executor thread (a hung inference),
-    the one running when the stall began included: a hung inference returns nothing."""
+    the one running when the stall began included: a hung inference returns nothing. `embedder()` wraps
+    the appearance embedder's network in the same stall."""
 
     def __init__(self, detector: Detector) -> None:
         self.detector = detector
         self._flowing = threading.Event()
         self._flowing.set()
+
+    def embedder(self, embedder: Embedder) -> Embedder:
+        """`embedder`, stalled with this detector."""
+        return _StallingEmbedder(embedder, self._flowing)
 
     def stall(self) -> None:
         """Block every detection from now on."""
@@ -164,6 +172,24 @@ class StallingDetector:
 
     def __getattr__(self, name: str) -> Any:
         return getattr(self.detector, name)
+
+
+class _StallingEmbedder:
+    """The real embedder, blocked (the embedding running included) while `flowing` is clear."""
+
+    def __init__(self, embedder: Embedder, flowing: threading.Event) -> None:
+        self.embedder = embedder
+        self._flowing = flowing
+
+    def embed(self, frame: Frame, boxes: Sequence[Box]) -> npt.NDArray[np.float32]:
+        """The embedder's rows, once not stalled."""
+        self._flowing.wait()
+        rows = self.embedder.embed(frame, boxes)
+        self._flowing.wait()
+        return rows
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self.embedder, name)
 
 
 def line_noise(
