@@ -9,7 +9,7 @@ import os
 import re
 from collections import deque
 from collections.abc import AsyncIterator, Callable, Iterable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Protocol
 
 import numpy as np
@@ -28,8 +28,12 @@ DEFAULT_FILLERS: tuple[str, ...] = (
 DECODER_OPTIONS: dict[str, Any] = {"beam": 1e-20, "wbeam": 1e-15, "pbeam": 1e-20}
 """PocketSphinx settings unlike its defaults: narrower beams decode ~10x faster (docs/benchmarks.md)."""
 
-DEFAULT_THRESHOLD = 0.2
-"""Confidence a phrase needs when none was calibrated for it (chosen on the tuning part of the set)."""
+DEFAULT_THRESHOLD = 0.1
+"""Confidence a phrase needs when none was calibrated for it (chosen on the tuning part of the set together
+with the phone threshold, a false command weighing more than a missed one; docs/benchmarks.md)."""
+DEFAULT_PHONE_THRESHOLD = -60.0
+"""The per-frame acoustic score (against each frame's best senone) every phone of a phrase needs: a sound
+the speaker did not say leaves its phone squeezed onto other sounds or noise, far below this."""
 
 ENDPOINT_WINDOW_S = 0.12
 """The endpointer ends an utterance after 90 % of this much non-speech, judged in 10 ms frames by its most
@@ -47,13 +51,16 @@ CANDIDATES_KEPT = 1000
 class Heard:
     """A command phrase that ended an utterance at clock time `t` (s); `text` is the whole utterance.
 
-    `confidence` is the phrase's log-likelihood ratio against its best competitor (inf: not scored).
+    `confidence` is the phrase's log-likelihood ratio against its best competitor (inf: not scored);
+    `weakest_phone` the lowest per-frame acoustic score of its phones, `phones` their alignment.
     """
 
     t: float
     phrase: str
     text: str
     confidence: float = math.inf
+    weakest_phone: float = math.inf
+    phones: tuple[tuple[str, int, int], ...] = ()
 
 
 @dataclass(slots=True)
@@ -62,10 +69,16 @@ class Thresholds:
 
     default: float = DEFAULT_THRESHOLD
     per_phrase: dict[str, float] = field(default_factory=dict)
+    phone: float = DEFAULT_PHONE_THRESHOLD
+    """The per-frame acoustic score every phone of a phrase needs (`Heard.weakest_phone`)."""
 
     def of(self, phrase: str) -> float:
         """The threshold of `phrase`."""
         return self.per_phrase.get(phrase, self.default)
+
+    def accepts(self, heard: Heard) -> bool:
+        """True when `heard` passes both its phrase's confidence threshold and the phone threshold."""
+        return heard.confidence >= self.of(heard.phrase) and heard.weakest_phone >= self.phone
 
 
 class Recogniser(Protocol):
@@ -261,14 +274,15 @@ class PocketSphinxRecogniser:
         if phrase is None:
             log.debug("utterance ending at %.2f s: %r -> nothing", end_s, text)
             return None
-        confidence = math.inf
+        heard = Heard(t=end_s + self._clock_offset, phrase=phrase, text=text)
         if self._verifier is not None:
-            confidence = self._verifier.confidence(phrase, speech, cmn)
-        heard = Heard(t=end_s + self._clock_offset, phrase=phrase, text=text, confidence=confidence)
+            check = self._verifier.check(phrase, speech, cmn)
+            heard = replace(heard, confidence=check.confidence, weakest_phone=check.weakest_phone,
+                            phones=check.phones)  # fmt: skip
         self.candidates.append(heard)
-        accepted = self.accept_all or confidence >= self.thresholds.of(phrase)
-        log.debug("utterance ending at %.2f s: %r -> %s (%.2f, %s)", end_s, text, phrase, confidence,
-                  "accepted" if accepted else "rejected")  # fmt: skip
+        accepted = self.accept_all or self.thresholds.accepts(heard)
+        log.debug("utterance ending at %.2f s: %r -> %s (%.2f, weakest phone %.1f, %s)", end_s, text, phrase,
+                  heard.confidence, heard.weakest_phone, "accepted" if accepted else "rejected")  # fmt: skip
         return heard if accepted else None
 
     def _check_words(self, words: Sequence[str], what: str) -> None:

@@ -5,6 +5,10 @@ settles whether it was the phrase: once with the phrase alone (after optional fi
 competitor: the phrase with one word swapped for a decoy (a dictionary word a sound away), or everyday
 words alone. The confidence is the per-frame log-likelihood ratio of the two paths (x1000, in
 PocketSphinx's scaled score units): above 0 the phrase beat every competitor.
+
+The phrase's own path is then aligned phone by phone: each phone's acoustic score per frame (against the
+best-scoring senone of each frame) says whether that phone was said at all; a near-miss that lacks a
+sound of the phrase ("neck" for "next") leaves that phone squeezed onto noise with a poor score.
 """
 
 from __future__ import annotations
@@ -12,6 +16,7 @@ from __future__ import annotations
 import math
 import os
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import Any
 
 from lookout.audio.decoys import COMMON_FILLERS, decoys
@@ -61,6 +66,19 @@ def _jsgf(rules: list[str]) -> str:
     return "\n".join(["#JSGF V1.0;", "grammar verify;", *rules]) + "\n"
 
 
+@dataclass(frozen=True, slots=True)
+class Check:
+    """A phrase scored on an utterance: its confidence, and its phones as aligned (name, frames, score)."""
+
+    confidence: float
+    phones: tuple[tuple[str, int, int], ...] = ()
+
+    @property
+    def weakest_phone(self) -> float:
+        """The lowest per-frame acoustic score of the phrase's phones (-inf: not aligned)."""
+        return min((score / max(frames, 1) for _, frames, score in self.phones), default=-math.inf)
+
+
 class Verifier:
     """Scores a phrase on an utterance's audio with its own decoder (the main decoder's CMN state kept)."""
 
@@ -92,24 +110,49 @@ class Verifier:
 
     def confidence(self, phrase: str, speech: bytes, cmn: str) -> float:
         """The per-frame log-likelihood ratio (x1000) of `phrase` against its best competitor."""
+        return self.check(phrase, speech, cmn).confidence
+
+    def check(self, phrase: str, speech: bytes, cmn: str) -> Check:
+        """`phrase` on the utterance: its confidence and its phones' alignment (none when not found)."""
         forced, rival = self._searches[phrase]
         own = self._score(forced, speech, cmn)
-        other = self._score(rival, speech, cmn)
         if own is None:
-            return -math.inf
+            return Check(-math.inf)
+        phones = self._phones(own[1], len(phrase.split()), speech, cmn)
+        other = self._score(rival, speech, cmn)
         if other is None:
-            return math.inf
+            return Check(math.inf, phones)
         frames = max(len(speech) // (2 * SAMPLE_RATE // 100), 1)
-        return 1000.0 * (own - other) / frames
+        return Check(1000.0 * (own[0] - other[0]) / frames, phones)
 
-    def _score(self, search: str, speech: bytes, cmn: str) -> float | None:
+    def _score(self, search: str, speech: bytes, cmn: str) -> tuple[float, str] | None:
         decoder = self._decoder
         decoder.activate_search(search)
+        self._decode(speech, cmn)
+        hyp = decoder.hyp()
+        if hyp is None or hyp.score <= 0:
+            return None
+        return math.log(hyp.score), hyp.hypstr
+
+    def _phones(self, text: str, words: int, speech: bytes, cmn: str) -> tuple[tuple[str, int, int], ...]:
+        """The phones of the last `words` words of `text` aligned on the utterance: (name, frames, score)."""
+        decoder = self._decoder
+        try:  # a word-level alignment first: the phone-level pass needs its segmentation
+            decoder.set_align_text(text)
+            self._decode(speech, cmn)
+            decoder.set_alignment()
+            self._decode(speech, cmn)
+        except RuntimeError:  # the forced path was found, so this is not expected; counts as not confirmed
+            return ()
+        # An entry is only valid while its iterator is on it: read each word's phones right away.
+        aligned = [
+            [(p.name, p.duration, p.score) for p in w] for w in decoder.get_alignment() if w.name != "<sil>"
+        ]
+        return tuple(phone for word in aligned[-words:] for phone in word)
+
+    def _decode(self, speech: bytes, cmn: str) -> None:
+        decoder = self._decoder
         decoder.set_cmn(cmn)
         decoder.start_utt()
         decoder.process_raw(speech, full_utt=True)
         decoder.end_utt()
-        hyp = decoder.hyp()
-        if hyp is None or hyp.score <= 0:
-            return None
-        return math.log(hyp.score)

@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import asyncio
 import json
+import math
 import statistics
 import time
 from collections.abc import Sequence
@@ -20,7 +21,14 @@ from typing import Any
 from rich.table import Table
 
 from lookout.audio.microphone import BLOCK_SAMPLES, SAMPLE_RATE, AudioBlock
-from lookout.audio.recogniser import DEFAULT_THRESHOLD, ENDPOINT_WINDOW_S, PocketSphinxRecogniser, Thresholds
+from lookout.audio.recogniser import (
+    DEFAULT_PHONE_THRESHOLD,
+    DEFAULT_THRESHOLD,
+    ENDPOINT_WINDOW_S,
+    Heard,
+    PocketSphinxRecogniser,
+    Thresholds,
+)
 from lookout.bench import table_console
 from lookout.bench.speech_set import VOICES, Clip, Stream, build_set, load_samples, piper_python, setup_piper
 from lookout.settings import load_settings
@@ -36,27 +44,33 @@ class Scored:
     phrase: str
     confidence: float
     latency_s: float
+    weakest_phone: float = math.inf
+    phones: tuple[tuple[str, int, int], ...] = ()
 
 
 def decode_stream(stream: Stream, options: dict[str, Any]) -> tuple[list[list[Scored]], float, float]:
     """Per clip, the scored phrases; and the CPU time and audio length (s) of the stream (`options`: the
     recogniser's keyword arguments)."""
     samples = load_samples(stream)
-    recogniser = PocketSphinxRecogniser(stream.phrases, thresholds=Thresholds(-float("inf")), **options)
-    found: list[tuple[float, str, float, float]] = []  # (t, phrase, confidence, decided at)
+    everything = Thresholds(-math.inf, phone=-math.inf)
+    recogniser = PocketSphinxRecogniser(stream.phrases, thresholds=everything, **options)
+    found: list[tuple[float, Heard, float]] = []  # (t, heard, decided at)
     cpu = time.process_time()
     for start in range(0, len(samples), BLOCK_SAMPLES):
         block = AudioBlock(start / SAMPLE_RATE, samples[start : start + BLOCK_SAMPLES])
         busy = time.thread_time()  # CPU time: the machine is shared, wall time would count the others
         heard = recogniser.feed(block)
         spent = time.thread_time() - busy
-        found += [(h.t, h.phrase, h.confidence, block.t_end + spent) for h in heard]
-    found += [(h.t, h.phrase, h.confidence, h.t) for h in recogniser.finish()]
+        found += [(h.t, h, block.t_end + spent) for h in heard]
+    found += [(h.t, h, h.t) for h in recogniser.finish()]
     cpu = time.process_time() - cpu
     per_clip: list[list[Scored]] = []
     for clip in stream.clips:
         inside = [f for f in found if clip.start_s < f[0] <= clip.end_s + LATE_S]
-        per_clip.append([Scored(p, c, at - clip.speech_end_s) for _, p, c, at in inside])
+        per_clip.append(
+            [Scored(h.phrase, h.confidence, at - clip.speech_end_s, h.weakest_phone, h.phones)
+             for _, h, at in inside]
+        )  # fmt: skip
     return per_clip, cpu, len(samples) / SAMPLE_RATE
 
 
@@ -70,12 +84,13 @@ class Row:
     scored: list[Scored]
 
 
-def count(rows: Sequence[Row], threshold: float) -> dict[str, Any]:
-    """Commands heard, near-misses and everyday sentences taken for a command, at `threshold`."""
+def count(rows: Sequence[Row], threshold: float, phone: float = -math.inf) -> dict[str, Any]:
+    """Commands heard, near-misses and everyday sentences taken for a command, at `threshold` and the
+    phone threshold `phone`."""
     out: dict[str, Any] = {}
     for kind in ("command", "near_miss", "everyday"):
         mine = [r for r in rows if r.clip.kind == kind]
-        out[kind] = [sum(_taken(r.clip, r.scored, threshold) for r in mine), len(mine)]
+        out[kind] = [sum(_taken(r.clip, r.scored, threshold, phone) for r in mine), len(mine)]
     return out
 
 
@@ -112,14 +127,22 @@ def load_rows(path: Path) -> tuple[list[Row], float, float]:
     )
     fields = set(Clip.__dataclass_fields__)
     rows = [Row(c["voice"], c["group"], Clip(**{k: v for k, v in c.items() if k in fields}),
-                [Scored(**x) for x in c["scored"]]) for c in clips]  # fmt: skip
+                [_scored(x) for x in c["scored"]]) for c in clips]  # fmt: skip
     return rows, cpu, audio
 
 
-def _taken(clip: Clip, scored: list[Scored], threshold: float) -> bool:
-    """A command clip heard as itself, or another clip taken for any command, at `threshold`."""
+def _scored(saved: dict[str, Any]) -> Scored:
+    phones = tuple((str(n), int(f), int(s)) for n, f, s in saved.get("phones", ()))
+    return Scored(**{**saved, "phones": phones})
+
+
+def _taken(clip: Clip, scored: list[Scored], threshold: float, phone: float) -> bool:
+    """A command clip heard as itself, or another clip taken for any command, at the thresholds."""
     return any(
-        x.confidence >= threshold and (clip.kind != "command" or x.phrase == clip.phrase) for x in scored
+        x.confidence >= threshold
+        and x.weakest_phone >= phone
+        and (clip.kind != "command" or x.phrase == clip.phrase)
+        for x in scored
     )
 
 
@@ -159,9 +182,10 @@ def _bench(args: argparse.Namespace) -> int:
         rows, cpu, audio = decode_set(streams, options, args.jobs, args.kws)
     if args.raw:
         save_rows(Path(args.raw), rows, cpu, audio)
-    threshold = args.threshold
+    threshold, phone = args.threshold, args.phone_threshold
     report: dict[str, Any] = {
         "threshold": threshold,
+        "phone_threshold": phone,
         "verify": not args.no_verify,
         "kws": args.kws,
         "endpoint_window_s": args.endpoint_window,
@@ -170,14 +194,14 @@ def _bench(args: argparse.Namespace) -> int:
     parts = {"tuning": [r for r in rows if r.clip.tune], "held-out": [r for r in rows if not r.clip.tune]}
     for part, mine in [("all", rows), *parts.items()]:
         for group in ("natural", "espeak"):
-            report[f"{part}/{group}"] = count([r for r in mine if r.group == group], threshold)
-        report[f"{part}/everyday-all"] = count(mine, threshold)["everyday"]
+            report[f"{part}/{group}"] = count([r for r in mine if r.group == group], threshold, phone)
+        report[f"{part}/everyday-all"] = count(mine, threshold, phone)["everyday"]
     latencies = [
         x.latency_s
         for r in rows
         if r.clip.kind == "command"
         for x in r.scored
-        if x.phrase == r.clip.phrase and x.confidence >= threshold
+        if x.phrase == r.clip.phrase and x.confidence >= threshold and x.weakest_phone >= phone
     ]
     if latencies:
         ordered = sorted(latencies)
@@ -189,14 +213,16 @@ def _bench(args: argparse.Namespace) -> int:
         sweep = {}
         for t in args.sweep:
             tuned = parts["tuning"]
-            sweep[str(t)] = {g: count([r for r in tuned if r.group == g], t) for g in ("espeak", "natural")}
+            sweep[str(t)] = {
+                g: count([r for r in tuned if r.group == g], t, phone) for g in ("espeak", "natural")
+            }
         report["sweep_tuning"] = sweep
     if args.misses:
         report["errors"] = [
             {"voice": r.voice, "kind": r.clip.kind, "text": r.clip.text, "noisy": r.clip.noisy,
-             "heard": [(x.phrase, round(x.confidence, 2)) for x in r.scored]}
+             "heard": [(x.phrase, round(x.confidence, 2), round(x.weakest_phone, 1)) for x in r.scored]}
             for r in rows
-            if (r.clip.kind == "command") != _taken(r.clip, r.scored, threshold)
+            if (r.clip.kind == "command") != _taken(r.clip, r.scored, threshold, phone)
         ]  # fmt: skip
     if args.json:
         print(json.dumps(report))
@@ -238,6 +264,12 @@ def register(subparsers: Any) -> None:
         help="only these voices, comma-separated: a name (`piper joe x1`) or its start (`espeak en-us`)",
     )
     parser.add_argument("--threshold", type=float, default=DEFAULT_THRESHOLD, help="confidence threshold")
+    parser.add_argument(
+        "--phone-threshold",
+        type=float,
+        default=DEFAULT_PHONE_THRESHOLD,
+        help="per-frame acoustic score every phone of a phrase needs",
+    )
     parser.add_argument(
         "--sweep", type=float, nargs="*", help="also count these thresholds on the tuning part"
     )

@@ -6,8 +6,10 @@ LookOut's install), at two rates. One stream per voice and script: a warm-up sen
 a seeded order with 0.9 s of faint room noise between clips; half the clips carry pink noise at 15 dB SNR.
 Cached under Settings.cache/speech-set/KEY, KEY a hash of everything the audio depends on.
 
-Split: the clips of the two tuning voices (en-gb-x-rp, en-us+f3) in the first script, with the near-miss and
-everyday sentences of even index, are the tuning part; everything else is held out.
+Split by voice and by phrase: the clips of the tuning voices (espeak en-gb-x-rp and en-us+f3 at both rates,
+and the natural voice at its slower rate, x1.25) in the first script, with the near-miss and everyday
+sentences of even index, are the tuning part; everything else is held out: the other voices (en-us, the
+natural voice at x1), the second script's phrases and the odd-index sentences, which no voice is tuned on.
 """
 
 from __future__ import annotations
@@ -39,7 +41,8 @@ SET_VERSION = 1
 GAP_S = 0.9
 ROOM_NOISE = 30.0  # LSB standard deviation between clips: a quiet room through a real microphone
 SNR_DB = 15.0
-TUNE_VOICES = ("en-gb-x-rp", "en-us+f3")
+TUNE_VOICES = ("espeak en-gb-x-rp", "espeak en-us+f3", "piper joe x1.25")
+"""Voice names (or their start) whose first-script clips are tuned on; the rest are held out."""
 TUNE_SCRIPT = SCRIPTS[0]
 PIPER_SCRIPT = REPO_ROOT / "scripts" / "piper_render.py"
 
@@ -67,6 +70,11 @@ class Voice:
             if self.engine == "espeak"
             else f"piper joe x{self.rate:g}"
         )
+
+
+def tuned_voice(voice: Voice) -> bool:
+    """True for a voice of the tuning part (TUNE_VOICES)."""
+    return any(voice.name == n or voice.name.startswith(n + " ") for n in TUNE_VOICES)
 
 
 VOICES: tuple[Voice, ...] = (
@@ -199,8 +207,12 @@ def build_stream(voice: Voice, script: str, folder: Path, piper: Path) -> Stream
     stem = f"{voice.engine}-{voice.voice}-{voice.rate:g}-{script}".replace("+", "_")
     wav, manifest = folder / f"{stem}.wav", folder / f"{stem}.json"
     phrases = script_phrases(load_script(script_file(script)))
-    if wav.is_file() and manifest.is_file():
-        cached = tuple(Clip(**c) for c in json.loads(manifest.read_text()))
+    if wav.is_file() and manifest.is_file():  # the split is not part of the audio: taken afresh
+        saved = json.loads(manifest.read_text())
+        cached = tuple(
+            Clip(**{**c, "tune": item[4] and tuned_voice(voice)})
+            for c, item in zip(saved, items, strict=True)
+        )
         return Stream(voice, script, phrases, wav, cached)
     texts = [WARM_UP, *(t for t, *_ in items)]
     if voice.engine == "piper":
@@ -221,7 +233,7 @@ def build_stream(voice: Voice, script: str, folder: Path, piper: Path) -> Stream
             if noisy:
                 samples = add_noise(samples, SNR_DB, noise_rng)
             start = offset / SAMPLE_RATE
-            clips.append(Clip(text, kind, phrase, noisy, tune and voice.voice in TUNE_VOICES, start,
+            clips.append(Clip(text, kind, phrase, noisy, tune and tuned_voice(voice), start,
                               start + end, start + len(samples) / SAMPLE_RATE))  # fmt: skip
         room = samples + noise_rng.normal(0, ROOM_NOISE, len(samples))
         parts.append(np.clip(room, -32768, 32767).astype(np.int16))

@@ -161,6 +161,12 @@ def calibrate(lo: LookOut, phrase: str, heard: Heard | None) -> Verdict:
         return Verdict(f"{phrase!r}: recognised", False)
     default = thresholds.default
     thresholds.per_phrase[phrase] = max(min(default, heard.confidence - CALIBRATION_MARGIN), THRESHOLD_FLOOR)
+    if heard.weakest_phone < thresholds.phone:  # not lowered per phrase: a near-miss lacks just such a sound
+        return Verdict(
+            f"{phrase!r}: heard, but one of its sounds was unclear (phone score {heard.weakest_phone:.0f}); "
+            "say it once more",
+            True,
+        )
     if heard.confidence < default + WEAK_MARGIN:
         return Verdict(
             f"{phrase!r}: heard, but weakly (score {heard.confidence:.1f}); say it once more", True

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from lookout.audio.microphone import BLOCK_SAMPLES, SAMPLE_RATE, AudioBlock, Samples
-from lookout.audio.recogniser import Heard, PocketSphinxRecogniser
+from lookout.audio.recogniser import DEFAULT_PHONE_THRESHOLD, Heard, PocketSphinxRecogniser
 from lookout.audio.synth import synthesise_stream
 from lookout.runtime.lookout_state import script_phrases
 from lookout.script.loader import parse_script
@@ -77,7 +77,7 @@ async def _talk_during_a_step(near_misses: list[str]) -> tuple[list[tuple[str, i
             await run_for(clock, 0.02)
         assert any(c.yaw_dps != 0 for _, c in gimbal.commands[-10:]), "still following the actor"
     heard = [s for s in speaker.said if s.startswith("heard ")]
-    rejected = [c for c in recogniser.candidates if c.confidence < recogniser.thresholds.of(c.phrase)]
+    rejected = [c for c in recogniser.candidates if not recogniser.thresholds.accepts(c)]
     return snapshots, heard, rejected
 
 
@@ -92,9 +92,12 @@ async def test_near_misses_during_a_step_neither_move_nor_stop_the_camera() -> N
 
 
 @pytest.mark.usefixtures("speech_tools")
-@pytest.mark.xfail(
-    strict=True, reason="measured: 'lookout neck' after 'lookout shop' passes the check as next"
-)
 async def test_every_near_miss_including_lookout_neck_leaves_the_step_alone() -> None:
-    snapshots, heard, _ = await _talk_during_a_step(NEAR_MISSES)
+    snapshots, heard, rejected = await _talk_during_a_step(NEAR_MISSES)
     assert snapshots == [("automatic", 0)], f"near-misses acted: {heard}"
+    assert heard == []
+    # In this stream "lookout neck" beats every decoy as "lookout next" (measured 0.42); the phone check
+    # turns it down because the S of "next" was never said.
+    unsaid = [c for c in rejected if c.phrase == "lookout next"]
+    assert unsaid, f"'lookout neck' was not taken for 'lookout next' at all: {rejected}"
+    assert all(c.weakest_phone < DEFAULT_PHONE_THRESHOLD for c in unsaid), unsaid

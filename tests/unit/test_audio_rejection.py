@@ -10,8 +10,8 @@ from pydantic import SecretStr
 
 from lookout.audio.choose import active_phrases, build_recogniser
 from lookout.audio.decoys import decoys
-from lookout.audio.recogniser import PocketSphinxRecogniser, Thresholds
-from lookout.audio.verify import competitor_grammar, forced_grammar
+from lookout.audio.recogniser import Heard, PocketSphinxRecogniser, Thresholds
+from lookout.audio.verify import Check, competitor_grammar, forced_grammar
 from lookout.errors import AudioError
 from lookout.script.loader import load_script
 from lookout.script.phrases import word_pronunciations
@@ -41,6 +41,22 @@ def test_thresholds_per_phrase_override_the_default() -> None:
     thresholds = Thresholds(0.5, {"follow me": -0.2})
     assert thresholds.of("follow me") == -0.2
     assert thresholds.of("lookout go") == 0.5
+
+
+def test_a_phrase_is_accepted_only_when_its_score_and_its_weakest_phone_both_pass() -> None:
+    check = Check(0.5, (("N", 6, -90), ("EH", 10, -150), ("S", 3, -300), ("T", 9, -144)))
+    assert check.weakest_phone == -100  # S: -300 over 3 frames
+    assert Check(-float("inf")).weakest_phone == -float("inf")  # not aligned: nothing confirmed
+    thresholds = Thresholds(0.2, {"lookout go": 0.6}, phone=-60.0)
+
+    def heard(phrase: str, confidence: float, weakest: float) -> Heard:
+        return Heard(0.0, phrase, phrase, confidence, weakest_phone=weakest)
+
+    assert thresholds.accepts(heard("lookout next", 0.5, -50.0))
+    assert not thresholds.accepts(heard("lookout next", 0.5, check.weakest_phone))
+    assert not thresholds.accepts(heard("lookout next", 0.1, -50.0))
+    assert not thresholds.accepts(heard("lookout go", 0.5, -50.0))  # its own calibrated threshold
+    assert thresholds.accepts(Heard(0.0, "lookout go", "lookout go"))  # not scored (a keyword engine)
 
 
 def test_a_cue_is_active_only_on_its_step_commands_and_calls_always() -> None:

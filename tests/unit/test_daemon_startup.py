@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from lookout.audio.microphone import AudioBlock
-from lookout.audio.recogniser import Heard, Thresholds
+from lookout.audio.recogniser import DEFAULT_PHONE_THRESHOLD, Heard, Thresholds
 from lookout.errors import ConfigError
 from lookout.runtime.clock import FakeClock
 from lookout.runtime.lookout_state import script_phrases
@@ -40,8 +40,9 @@ class QueuedMicrophone:
 class EchoRecogniser:
     """Hears exactly what the microphone was told."""
 
-    def __init__(self, mic: QueuedMicrophone, confidence: float = 2.0) -> None:
+    def __init__(self, mic: QueuedMicrophone, confidence: float = 2.0, weakest_phone: float = -10.0) -> None:
         self.mic = mic
+        self.weakest_phone = weakest_phone
         self.phrases: tuple[str, ...] = ()
         self.accept_all = False
         self.active: tuple[str, ...] | None = None
@@ -52,7 +53,8 @@ class EchoRecogniser:
         self.active = None if phrases is None else tuple(phrases)
 
     def feed(self, block: AudioBlock) -> list[Heard]:
-        return [Heard(block.t, self.mic.phrase, self.mic.phrase, self.confidence)]
+        phrase = self.mic.phrase
+        return [Heard(block.t, phrase, phrase, self.confidence, weakest_phone=self.weakest_phone)]
 
     def finish(self) -> list[Heard]:
         return []
@@ -251,6 +253,26 @@ async def test_a_weak_trigger_is_said_asked_again_and_its_threshold_lowered() ->
     assert sum("'lookout next': heard, but weakly (score 0.1)" in t for t in told) == 2
     assert recogniser.thresholds.per_phrase["lookout next"] == pytest.approx(0.1 - CALIBRATION_MARGIN)
     assert lo.calibration["lookout next"] == ("lookout next", 0.1)
+
+
+async def test_a_trigger_with_an_unclear_sound_is_said_and_asked_again() -> None:
+    clock = FakeClock()
+    mic = QueuedMicrophone()
+    recogniser = EchoRecogniser(mic, confidence=2.0, weakest_phone=-100.0)
+    lo, _, _, _ = _lookout(clock, microphone=mic, recogniser=recogniser)
+    operator = RehearsingOperator(mic, {"lookout next"})
+    told: list[str] = []
+    async with lo:
+        check = asyncio.ensure_future(rehearse_triggers(lo, operator, told.append, 0.5))
+        while not check.done():
+            await run_for(clock, 0.05)
+    asked = [p for p in operator.prompts if "'lookout next'" in p]
+    assert [p.split("'")[2].split()[0] for p in asked] == ["once", "again"]
+    assert (
+        sum("'lookout next': heard, but one of its sounds was unclear (phone score -100)" in t for t in told)
+        == 2
+    )
+    assert recogniser.thresholds.phone == DEFAULT_PHONE_THRESHOLD  # never lowered for one phrase
 
 
 async def test_the_recogniser_listens_for_a_cue_only_on_its_step() -> None:
