@@ -1,8 +1,9 @@
 """Decoy words: dictionary words one sound away from a command word, so near-misses have a better match.
 
 Speech that is not a command must have somewhere to go in the grammar. Filler words catch everyday
-speech; decoys catch near-misses: "lookout neck" decodes as `lookout neck` (a decoy), not as the command
-`lookout next`. Decoys come from the CMU dictionary by phoneme edits, for any script's phrases.
+speech; decoys give near-misses a better match than the command in the check's competitor grammar
+(`lookout/audio/verify.py`): `next` gets `hext`, `nixed`, `nest`, ... (`neck`, two sounds away, is no decoy).
+Decoys come from the CMU dictionary by phoneme edits, for any script's phrases.
 """
 
 from __future__ import annotations
