@@ -49,6 +49,7 @@ IMPROVEMENTS: dict[str, object] = {
     "recovery_continuity": True,
     "frozen_enrollment": True,
     "contrast_ratio": 0.9,
+    "box_width_scale": 0.7,
 }
 """LookOut's changes to the paper's tracker, each kept because it measured better on the shared footage:
 coast through 0.1 s of missed detections, follow a look found by the template locator for up to 1 s,
@@ -57,7 +58,9 @@ has drifted a little when no look-alike is beside it (over a longer recovery), a
 actors before lost ones (tuned as 3 updates, 30, 4 at TUNED_FPS), chain a recovery's matches, keep the
 enrollment encodings out of the gallery's thinning, and take a detection that continues a companion's
 anonymous track only when its distance to the actor's gallery is at most 0.9 times that to the
-companion's looks (chosen leave-one-out on the 30 fps reading, docs/benchmarks.md "Identity by contrast")."""
+companion's looks (chosen leave-one-out on the 30 fps reading, docs/benchmarks.md "Identity by contrast"),
+and report a box 0.7 times the detector's width (tiny-YOLO's person boxes are 1.2-1.5 times wider than
+a tight box; chosen leave-one-out, docs/benchmarks.md "Box width")."""
 
 
 APPEARANCE_GATES: dict[str, tuple[float, float]] = {
@@ -177,6 +180,11 @@ class TrackerConfig:
     `uncertain`): the tracker follows the box but control, cues and its gallery do not use it (0: never).
     The margin is the dynamic cost of the actor's next-best
     candidate detection minus its match's (costs.assignment_margins)."""
+    box_width_scale: float = 1.0
+    """The reported box is this times the smoothed detector box's width, about its centre (1: the
+    detector's box, the paper). Association, smoothing and regions use the detector's box; control reads
+    the box's centre x, top and height only, so this changes what is drawn and scored, not what is
+    followed."""
     iou_reference: IouReference = "last"
     """What a tracked actor's IoU cost is measured against: its "last" detection (the paper) or its
     Kalman-"predicted" box for this update."""
@@ -240,6 +248,8 @@ class TrackerConfig:
                 problems.append(f"{name} must not be negative")
         if not self.smooth_measurement_noise > 0:
             problems.append("smooth_measurement_noise must be positive")
+        if not 0.0 < self.box_width_scale <= 2.0:
+            problems.append("box_width_scale must be in (0, 2]")
         if self.roi_scale <= 0:
             problems.append("roi_scale must be positive")
         if self.roi_max_growth < 1:

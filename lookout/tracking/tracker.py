@@ -192,7 +192,7 @@ class Tracker:
                 # cues see only detector boxes (template and coasting boxes made the camera jerk).
                 box = track.smoother.update(found, t) if found is not None else track.smoother.coast(t)
                 out[track.actor] = ActorObservation(
-                    track.actor, _clip(box, frame_size), "tracked", measured=False
+                    track.actor, self._reported(box, frame_size), "tracked", measured=False
                 )
                 continue
             det_box = detections[j].box
@@ -207,7 +207,7 @@ class Tracker:
             if normal and (not crowded[i] or not cfg.uncrowded_encodings_only) and self._offer_due(track, t):
                 offers.append((track, j))
             if track.status.state == "tracked":
-                box = _clip(smoothed, frame_size)
+                box = self._reported(smoothed, frame_size)
                 out[track.actor] = ActorObservation(track.actor, box, "tracked", uncertain=unsure)
             else:
                 out[track.actor] = ActorObservation(track.actor, None, track.status.state)
@@ -397,6 +397,13 @@ class Tracker:
         ):
             return track.smoother.predicted(now)
         return track.last_box
+
+    def _reported(self, box: Box, frame_size: tuple[int, int]) -> Box:
+        """The box an observation reports for a smoothed detector box: box_width_scale of its width
+        about its centre, clipped to the frame."""
+        x, y, w, h = box
+        narrowed = w * self.config.box_width_scale
+        return _clip((x + (w - narrowed) / 2.0, y, narrowed, h), frame_size)
 
     def _offer_due(self, track: _Track, now: float) -> bool:
         """Whether the actor's matched encoding is offered to its gallery now (always while extending its

@@ -282,7 +282,8 @@ def test_the_pipeline_follows_a_textured_look_the_detector_misses() -> None:
     assert all(o.state == "tracked" and not o.measured for o in held)
     last = held[-1].estimated_box
     assert last is not None
-    assert abs(last[0] - (40 + 3 * 11)) <= 3  # the look, not a stale prediction, placed the box
+    centre = last[0] + last[2] / 2
+    assert abs(centre - (40 + 3 * 11 + 10)) <= 3  # the look, not a stale prediction, placed the box
 
 
 def test_a_short_budget_gives_the_full_frame_pass_instead_of_a_lost_actors_wide_region() -> None:

@@ -7,7 +7,7 @@ from collections.abc import Sequence
 import numpy as np
 import pytest
 
-from lookout.errors import DataError
+from lookout.errors import ConfigError, DataError
 from lookout.observations import ActorObservation, Box, Detection
 from lookout.tracking.config import TUNED_FPS, TrackerConfig
 from lookout.tracking.embeddings import EmbeddingSource
@@ -424,3 +424,27 @@ def test_a_match_with_a_small_identity_margin_is_uncertain_and_teaches_the_galle
     assert not out.uncertain
     assert out.visible
     assert TrackerConfig().min_identity_margin == 0.0  # off by default: no actor is ever uncertain
+
+
+def test_the_reported_box_is_narrowed_about_its_centre_and_the_detector_box_is_followed() -> None:
+    people = People(1)
+    box = (100.0, 100.0, 40.0, 100.0)
+    narrow = TrackerConfig(box_width_scale=0.5)
+    reports: dict[float, list[Box]] = {}
+    for scale in (1.0, 0.5):
+        tracker = _enrolled(people, {"red": (0, box)}, TrackerConfig(box_width_scale=scale))
+        reports[scale] = []
+        for k in range(1, 6):
+            moved = (100.0 + 3 * k, 100.0, 40.0, 100.0)
+            obs = _update(tracker, *people.frame([(0, moved)]), FRAME)["red"]
+            assert obs.box is not None
+            assert obs.visible
+            reports[scale].append(obs.box)
+        assert tracker.last_detection("red") == moved
+    for wide, slim in zip(reports[1.0], reports[0.5], strict=True):
+        assert slim[2] == pytest.approx(wide[2] * narrow.box_width_scale)
+        assert slim[0] + slim[2] / 2 == pytest.approx(wide[0] + wide[2] / 2)
+        assert (slim[1], slim[3]) == pytest.approx((wide[1], wide[3]))
+    assert TrackerConfig.ablated("paper").box_width_scale == 1.0
+    with pytest.raises(ConfigError, match="box_width_scale"):
+        TrackerConfig(box_width_scale=0.0)
