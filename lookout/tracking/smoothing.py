@@ -5,11 +5,14 @@ piecewise white acceleration over each frame interval dt as variance q / dt, so 
 per second is the same at any rate; at TUNED_FPS it is the 1 px per update the smoother was tuned with.
 The measurement noise is one detector box's error variance r (px^2). Boxes closer together than
 `independent_s` have correlated errors (the person and the image barely changed), so there a box's
-variance is r * independent_s / dt and faster frames add no information per second (a frame repeated
-three times at three times the rate is smoothed like the one frame). Farther apart, a frame is one look,
-as in the tracker's life cycle (recovery.step): the motion noise per frame is that between looks at
-TUNED_FPS, as the counts were tuned on the 10 fps take too (docs/benchmarks.md, Time base: the per-second
-density there moved group3_2's closed-loop framing error p95 from 1.36x to about 2x of standard's).
+variance is r * independent_s / dt and faster frames add no information per second; a box identical to the
+one before it within that time is a repeated frame and adds none at all, and coasting within it moves
+nothing: the state moves only on new information or a whole look, and the smoother answers its prediction
+in between (a frame repeated three times at three times the rate is smoothed exactly like the one frame).
+Farther apart, a frame is one look, as in the tracker's life cycle (recovery.step): the motion noise per
+frame is that between looks at TUNED_FPS, as the counts were tuned on the 10 fps take too
+(docs/benchmarks.md, Time base: the per-second density there moved group3_2's closed-loop framing error p95
+from 1.36x to about 2x of standard's).
 """
 
 from __future__ import annotations
@@ -19,6 +22,7 @@ from filterpy.common import Q_discrete_white_noise
 from filterpy.kalman import KalmanFilter
 
 from lookout.observations import Box
+from lookout.tracking.config import TIME_TOLERANCE_S
 
 INITIAL_SPEED_STD = 160.0
 """Prior std (px/s) of a new box's speed and growth: a few box widths a second."""
@@ -49,24 +53,31 @@ class BoxSmoother:
         self._q = process_noise
         self._r = measurement_noise
         self._independent_s = independent_s
+        self._state_t = t
+        self._last = box
         self.t = t
-        """The time of the filter's state."""
+        """The latest time the smoother was advanced to (its state's time is that of the latest look)."""
 
     @property
     def box(self) -> Box:
-        """The current smoothed box."""
-        return _box(self._kf.x[:, 0])
+        """The smoothed box at time `t`."""
+        return self.predicted(self.t)
 
     def predicted(self, t: float) -> Box:
         """Where the box will be at time `t`, without changing the filter."""
-        return _box(_transition(max(t - self.t, 0.0)) @ self._kf.x[:, 0])
+        return _box(_transition(max(t - self._state_t, 0.0)) @ self._kf.x[:, 0])
 
     def update(self, box: Box, t: float) -> Box:
         """Advance to time `t` and fold in the detector's `box`; returns the smoothed box (a box of a
-        time not after the filter's is ignored: the filter already holds that instant)."""
-        dt = self._advance(t)
-        if dt <= 0:
+        time not after the smoother's is ignored, as is the previous box repeated within independent_s:
+        the smoother already holds that look)."""
+        if t <= self.t:
             return self.box
+        repeated = box == self._last and not self._new_look(t)
+        self.t, self._last = t, box
+        if repeated:
+            return self.box
+        dt = self._advance(t)
         correlated = max(1.0, self._independent_s / dt)
         self._kf.update(_measurement(box), R=np.eye(4) * (self._r * correlated))
         return self.box
@@ -85,13 +96,16 @@ class BoxSmoother:
         """Advance to time `t` without a measurement, the size held; returns the predicted box."""
         if t > self.t:
             self._kf.x[6:8] = 0.0  # a size trend from a few noisy boxes runs away when extrapolated
-            self._advance(t)
+            self.t = t
+            if self._new_look(t):
+                self._advance(t)
         return self.box
 
+    def _new_look(self, t: float) -> bool:
+        return t - self._state_t >= self._independent_s - TIME_TOLERANCE_S
+
     def _advance(self, t: float) -> float:
-        dt = t - self.t
-        if dt <= 0:
-            return 0.0
+        dt = t - self._state_t
         # Farther apart than independent_s, a frame is one look: as much motion noise as between looks.
         density = self._q * (min(dt, self._independent_s) / dt) ** 3
         block = Q_discrete_white_noise(dim=2, dt=dt, var=density / dt)
@@ -99,7 +113,7 @@ class BoxSmoother:
         for k in range(4):
             q[np.ix_([k, k + 4], [k, k + 4])] = block
         self._kf.predict(F=_transition(dt), Q=q)
-        self.t = t
+        self._state_t = t
         return dt
 
 

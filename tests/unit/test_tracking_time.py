@@ -46,6 +46,28 @@ def test_above_the_tuned_rate_the_smoothed_box_does_not_depend_on_the_frame_rate
         assert _smoothed(fps)[1] == pytest.approx(_walk(2.5), abs=10.0)
 
 
+def test_a_frame_repeated_at_three_times_the_rate_is_smoothed_exactly_like_the_one_frame() -> None:
+    # Every fifth frame has no detection (coasting); each original frame's first copy is compared.
+    cfg = TrackerConfig()
+
+    def first_copies(repeat: int) -> list[Box]:
+        smoother = BoxSmoother(
+            _walk(0), 0.0, cfg.smooth_process_noise, cfg.smooth_measurement_noise, cfg.independent_s
+        )
+        out = []
+        for k in range(1, 61):
+            x, y, w, h = _walk(k / 30.0)
+            box = (x + (4.0 if k % 2 else -4.0), y, w, h)
+            for c in range(repeat):
+                t = k / 30.0 + c / (repeat * 30.0)
+                answer = smoother.coast(t) if k % 5 == 0 else smoother.update(box, t)
+                if c == 0:
+                    out.append(answer)
+        return out
+
+    assert np.asarray(first_copies(3)) == pytest.approx(np.asarray(first_copies(1)), abs=1e-6)
+
+
 def test_below_the_tuned_rate_a_frame_is_smoothed_as_one_look() -> None:
     # The same jittery boxes, one per frame, at 10 fps and at the tuned rate: smoothed alike per frame.
     cfg = TrackerConfig()
