@@ -60,12 +60,14 @@ def tracking_digest() -> str:
 
 
 def recording_key(sequence: BenchSequence, identity: dict[str, object], roi: RoiMode) -> str:
-    """The cache key of a sequence's recording under perception `identity` (model digests, config)."""
+    """The cache key of a sequence's recording under perception `identity` (model digests, config); the
+    frame rate is part of it, as the guiding tracker's ROI passes follow the frame times."""
     first_boxes = {a: t[0] for a, t in sequence.actors.items()}
     parts: dict[str, object] = {
         "format": cache.FORMAT_VERSION,
         "footage": str(sequence.frames[0].resolve()),
         "frames": len(sequence),
+        "fps": sequence.fps,
         "first_boxes": first_boxes,
         "perception": identity,
         "roi": roi,
