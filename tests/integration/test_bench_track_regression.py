@@ -13,12 +13,14 @@ from lookout.settings import load_settings
 
 SEQUENCE = "otb/Human3_f0001-0199"
 RUNS = 3
-RECORDED_TP = 0.409
-"""LookOut's TP ratio on SEQUENCE (mean of RUNS seeds) when this test was last calibrated: main at ac5b56e
-(the update counts read at the 30 fps they were tuned at, contrast 0.9), re-recorded by `lookout bench
-track`'s recording path (the ROI passes follow the new tracker). The development harness on a frozen
-12e0068 recording gives 0.717 for the same tracker: the re-recording's detections, not the tracker, make
-the difference. Earlier: 0.232 (ce5d0f2, durations read at 10 fps), 0.288 (0c71fc9, harness), 0.278
+RECORDED_TP = 0.288
+"""LookOut's TP ratio on SEQUENCE (mean of RUNS seeds) when this test was last calibrated: the tracker with
+box_width_scale 0.7 (issue 12, 2026-12-25), re-recorded by `lookout bench track`'s recording path (the ROI
+passes follow the new tracker): 57 of 198 frames on each of the three seeds. Lower than before on purpose:
+the reported box is 0.7 of the detector's width, which gains on six of the nine single-target takes but
+costs this one 24 TP frames (its walker's tiny-YOLO box is not wider than the annotated one; at
+box_width_scale 1.0 the same recording gives 0.409; docs/benchmarks.md, "Box width"). Earlier: 0.409
+(ac5b56e, 30 fps reading), 0.232 (ce5d0f2, durations read at 10 fps), 0.288 (0c71fc9, harness), 0.278
 (1c27a85), 0.490 (3514d4a)."""
 MARGIN = 0.03
 
