@@ -6,6 +6,7 @@ behind its own camera interface; a real implementation provides `set_level` for 
 
 from __future__ import annotations
 
+import asyncio
 import logging
 from typing import Protocol
 
@@ -57,3 +58,25 @@ class LoggingZoom:
         if level != self._level:
             log.info("star camera zoom %.1fx -> %.1fx", self._level, level)
         self._level = level
+
+
+class ZoomFollower:
+    """Zooms to the newest level wanted, in a task of its own, so a slow lens never delays control."""
+
+    def __init__(self, zoom: ZoomControl) -> None:
+        self.zoom = zoom
+        self._wanted: asyncio.Queue[float] = asyncio.Queue()
+
+    def want(self, level: float) -> None:
+        """Ask for `level` unless it is the level already set."""
+        if level != self.zoom.level:
+            self._wanted.put_nowait(level)
+
+    async def run(self) -> None:
+        """The zoom task: set the newest level wanted, skipping those superseded while the lens moved."""
+        while True:
+            level = await self._wanted.get()
+            while not self._wanted.empty():  # only the newest level matters
+                level = self._wanted.get_nowait()
+            if level != self.zoom.level:
+                await self.zoom.set_level(level)

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import asyncio
 from collections import deque
-from collections.abc import Callable
+from collections.abc import AsyncIterator, Callable
 from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
@@ -117,6 +117,11 @@ class SharedState:
         self._subscribers.append(channel)
         return channel
 
+    def read_events(self) -> AsyncIterator[OperatorEvent]:
+        """Every event emitted from now on, as `subscribe` holds them; a reader that stops (aclose,
+        cancel, dropped) unsubscribes."""
+        return _read_events(self, self.subscribe())
+
     def unsubscribe(self, channel: LatestChannel[OperatorEvent]) -> None:
         """Close `channel` and stop handing it events."""
         channel.close()
@@ -139,3 +144,13 @@ class SharedState:
         self._version += 1
         changed, self._changed = self._changed, asyncio.Event()
         changed.set()
+
+
+async def _read_events(
+    shared: SharedState, channel: LatestChannel[OperatorEvent]
+) -> AsyncIterator[OperatorEvent]:
+    try:
+        async for event in channel:
+            yield event
+    finally:
+        shared.unsubscribe(channel)

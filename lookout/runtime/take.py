@@ -14,9 +14,11 @@ everything up to the last frame. `lookout replay` reads it back (lookout/runtime
 
 from __future__ import annotations
 
+import logging
 import platform
 import sys
 from collections import deque
+from collections.abc import Callable
 from concurrent.futures import Future, ThreadPoolExecutor
 from datetime import UTC, datetime
 from pathlib import Path
@@ -29,12 +31,14 @@ from lookout.errors import ConfigError
 from lookout.gimbal.interface import SpeedCommand, Telemetry
 from lookout.observations import Box, FrameObservation
 from lookout.recording import JsonlWriter, MjpegWriter, jsonable, write_json_atomic
-from lookout.runtime.events import OperatorEvent
+from lookout.runtime.events import OperatorEvent, Severity
 from lookout.script.runner import RunnerOutput
 
 TAKE_VERSION = 1
 TAKE_FILES = ("take.json", "frames.jsonl", "telemetry.jsonl", "events.jsonl")
 GUIDE_VIDEO = "guide.mjpeg"
+
+log = logging.getLogger(__name__)
 
 
 def default_take_folder(root: Path, now: datetime | None = None) -> Path:
@@ -238,3 +242,23 @@ class TakeRecorder:
                 **counts,
             )
             write_json_atomic(self.folder / "take.json", self._info)
+
+
+class TakeLog:
+    """The daemon's take log: a failed write (disk full...) stops the log, never the daemon."""
+
+    def __init__(self, recorder: TakeRecorder | None, say: Callable[[Severity, str, str], None]) -> None:
+        self.recorder = recorder
+        """The take being written; None when there is none, or once a write has failed."""
+        self._say = say
+
+    def write(self, entry: Callable[[TakeRecorder], None]) -> None:
+        """Call `entry` with the recorder if there is one; a failure is logged and said, and stops the log."""
+        if self.recorder is None:
+            return
+        try:
+            entry(self.recorder)
+        except Exception as exc:
+            log.error("take log failed", exc_info=exc)
+            self.recorder = None
+            self._say("warning", f"take log stopped: {exc}", "take")
