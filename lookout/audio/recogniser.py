@@ -42,7 +42,9 @@ PocketSphinx's defaults of 0.3 s, 30 ms, loose; no more phrases split; docs/benc
 VAD_MODE = 3
 VAD_FRAME_S = 0.01
 PRE_ROLL_S = 0.2
-"""Audio before the detected speech start that an utterance is decoded with (quiet onsets, noise estimate)."""
+"""Audio before the endpointer's start decision that an utterance is decoded with (quiet onsets, noise
+estimate); the decision comes one window after the detected start, so about 0.08 s of this precedes it.
+Keeping 0.2 s before the start itself was measured and lost held-out commands (docs/benchmarks.md)."""
 CANDIDATES_KEPT = 1000
 """Scored utterances kept for inspection; a long take hears many, only the latest are kept."""
 
