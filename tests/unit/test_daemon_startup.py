@@ -12,6 +12,7 @@ from lookout.audio.microphone import AudioBlock
 from lookout.audio.recogniser import DEFAULT_PHONE_THRESHOLD, Heard, Thresholds
 from lookout.errors import ConfigError
 from lookout.runtime.clock import FakeClock
+from lookout.runtime.daemon import LookOut
 from lookout.runtime.lookout_state import script_phrases
 from lookout.runtime.startup import (
     CALIBRATION_MARGIN,
@@ -235,10 +236,11 @@ async def test_setup_is_spoken_in_order_from_the_first_message_on() -> None:
     assert positions == sorted(positions), said
 
 
-async def test_a_weak_trigger_is_said_asked_again_and_its_threshold_lowered() -> None:
+async def _rehearse_lookout_next(
+    mic: QueuedMicrophone, recogniser: EchoRecogniser
+) -> tuple[LookOut, RehearsingOperator, list[str], dict[str, bool]]:
+    """The trigger check run to its end, the operator saying only 'lookout next'."""
     clock = FakeClock()
-    mic = QueuedMicrophone()
-    recogniser = EchoRecogniser(mic, confidence=0.1)
     lo, _, _, _ = _lookout(clock, microphone=mic, recogniser=recogniser)
     operator = RehearsingOperator(mic, {"lookout next"})
     told: list[str] = []
@@ -246,7 +248,13 @@ async def test_a_weak_trigger_is_said_asked_again_and_its_threshold_lowered() ->
         check = asyncio.ensure_future(rehearse_triggers(lo, operator, told.append, 0.5))
         while not check.done():
             await run_for(clock, 0.05)
-        results = check.result()
+    return lo, operator, told, check.result()
+
+
+async def test_a_weak_trigger_is_said_asked_again_and_its_threshold_lowered() -> None:
+    mic = QueuedMicrophone()
+    recogniser = EchoRecogniser(mic, confidence=0.1)
+    lo, operator, told, results = await _rehearse_lookout_next(mic, recogniser)
     assert results["lookout next"] is True
     asked = [p for p in operator.prompts if "'lookout next'" in p]
     assert [p.split("'")[2].split()[0] for p in asked] == ["once", "again"]
@@ -256,16 +264,9 @@ async def test_a_weak_trigger_is_said_asked_again_and_its_threshold_lowered() ->
 
 
 async def test_a_trigger_with_an_unclear_sound_is_said_and_asked_again() -> None:
-    clock = FakeClock()
     mic = QueuedMicrophone()
     recogniser = EchoRecogniser(mic, confidence=2.0, weakest_phone=-100.0)
-    lo, _, _, _ = _lookout(clock, microphone=mic, recogniser=recogniser)
-    operator = RehearsingOperator(mic, {"lookout next"})
-    told: list[str] = []
-    async with lo:
-        check = asyncio.ensure_future(rehearse_triggers(lo, operator, told.append, 0.5))
-        while not check.done():
-            await run_for(clock, 0.05)
+    _, operator, told, _ = await _rehearse_lookout_next(mic, recogniser)
     asked = [p for p in operator.prompts if "'lookout next'" in p]
     assert [p.split("'")[2].split()[0] for p in asked] == ["once", "again"]
     assert (
