@@ -28,8 +28,8 @@ from lookout.bench.harness import image_source
 from lookout.bench.peers.lookout import DEFAULT_EMBEDDER, LookOutTracker
 from lookout.bench.sequences import Sequence as BenchSequence
 from lookout.observations import Detection
+from lookout.tracking.enrollment import select_enrollment
 from lookout.tracking.pipeline import DetectionPlan, RoiDetector, TrackingPipeline
-from lookout.tracking.tracker import select_enrollment
 from lookout.vision.base import Embedder
 from lookout.vision.roi import square_around
 

@@ -12,9 +12,10 @@ from lookout.cli.config import settings_from_args
 from lookout.errors import ConfigError, DataError
 from lookout.observations import ActorObservation, Box
 from lookout.tracking.config import VARIANTS, TrackerConfig, appearance_gates
+from lookout.tracking.enrollment import Point
 from lookout.tracking.footage import Footage, with_fps
 from lookout.tracking.pipeline import TrackingPipeline, embedder_kind
-from lookout.tracking.tracker import Point, Tracker
+from lookout.tracking.tracker import Tracker
 
 
 def _numbers(text: str, count: int, what: str) -> tuple[float, ...]:

@@ -43,7 +43,8 @@ from lookout.script.loader import load_script
 from lookout.script.model import CommandName, ScriptFile
 from lookout.script.runner import RunnerOutput, ScriptRunner
 from lookout.settings import Settings
-from lookout.tracking.tracker import Point, Tracker
+from lookout.tracking.enrollment import Point
+from lookout.tracking.tracker import Tracker
 from lookout.vision.base import Detector, Embedder
 
 log = logging.getLogger(__name__)

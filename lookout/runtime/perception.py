@@ -16,8 +16,9 @@ from lookout.observations import Box, FrameObservation
 from lookout.settings import Settings
 from lookout.tracking.async_pipeline import AsyncTrackingPipeline
 from lookout.tracking.config import TrackerConfig
+from lookout.tracking.enrollment import Point
 from lookout.tracking.pipeline import TrackingPipeline, embedder_kind, frame_size
-from lookout.tracking.tracker import Point, Tracker
+from lookout.tracking.tracker import Tracker
 from lookout.vision.base import Detector, Embedder, Frame, reserve_memory
 from lookout.vision.roi import pass_budget
 

@@ -13,8 +13,9 @@ import numpy.typing as npt
 from lookout.errors import ConfigError, VisionError
 from lookout.observations import ActorObservation, Box, Detection
 from lookout.tracking.config import TrackerConfig
+from lookout.tracking.enrollment import Point, select_enrollment
 from lookout.tracking.motion import CameraMotion
-from lookout.tracking.tracker import Point, Tracker, select_enrollment
+from lookout.tracking.tracker import Tracker
 from lookout.vision.base import Embedder, Frame
 from lookout.vision.roi import PassBudget, Passes, plan_rois, square_around
 from lookout.vision.template import TemplateLocator

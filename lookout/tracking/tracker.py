@@ -23,8 +23,6 @@ from lookout.vision.roi import plan_rois
 LocateFn = Callable[[str, Box], Box | None]
 """Where an actor the detector missed is, found by its look near its predicted box, or None."""
 
-Point = tuple[float, float]
-
 
 @dataclass(slots=True)
 class _Track:
@@ -40,27 +38,6 @@ class _Track:
     offered_at: float | None = None
     margin: float | None = None
     """Contrast of the last match that continued a companion's track: 1 - own distance / companion's."""
-
-
-def select_enrollment(
-    detections: Sequence[Detection], box: Box | None = None, point: Point | None = None, min_iou: float = 0.3
-) -> int | None:
-    """Index of the detection best fitting an enrollment `box` (highest IoU, None below `min_iou`:
-    enroll the box itself) or holding `point` (the smallest such box; DataError when none does)."""
-    if (box is None) == (point is None):
-        raise DataError("enrollment needs exactly one of a box or a point")
-    boxes = np.array([d.box for d in detections], dtype=np.float64).reshape(-1, 4)
-    if box is not None:
-        iou = costs.iou_matrix([box], boxes)[0]
-        return int(iou.argmax()) if iou.size and iou.max() >= min_iou else None
-    assert point is not None
-    px, py = point
-    inside = (boxes[:, 0] <= px) & (px <= boxes[:, 0] + boxes[:, 2])
-    inside &= (boxes[:, 1] <= py) & (py <= boxes[:, 1] + boxes[:, 3])
-    if not inside.any():
-        raise DataError(f"no detection contains the enrollment point {point}")
-    area = np.where(inside, boxes[:, 2] * boxes[:, 3], np.inf)
-    return int(area.argmin())
 
 
 class Tracker:

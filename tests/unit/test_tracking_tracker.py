@@ -11,7 +11,8 @@ from lookout.errors import ConfigError, DataError
 from lookout.observations import ActorObservation, Box, Detection
 from lookout.tracking.config import TUNED_FPS, TrackerConfig
 from lookout.tracking.embeddings import EmbeddingSource
-from lookout.tracking.tracker import LocateFn, Tracker, select_enrollment
+from lookout.tracking.enrollment import select_enrollment
+from lookout.tracking.tracker import LocateFn, Tracker
 
 DIM = 32
 FRAME = (640, 360)
