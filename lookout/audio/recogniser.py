@@ -65,6 +65,17 @@ class Heard:
     phones: tuple[tuple[str, int, int], ...] = ()
 
 
+class Scoring(Protocol):
+    """A phrase with its scores (a Heard, or a benchmark's saved decision)."""
+
+    @property
+    def phrase(self) -> str: ...
+    @property
+    def confidence(self) -> float: ...
+    @property
+    def weakest_phone(self) -> float: ...
+
+
 @dataclass(slots=True)
 class Thresholds:
     """The confidence each phrase needs: calibrated per phrase at rehearsal, else the default."""
@@ -78,7 +89,7 @@ class Thresholds:
         """The threshold of `phrase`."""
         return self.per_phrase.get(phrase, self.default)
 
-    def accepts(self, heard: Heard) -> bool:
+    def accepts(self, heard: Scoring) -> bool:
         """True when `heard` passes both its phrase's confidence threshold and the phone threshold."""
         return heard.confidence >= self.of(heard.phrase) and heard.weakest_phone >= self.phone
 

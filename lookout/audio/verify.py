@@ -108,10 +108,6 @@ class Verifier:
                 ) from exc
             self._searches[phrase] = names
 
-    def confidence(self, phrase: str, speech: bytes, cmn: str) -> float:
-        """The per-frame log-likelihood ratio (x1000) of `phrase` against its best competitor."""
-        return self.check(phrase, speech, cmn).confidence
-
     def check(self, phrase: str, speech: bytes, cmn: str) -> Check:
         """`phrase` on the utterance: its confidence and its phones' alignment (none when not found)."""
         forced, rival = self._searches[phrase]

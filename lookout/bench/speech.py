@@ -88,9 +88,10 @@ def count(rows: Sequence[Row], threshold: float, phone: float = -math.inf) -> di
     """Commands heard, near-misses and everyday sentences taken for a command, at `threshold` and the
     phone threshold `phone`."""
     out: dict[str, Any] = {}
+    accepting = Thresholds(threshold, phone=phone)
     for kind in ("command", "near_miss", "everyday"):
         mine = [r for r in rows if r.clip.kind == kind]
-        out[kind] = [sum(_taken(r.clip, r.scored, threshold, phone) for r in mine), len(mine)]
+        out[kind] = [sum(_taken(r.clip, r.scored, accepting) for r in mine), len(mine)]
     return out
 
 
@@ -136,14 +137,9 @@ def _scored(saved: dict[str, Any]) -> Scored:
     return Scored(**{**saved, "phones": phones})
 
 
-def _taken(clip: Clip, scored: list[Scored], threshold: float, phone: float) -> bool:
-    """A command clip heard as itself, or another clip taken for any command, at the thresholds."""
-    return any(
-        x.confidence >= threshold
-        and x.weakest_phone >= phone
-        and (clip.kind != "command" or x.phrase == clip.phrase)
-        for x in scored
-    )
+def _taken(clip: Clip, scored: list[Scored], thresholds: Thresholds) -> bool:
+    """A command clip heard as itself, or another clip taken for any command, at `thresholds`."""
+    return any(thresholds.accepts(x) and (clip.kind != "command" or x.phrase == clip.phrase) for x in scored)
 
 
 def _pct(pair: list[int]) -> str:
@@ -183,6 +179,7 @@ def _bench(args: argparse.Namespace) -> int:
     if args.raw:
         save_rows(Path(args.raw), rows, cpu, audio)
     threshold, phone = args.threshold, args.phone_threshold
+    accepting = Thresholds(threshold, phone=phone)
     report: dict[str, Any] = {
         "threshold": threshold,
         "phone_threshold": phone,
@@ -201,7 +198,7 @@ def _bench(args: argparse.Namespace) -> int:
         for r in rows
         if r.clip.kind == "command"
         for x in r.scored
-        if x.phrase == r.clip.phrase and x.confidence >= threshold and x.weakest_phone >= phone
+        if x.phrase == r.clip.phrase and accepting.accepts(x)
     ]
     if latencies:
         ordered = sorted(latencies)
@@ -222,7 +219,7 @@ def _bench(args: argparse.Namespace) -> int:
             {"voice": r.voice, "kind": r.clip.kind, "text": r.clip.text, "noisy": r.clip.noisy,
              "heard": [(x.phrase, round(x.confidence, 2), round(x.weakest_phone, 1)) for x in r.scored]}
             for r in rows
-            if (r.clip.kind == "command") != _taken(r.clip, r.scored, threshold, phone)
+            if (r.clip.kind == "command") != _taken(r.clip, r.scored, accepting)
         ]  # fmt: skip
     if args.json:
         print(json.dumps(report))

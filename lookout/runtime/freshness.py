@@ -24,18 +24,16 @@ class Cadence:
 
     def __init__(self, keep: int = 16) -> None:
         self.last: float | None = None
+        self.period: float | None = None
+        """The usual interval between deliveries; None before two of them."""
         self._intervals: deque[float] = deque(maxlen=keep)
 
     def delivered(self, t: float) -> None:
         """A delivery came at clock time `t`."""
         if self.last is not None and t > self.last:
             self._intervals.append(t - self.last)
+            self.period = statistics.median(self._intervals)  # once a delivery, not on every control tick
         self.last = t
-
-    @property
-    def period(self) -> float | None:
-        """The usual interval between deliveries; None before two of them."""
-        return statistics.median(self._intervals) if self._intervals else None
 
 
 def held_share(age: float, period: float | None, cap_s: float) -> float:

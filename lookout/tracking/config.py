@@ -60,7 +60,7 @@ enrollment encodings out of the gallery's thinning, and take a detection that co
 anonymous track only when its distance to the actor's gallery is at most 0.9 times that to the
 companion's looks (chosen leave-one-out on the 30 fps reading, docs/benchmarks.md "Identity by contrast"),
 and report a box 0.7 times the detector's width (tiny-YOLO's person boxes are 1.2-1.5 times wider than
-a tight box; chosen leave-one-out, docs/benchmarks.md "Box width")."""
+a tight box; chosen leave-one-out, docs/benchmarks.md "Nine single-target takes: box width")."""
 
 
 APPEARANCE_GATES: dict[str, tuple[float, float]] = {
