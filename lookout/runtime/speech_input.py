@@ -35,6 +35,7 @@ class SpeechInput:
         self.settings, self.microphone, self.recogniser = settings, microphone, recogniser
         self._phrases, self._say, self._hear = phrases, say, hear
         self._step: tuple[ScriptFile, RunnerOutput] | None = None
+        self._told: tuple[ScriptFile, Recogniser, str, int] | None = None
         self._rehearsal: FifoChannel[Heard] | None = None
 
     def rehearse(self) -> FifoChannel[Heard]:
@@ -43,12 +44,15 @@ class SpeechInput:
         return self._rehearsal
 
     def follow_step(self, script: ScriptFile, out: RunnerOutput) -> None:
-        """Listen for what can happen now; a reloaded script's new phrases are not in the recogniser."""
+        """Listen for what can happen now, telling the recogniser only when its script or step changed;
+        a reloaded script's new phrases are not in the recogniser."""
         self._step = script, out
         recogniser = self.recogniser
-        if recogniser is not None:
-            active = active_phrases(script, out.script_id, out.step_index)
-            recogniser.set_active([p for p in active if p in recogniser.phrases])
+        if recogniser is None or self._told_already(script, recogniser, out):
+            return
+        self._told = script, recogniser, out.script_id, out.step_index
+        active = active_phrases(script, out.script_id, out.step_index)
+        recogniser.set_active([p for p in active if p in recogniser.phrases])
 
     async def listen(self) -> None:
         """The speech task: build the recogniser if none was given, then act on every phrase heard."""
@@ -71,6 +75,14 @@ class SpeechInput:
         except AudioError as exc:  # no microphone: said once, and the take goes on without speech
             self.microphone = None
             self._say("warning", f"{exc}; speech commands are off (type them instead)", "speech")
+
+    def _told_already(self, script: ScriptFile, recogniser: Recogniser, out: RunnerOutput) -> bool:
+        """True when `recogniser` was last told the active phrases of this very script file and step."""
+        if self._told is None:
+            return False
+        told_script, told_recogniser, script_id, step = self._told
+        same = told_script is script and told_recogniser is recogniser
+        return same and (script_id, step) == (out.script_id, out.step_index)
 
     def _rehearsing(self) -> bool:
         return self._rehearsal is not None and not self._rehearsal.closed

@@ -47,10 +47,13 @@ class EchoRecogniser:
         self.phrases: tuple[str, ...] = ()
         self.accept_all = False
         self.active: tuple[str, ...] | None = None
+        self.told = 0
+        """How many times the active phrases were set."""
         self.thresholds = Thresholds()
         self.confidence = confidence
 
     def set_active(self, phrases: Iterable[str] | None) -> None:
+        self.told += 1
         self.active = None if phrases is None else tuple(phrases)
 
     def feed(self, block: AudioBlock) -> list[Heard]:
@@ -289,6 +292,28 @@ async def test_the_recogniser_listens_for_a_cue_only_on_its_step() -> None:
         assert recogniser.active is not None
         assert "cut to blue" not in recogniser.active
         assert {"lookout go", "lookout stop", "lookout next", "lookout again"} <= set(recogniser.active)
+
+
+async def test_the_recogniser_is_told_once_per_step_not_once_per_frame() -> None:
+    clock = FakeClock()
+    mic = QueuedMicrophone()
+    recogniser = EchoRecogniser(mic)
+    recogniser.phrases = script_phrases(parse_script(SCRIPT))
+    lo, _, _, _ = _lookout(clock, microphone=mic, recogniser=recogniser)
+    async with lo:
+        await run_for(clock, 0.5)
+        frames = lo.results_seen
+        assert frames >= 5
+        assert recogniser.told == 1
+        lo.command("next")
+        await run_for(clock, 0.5)
+        assert lo.results_seen > frames
+        assert recogniser.told == 2
+        lo.reload_script(parse_script(SCRIPT))  # a new file at its first step: told again
+        await run_for(clock, 0.5)
+        assert recogniser.told == 3
+        assert recogniser.active is not None
+        assert "cut to blue" in recogniser.active
 
 
 async def test_no_microphone_is_one_spoken_line_and_the_take_goes_on() -> None:
