@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from collections.abc import AsyncIterator
-
 from lookout.errors import GimbalProtocolError
 from lookout.gimbal import commands as c
 from lookout.gimbal import realtime as rt
@@ -11,12 +9,12 @@ from lookout.gimbal.codec import FrameParser, encode_v2
 from lookout.gimbal.commands import Cmd
 from lookout.gimbal.driver_config import DriverConfig, event_text
 from lookout.gimbal.emulator import Emulator
-from lookout.gimbal.interface import GimbalEvent, SpeedCommand, Telemetry
+from lookout.gimbal.interface import SpeedCommand, Telemetry
+from lookout.gimbal.link import DriverStreams
 from lookout.gimbal.safety import ControlStep
-from lookout.gimbal.streams import Fanout
 
 
-class SimulatedGimbal:
+class SimulatedGimbal(DriverStreams):
     """A Gimbal for closed-loop simulation: `advance(dt)` runs 80 Hz control ticks and the board model.
 
     Every CONTROL is encoded and parsed by the emulated board exactly as on a serial line, and
@@ -27,6 +25,7 @@ class SimulatedGimbal:
     def __init__(self, emulator: Emulator | None = None, config: DriverConfig | None = None) -> None:
         self.emulator = emulator or Emulator()
         self.config = config or DriverConfig()
+        super().__init__(_BoardClock(self.emulator), telemetry_backlog=4096)
         cfg = self.config
         self.step = ControlStep(
             cfg.limits, cfg.watchdog_s, cfg.telemetry_timeout_s, cfg.signs, cfg.high_res_speed
@@ -34,9 +33,6 @@ class SimulatedGimbal:
         self.parser = FrameParser(accept_v1=cfg.accept_v1)
         self._period = 1.0 / cfg.control_hz
         self._next_tick = self.emulator.t
-        self._latest: Telemetry | None = None
-        self._telemetry: Fanout[Telemetry] = Fanout(maxsize=4096)
-        self._events: Fanout[GimbalEvent] = Fanout()
 
     @property
     def now(self) -> float:
@@ -57,25 +53,12 @@ class SimulatedGimbal:
         """Request speeds at the current sim time."""
         self.step.core.request(command, self.now)
 
-    def latest(self) -> Telemetry | None:
-        """The newest telemetry sample (stamped in sim time)."""
-        return self._latest
-
-    def telemetry(self) -> AsyncIterator[Telemetry]:
-        """Every telemetry sample from now on."""
-        return self._telemetry.subscribe()
-
-    def events(self) -> AsyncIterator[GimbalEvent]:
-        """Watchdog and telemetry events raised by the control step."""
-        return self._events.subscribe()
-
     async def close(self) -> None:
         """Zero speed, then NO_CONTROL, as the real driver does."""
         self.emulator.feed(encode_v2(Cmd.CONTROL, c.build_control(c.Control.speeds(0.0, 0.0, 0.0))))
         self.emulator.feed(encode_v2(Cmd.CONTROL, c.build_control(c.Control.release())))
         self._advance_board(2.0 * self.emulator.config.latency_s + 0.001)
-        self._telemetry.close()
-        self._events.close()
+        self._close_streams()
 
     def advance(self, dt: float) -> Telemetry | None:
         """Run the control loop and the board for `dt` seconds of sim time; returns the newest sample."""
@@ -84,7 +67,7 @@ class SimulatedGimbal:
             self._advance_board(self._next_tick - self.now)
             payload, events = self.step.payload(self.now, self._latest, None)
             for kind in events:
-                self._events.publish(GimbalEvent(self.now, kind, event_text(kind, self.config)))
+                self._emit(kind, event_text(kind, self.config))
             self.emulator.feed(encode_v2(Cmd.CONTROL, payload))
             self._next_tick += self._period
         self._advance_board(end - self.now)
@@ -99,5 +82,19 @@ class SimulatedGimbal:
                     data = rt.parse_realtime_custom(frame.payload, rt.STREAM_FLAGS)
                 except GimbalProtocolError:
                     continue
-                self._latest = rt.to_telemetry(data, self.now, self.config.signs)
-                self._telemetry.publish(self._latest)
+                self._publish(rt.to_telemetry(data, self.now, self.config.signs))
+
+
+class _BoardClock:
+    """The emulated board's clock as a Clock; sim time moves only with the emulator, so nothing sleeps."""
+
+    def __init__(self, emulator: Emulator) -> None:
+        self.emulator = emulator
+
+    def now(self) -> float:
+        """Sim time in seconds."""
+        return self.emulator.t
+
+    async def sleep(self, seconds: float) -> None:
+        """Refused: sim time advances only through SimulatedGimbal.advance."""
+        raise RuntimeError("sim time advances only through SimulatedGimbal.advance")

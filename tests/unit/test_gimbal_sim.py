@@ -43,7 +43,9 @@ async def test_watchdog_stops_the_simulated_gimbal() -> None:
     gimbal.advance(0.6)  # the "host" stalls: no requests
     assert abs(gimbal.emulator.joint_speeds[2]) < 0.5
     await gimbal.close()
-    assert [e.kind async for e in events] == ["watchdog"]
+    said = [e async for e in events]
+    assert [e.kind for e in said] == ["watchdog"]
+    assert 0.5 < said[0].t < 1.1  # stamped in sim time: the stall began at 0.5 s
     assert gimbal.emulator.controls()[-1].yaw.mode == 0
 
 
