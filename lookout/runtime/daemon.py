@@ -8,7 +8,6 @@ events, speech listening, speech feedback and a watchdog. Any hardware failure l
 
 from __future__ import annotations
 
-import asyncio
 import logging
 from collections.abc import AsyncIterator, Sequence
 from concurrent.futures import ThreadPoolExecutor
@@ -38,7 +37,7 @@ from lookout.runtime.queues import FifoChannel, LatestChannel
 from lookout.runtime.speech_input import SpeechInput
 from lookout.runtime.state import SharedState
 from lookout.runtime.supervisor import RestartPolicy, Supervisor
-from lookout.runtime.take import TakeLog, TakeRecorder
+from lookout.runtime.take import TakeLog, TakeRecorder, take_info
 from lookout.script.loader import load_script
 from lookout.script.model import CommandName, ScriptFile
 from lookout.script.runner import RunnerOutput, ScriptRunner
@@ -139,7 +138,8 @@ class LookOut:
         )
         if self.take is not None:
             self.shared.add_listener(lambda event: self._take.write(lambda take: take.event(event)))
-            self._take.write(lambda take: take.begin(self._take_info()))
+            setup = self.script, self.settings, self.controller.config, self.options, self.camera, self.gimbal
+            self._take.write(lambda take: take.begin(take_info(*setup)))
         await self.gimbal.open()
         self._gimbal.send(ZERO, release=True)
         t = self.clock.now()
@@ -209,12 +209,9 @@ class LookOut:
         check_enrollment(actor, box, point)
         if self._perception is None:
             raise RuntimeError("LookOut.enroll before start()")
-        done = self._perception.request_enroll(actor, box, point, self._actors[actor].kind)
-        done.add_done_callback(lambda f: f.cancelled() or f.exception())  # no "never retrieved" if abandoned
         try:
-            enrolled = await asyncio.wait_for(asyncio.shield(done), timeout_s)
+            enrolled = await self._perception.enroll(actor, box, point, self._actors[actor].kind, timeout_s)
         except TimeoutError as exc:
-            done.cancel()
             failed = self._camera_failure()
             if failed is not None:  # what went wrong first, then what it stopped
                 raise CameraError(f"{failed}; so {actor} could not be enrolled") from exc
@@ -264,9 +261,7 @@ class LookOut:
         self.script, self.runner = script, ScriptRunner(script, star_frame(self.controller))
         self._actors = {a.id: a for a in script.actors}
         t = self.clock.now()
-        self._take.write(
-            lambda take: take.reload(t, script.model_dump(mode="json", by_alias=True, exclude_unset=True))
-        )
+        self._take.write(lambda take: take.reload(t, script))
         self._apply(self.runner.start(t))
         self.say("info", f"script {script.name} loaded; manual mode", "script")
 
@@ -331,18 +326,6 @@ class LookOut:
     def phrases(self) -> tuple[str, ...]:
         """Every phrase the script file listens for (commands, call phrases, speech cues)."""
         return script_phrases(self.script)
-
-    # ------------------------------------------------------------ take log
-
-    def _take_info(self) -> dict[str, object]:
-        return {
-            "script": self.script.model_dump(mode="json", by_alias=True, exclude_unset=True),
-            "settings": self.settings.model_dump(mode="json"),
-            "controller": self.controller.config.model_dump(mode="json"),
-            "options": self.options.model_dump(mode="json"),
-            "camera": getattr(self.camera, "name", type(self.camera).__name__),
-            "gimbal": type(self.gimbal).__name__,
-        }
 
     # ------------------------------------------------------------ runner and gimbal
 

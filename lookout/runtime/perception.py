@@ -56,6 +56,19 @@ class Perception:
         self._requests.append(EnrollRequest(actor, box, point, kind, done))
         return done
 
+    async def enroll(
+        self, actor: str, box: Box | None, point: Point | None, kind: str, timeout_s: float
+    ) -> Box:
+        """The box enrolled on the next frame (see request_enroll); TimeoutError, the request withdrawn,
+        when no frame came within `timeout_s`."""
+        done = self.request_enroll(actor, box, point, kind)
+        done.add_done_callback(lambda f: f.cancelled() or f.exception())  # no "never retrieved" if abandoned
+        try:
+            return await asyncio.wait_for(asyncio.shield(done), timeout_s)
+        except TimeoutError:
+            done.cancel()
+            raise
+
     async def track(
         self, frames: AsyncIterator[CameraFrame]
     ) -> AsyncIterator[tuple[CameraFrame, FrameObservation]]:

@@ -25,14 +25,18 @@ from pathlib import Path
 from typing import Any
 
 from lookout import __version__
-from lookout.camera.base import CameraFrame
+from lookout.camera.base import CameraFrame, GuideCamera
+from lookout.control.config import ControllerConfig
 from lookout.control.controller import ControlOutput
 from lookout.errors import ConfigError
-from lookout.gimbal.interface import SpeedCommand, Telemetry
+from lookout.gimbal.interface import Gimbal, SpeedCommand, Telemetry
 from lookout.observations import Box, FrameObservation
 from lookout.recording import JsonlWriter, MjpegWriter, jsonable, write_json_atomic
 from lookout.runtime.events import OperatorEvent, Severity
+from lookout.runtime.lookout_state import DaemonOptions
+from lookout.script.model import ScriptFile
 from lookout.script.runner import RunnerOutput
+from lookout.settings import Settings
 
 TAKE_VERSION = 1
 TAKE_FILES = ("take.json", "frames.jsonl", "telemetry.jsonl", "events.jsonl")
@@ -64,6 +68,31 @@ def versions() -> dict[str, str]:
     except ImportError:  # pragma: no cover - opencv is a dependency
         pass
     return found
+
+
+def take_info(
+    script: ScriptFile,
+    settings: Settings,
+    controller: ControllerConfig,
+    options: DaemonOptions,
+    camera: GuideCamera,
+    gimbal: Gimbal,
+) -> dict[str, Any]:
+    """What take.json says of the setup: the script as written, the effective settings, controller config
+    and daemon options, the camera's name and the gimbal's type."""
+    return {
+        "script": script_record(script),
+        "settings": settings.model_dump(mode="json"),
+        "controller": controller.model_dump(mode="json"),
+        "options": options.model_dump(mode="json"),
+        "camera": getattr(camera, "name", type(camera).__name__),
+        "gimbal": type(gimbal).__name__,
+    }
+
+
+def script_record(script: ScriptFile) -> dict[str, Any]:
+    """A script file as JSON data: only the fields it set, by their names in the file."""
+    return script.model_dump(mode="json", by_alias=True, exclude_unset=True)
 
 
 def telemetry_record(sample: Telemetry | None) -> dict[str, Any] | None:
@@ -134,10 +163,11 @@ class TakeRecorder:
         self._inputs += 1
         self._frames.write({"type": "input", "kind": kind, "t": t, "value": value})
 
-    def reload(self, t: float, script: dict[str, Any]) -> None:
+    def reload(self, t: float, script: ScriptFile) -> None:
         """Another script file runs from `t`: a fresh runner on `script`, started at `t`."""
         self._inputs += 1
-        self._frames.write({"type": "input", "kind": "reload", "t": t, "value": None, "script": script})
+        record = {"type": "input", "kind": "reload", "t": t, "value": None, "script": script_record(script)}
+        self._frames.write(record)
 
     def enroll(self, actor: str, box: Box, frame_t: float | None) -> None:
         """An actor enrolled from `box` on the frame taken at `frame_t`."""
