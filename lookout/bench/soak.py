@@ -29,7 +29,7 @@ from lookout.audio.microphone import SAMPLE_RATE, WavMicrophone
 from lookout.audio.speaker import FakeSpeaker
 from lookout.audio.synth import synthesise, write_wav
 from lookout.bench.soak_faults import BoardProcess, StallingCamera, StallingDetector, write_malformed
-from lookout.bench.soak_report import print_report, summarise
+from lookout.bench.soak_report import FaultRecord, fault_line, print_report, summarise
 from lookout.camera.replay import FolderCamera
 from lookout.cli.config import settings_from_args
 from lookout.errors import ConfigError, ScriptError
@@ -87,30 +87,6 @@ class SoakConfig:
     seed: int = 0
     box: tuple[float, float, float, float] = WALKER
     options: dict[str, Any] = field(default_factory=dict)
-
-
-@dataclass(slots=True)
-class FaultRecord:
-    """One injected fault and what the board and the daemon did."""
-
-    index: int
-    kind: str
-    at_s: float
-    needs_zero: bool
-    target_before_dps: float
-    zero_ms: float | None = None  # injection to every target speed zero at the board, for good
-    first_zero_ms: float | None = None  # injection to the first sample with every target speed zero
-    after_last_result_ms: float | None = None  # stalls: zero after the last tracking result came
-    after_last_control_ms: float | None = None  # link faults: zero after the injection or, if later, the
-    # last CONTROL the board took during the fault
-    stopped_ms: float | None = None  # injection to every actual speed below 1 deg/s
-    peak_after_zero_dps: float = 0.0  # the largest target speed between zero and the fault's end
-    recovered_s: float | None = None  # fault cleared to the loop running again (holds gone, data flowing)
-    automatic_by: str = "already"  # how automatic mode came back before this fault: voice, command
-    note: str = ""
-    board_gap_ms: float = 0.0  # the longest the board monitor went without a sample before zero
-    result_age_ms: float | None = None  # since the last tracking result, at injection
-    window: tuple[float, float] = (0.0, 0.0)  # perf_counter span from injection to recovery
 
 
 @dataclass(slots=True)
@@ -294,7 +270,7 @@ async def _soak_loop(run: _Run, progress: Callable[[str], None]) -> dict[str, An
             kind = KINDS[index % len(KINDS)]
             record = await _fault(run, kind, index, t0)
             faults.append(record)
-            progress(_line(record))
+            progress(fault_line(record))
             next_at = t0 + record.at_s + cfg.every_s
             index += 1
         elapsed = time.perf_counter() - t0
@@ -333,17 +309,6 @@ async def _soak_loop(run: _Run, progress: Callable[[str], None]) -> dict[str, An
         events=run.events,
         budget_s=ZERO_BUDGET_S,
         ttl_gaps=len(gaps),
-    )
-
-
-def _line(r: FaultRecord) -> str:
-    def ms(v: float | None) -> str:
-        return "never" if v is None else f"{v:.0f} ms"
-
-    rec = "not recovered" if r.recovered_s is None else f"recovered in {r.recovered_s:.1f} s"
-    return (
-        f"{r.at_s:7.1f} s  fault {r.index:3d} {r.kind:<16} turning {r.target_before_dps:5.1f} deg/s  "
-        f"zero {ms(r.zero_ms):>8}  stopped {ms(r.stopped_ms):>8}  {rec}  {r.note}"
     )
 
 

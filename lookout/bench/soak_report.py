@@ -1,8 +1,9 @@
-"""The soak's summary (faults by kind, task deaths, RSS growth, loop timing, pass or fail) and its tables."""
+"""The soak's fault record and progress line, summary (by kind, task deaths, RSS, timing, verdict), tables."""
 
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -23,6 +24,43 @@ STATS = (
 )
 WARM_UP_S = 60.0
 Rss = tuple[float, float | None, float | None]
+
+
+@dataclass(slots=True)
+class FaultRecord:
+    """One injected fault and what the board and the daemon did."""
+
+    index: int
+    kind: str
+    at_s: float
+    needs_zero: bool
+    target_before_dps: float
+    zero_ms: float | None = None  # injection to every target speed zero at the board, for good
+    first_zero_ms: float | None = None  # injection to the first sample with every target speed zero
+    after_last_result_ms: float | None = None  # stalls: zero after the last tracking result came
+    after_last_control_ms: float | None = None  # link faults: zero after the injection or, if later, the
+    # last CONTROL the board took during the fault
+    stopped_ms: float | None = None  # injection to every actual speed below 1 deg/s
+    peak_after_zero_dps: float = 0.0  # the largest target speed between zero and the fault's end
+    recovered_s: float | None = None  # fault cleared to the loop running again (holds gone, data flowing)
+    automatic_by: str = "already"  # how automatic mode came back before this fault: voice, command
+    note: str = ""
+    board_gap_ms: float = 0.0  # the longest the board monitor went without a sample before zero
+    result_age_ms: float | None = None  # since the last tracking result, at injection
+    window: tuple[float, float] = (0.0, 0.0)  # perf_counter span from injection to recovery
+
+
+def fault_line(r: FaultRecord) -> str:
+    """One line of progress: when the fault came, what it was, the board's zero and stop times, recovery."""
+
+    def ms(v: float | None) -> str:
+        return "never" if v is None else f"{v:.0f} ms"
+
+    rec = "not recovered" if r.recovered_s is None else f"recovered in {r.recovered_s:.1f} s"
+    return (
+        f"{r.at_s:7.1f} s  fault {r.index:3d} {r.kind:<16} turning {r.target_before_dps:5.1f} deg/s  "
+        f"zero {ms(r.zero_ms):>8}  stopped {ms(r.stopped_ms):>8}  {rec}  {r.note}"
+    )
 
 
 def _trend(t: np.ndarray, mb: np.ndarray) -> float | None:
