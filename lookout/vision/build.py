@@ -162,11 +162,10 @@ def sha256_file(path: Path) -> str:
     return digest.hexdigest()
 
 
-def is_current(source: ModelSource, entry: Mapping[str, Any] | None, models_dir: Path) -> bool:
-    """True when the manifest entry matches the pinned source and the output file matches its checksum."""
-    if not entry or entry.get("source") != source.pins():
+def is_current(pins: Mapping[str, Any], entry: Mapping[str, Any] | None, output: Path) -> bool:
+    """True when the manifest entry was built from `pins` and the output file still matches its checksum."""
+    if not entry or entry.get("source") != pins:
         return False
-    output = models_dir / source.output
     return output.is_file() and sha256_file(output) == entry.get("sha256")
 
 
@@ -179,7 +178,7 @@ def build_models(settings: Settings, force: bool = False, report: Report | None 
     manifest = read_manifest(models_dir) if not force else {}
     statuses: dict[str, Status] = {}
     for source in sources:
-        if is_current(source, manifest.get(source.name), models_dir):
+        if is_current(source.pins(), manifest.get(source.name), models_dir / source.output):
             statuses[source.name] = "up to date"
             say(f"{source.name}: up to date")
             continue
@@ -196,15 +195,8 @@ def build_models(settings: Settings, force: bool = False, report: Report | None 
         tmp = output.with_suffix(".tmp")
         onnx.save(model, str(tmp))
         tmp.replace(output)
-        manifest[source.name] = {
-            "file": source.output,
-            "sha256": sha256_file(output),
-            "bytes": output.stat().st_size,
-            "licence": source.licence,
-            "archive_file": archive.name,
-            "archive_sha256": sha256_file(archive),
-            "source": source.pins(),
-        }
+        extra = {"archive_file": archive.name, "archive_sha256": sha256_file(archive)}
+        manifest[source.name] = _entry(source.output, output, source.licence, source.pins(), extra)
         _write_manifest(models_dir, manifest)
         statuses[source.name] = "built"
         say(f"{source.name}: wrote {output}")
@@ -245,7 +237,7 @@ def _build_quantized(
     pins = quantized_pins(q, calibration, str(base["sha256"]))
     entry = manifest.get(q.name)
     output = settings.models / q.output
-    if entry and entry.get("source") == pins and output.is_file() and sha256_file(output) == entry["sha256"]:
+    if is_current(pins, entry, output):
         say(f"{q.name}: up to date")
         return "up to date"
     say(f"{q.name}: fetching the calibration footage ({calibration.file})")
@@ -263,18 +255,8 @@ def _build_quantized(
         output,
         settings.vision.threads,
     )
-    manifest[q.name] = {
-        "file": q.output,
-        "sha256": sha256_file(output),
-        "bytes": output.stat().st_size,
-        "licence": base["licence"],
-        "agreement": {
-            "share": round(agreement.share, 4),
-            "found": round(agreement.found, 4),
-            "count": agreement.count,
-        },
-        "source": pins,
-    }
+    found = {"share": round(agreement.share, 4), "found": round(agreement.found, 4), "count": agreement.count}
+    manifest[q.name] = _entry(q.output, output, base["licence"], pins, {"agreement": found})
     say(f"{q.name}: wrote {output} (agreement {agreement.share:.3f} over {agreement.count})")
     return "built"
 
@@ -378,6 +360,20 @@ def _archives_in(folder: Path) -> list[Path]:
     if not folder.is_dir():
         return []
     return sorted(p for p in folder.iterdir() if p.name.endswith((".tar.gz", ".tgz", ".whl", ".zip")))
+
+
+def _entry(
+    name: str, output: Path, licence: str, pins: Mapping[str, Any], extra: Mapping[str, Any]
+) -> dict[str, Any]:
+    """A manifest entry: the output's name, checksum, size and licence, `extra`, then its source pins."""
+    return {
+        "file": name,
+        "sha256": sha256_file(output),
+        "bytes": output.stat().st_size,
+        "licence": licence,
+        **extra,
+        "source": pins,
+    }
 
 
 def _write_manifest(models_dir: Path, models: Mapping[str, Any]) -> None:
