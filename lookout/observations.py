@@ -89,3 +89,12 @@ def tracked_point(box: Box, frame_size: tuple[int, int]) -> tuple[float, float]:
 def height_fraction(box: Box, frame_size: tuple[int, int]) -> float:
     """Box height as a fraction of the frame height."""
     return box[3] / frame_size[1]
+
+
+def clip_box(box: Box, frame_size: tuple[int, int]) -> Box:
+    """`box` cut to the frame, at least 1 x 1 pixel."""
+    x, y, w, h = box
+    fw, fh = frame_size
+    x0, y0 = max(0.0, x), max(0.0, y)
+    x1, y1 = min(float(fw), x + w), min(float(fh), y + h)
+    return (x0, y0, max(x1 - x0, 1.0), max(y1 - y0, 1.0))

@@ -22,7 +22,7 @@ from filterpy.common import Q_discrete_white_noise
 from filterpy.kalman import KalmanFilter
 
 from lookout.observations import Box
-from lookout.tracking.config import TIME_TOLERANCE_S
+from lookout.tracking.config import TIME_TOLERANCE_S, TrackerConfig
 
 INITIAL_SPEED_STD = 160.0
 """Prior std (px/s) of a new box's speed and growth: a few box widths a second."""
@@ -57,6 +57,11 @@ class BoxSmoother:
         self._last = box
         self.t = t
         """The latest time the smoother was advanced to (its state's time is that of the latest look)."""
+
+    @classmethod
+    def from_config(cls, box: Box, t: float, cfg: TrackerConfig) -> BoxSmoother:
+        """A smoother starting at `box` at `t` with the tracker config's noise and independence settings."""
+        return cls(box, t, cfg.smooth_process_noise, cfg.smooth_measurement_noise, cfg.independent_s)
 
     @property
     def box(self) -> Box:

@@ -9,7 +9,7 @@ import numpy as np
 import numpy.typing as npt
 
 from lookout.errors import DataError
-from lookout.observations import ActorObservation, Box, Detection
+from lookout.observations import ActorObservation, Box, Detection, clip_box
 from lookout.tracking import costs
 from lookout.tracking.config import TIME_TOLERANCE_S, TrackerConfig
 from lookout.tracking.contrast import Bystander, Bystanders, nearest
@@ -84,7 +84,7 @@ class Tracker:
             gallery=Gallery(encodings, cfg, self._rng),
             status=TrackStatus(),
             last_box=box,
-            smoother=_smoother(box, now, cfg),
+            smoother=BoxSmoother.from_config(box, now, cfg),
             t=now,
         )
 
@@ -174,7 +174,7 @@ class Tracker:
                 continue
             det_box = detections[j].box
             if before.state == "lost":
-                track.smoother = _smoother(det_box, t, cfg)
+                track.smoother = BoxSmoother.from_config(det_box, t, cfg)
                 smoothed = track.smoother.box
             else:
                 smoothed = track.smoother.update(det_box, t)
@@ -380,7 +380,7 @@ class Tracker:
         about its centre, clipped to the frame."""
         x, y, w, h = box
         narrowed = w * self.config.box_width_scale
-        return _clip((x + (w - narrowed) / 2.0, y, narrowed, h), frame_size)
+        return clip_box((x + (w - narrowed) / 2.0, y, narrowed, h), frame_size)
 
     def _offer_due(self, track: _Track, now: float) -> bool:
         """Whether the actor's matched encoding is offered to its gallery now (always while extending its
@@ -398,15 +398,3 @@ class Tracker:
             return self._tracks[actor]
         except KeyError:
             raise DataError(f"actor {actor!r} is not enrolled") from None
-
-
-def _clip(box: Box, frame_size: tuple[int, int]) -> Box:
-    x, y, w, h = box
-    fw, fh = frame_size
-    x0, y0 = max(0.0, x), max(0.0, y)
-    x1, y1 = min(float(fw), x + w), min(float(fh), y + h)
-    return (x0, y0, max(x1 - x0, 1.0), max(y1 - y0, 1.0))
-
-
-def _smoother(box: Box, t: float, cfg: TrackerConfig) -> BoxSmoother:
-    return BoxSmoother(box, t, cfg.smooth_process_noise, cfg.smooth_measurement_noise, cfg.independent_s)
