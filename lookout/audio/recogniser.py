@@ -162,7 +162,6 @@ class PocketSphinxRecogniser:
             import pocketsphinx
         except ImportError as exc:
             raise AudioError(f"speech recogniser unavailable: {exc}") from exc
-        self._ps: Any = pocketsphinx
         options = {**DECODER_OPTIONS, **(decoder_options or {})}
         self._decoder = pocketsphinx.Decoder(lm=None, logfn=os.devnull, samprate=SAMPLE_RATE, **options)
         self._check_words(self.phrases, "command phrase")

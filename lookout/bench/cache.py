@@ -54,15 +54,6 @@ def cache_key(parts: dict[str, object]) -> str:
     return hashlib.sha256(text.encode()).hexdigest()[:20]
 
 
-def file_digest(path: Path) -> str:
-    """sha256 of a file (model checksums for the cache key)."""
-    digest = hashlib.sha256()
-    with path.open("rb") as handle:
-        for block in iter(lambda: handle.read(1 << 20), b""):
-            digest.update(block)
-    return digest.hexdigest()
-
-
 def cache_path(cache_dir: Path, sequence: str, key: str) -> Path:
     """Where the recording of `sequence` under `key` is stored (the key alone identifies it)."""
     return cache_dir / "bench" / f"{sequence.rsplit('/', 1)[-1]}-{key}.npz"

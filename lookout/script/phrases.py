@@ -113,11 +113,6 @@ def within_limits(phrase: str) -> bool:
     return len(phrase) <= MAX_PHRASE_CHARS and len(normalise_phrase(phrase).split()) <= MAX_PHRASE_WORDS
 
 
-def edit_distance(a: Sequence[str], b: Sequence[str]) -> int:
-    """Levenshtein distance between two phoneme sequences (unit insert, delete, substitute)."""
-    return int(Levenshtein.distance(a, b))
-
-
 @dataclass(frozen=True, slots=True)
 class _Sounds:
     """A phrase's pronunciations, as phoneme tuples and as one character per phoneme (for rapidfuzz)."""

@@ -52,11 +52,6 @@ class VirtualCamera:
         self.focal_px = (ww / 2.0) / math.tan(math.radians(world_hfov_deg) / 2.0)
         self._centre = (ww / 2.0, wh / 2.0)
 
-    @property
-    def crop_hfov_deg(self) -> float:
-        """Horizontal field of view of the crop at the world centre."""
-        return math.degrees(2.0 * math.atan(self.crop_size[0] / 2.0 / self.focal_px))
-
     def angles_for(self, world_x: float, world_y: float) -> tuple[float, float]:
         """The (yaw, pitch) in degrees that puts the crop centre at this world pixel."""
         cx, cy = self._centre

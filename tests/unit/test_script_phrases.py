@@ -9,7 +9,6 @@ from lookout.script.phrases import (
     MIN_PHONEME_EDITS,
     PhraseDistance,
     PhraseUse,
-    edit_distance,
     normalise_phrase,
     phrase_distance,
     phrase_issues,
@@ -41,13 +40,6 @@ def test_unknown_words_are_listed_and_have_no_pronunciation() -> None:
     assert unknown_words("lookout xyzzyq next") == ["xyzzyq"]
     assert pronunciations("lookout xyzzyq") == ()
     assert phrase_distance("lookout xyzzyq", "lookout next") is None
-
-
-def test_edit_distance_is_levenshtein() -> None:
-    assert edit_distance(["K", "AE", "T"], ["K", "AE", "T"]) == 0
-    assert edit_distance(["K", "AE", "T"], ["B", "AE", "T"]) == 1
-    assert edit_distance(["K", "AE", "T"], []) == 3
-    assert edit_distance(["A", "B", "C", "D"], ["B", "C", "D", "E"]) == 2
 
 
 @pytest.mark.parametrize(
