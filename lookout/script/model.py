@@ -91,15 +91,3 @@ class ScriptFile(ScriptPart):
             if script.id == script_id:
                 return script
         raise KeyError(script_id)
-
-
-def all_phrases(script_file: ScriptFile) -> list[str]:
-    """Every phrase the recogniser must listen for: commands, call phrases, cue phrases; each once."""
-    phrases = [script_file.commands.phrase(name) for name in COMMAND_NAMES]
-    for script in script_file.scripts:
-        if script.call_phrase:
-            phrases.append(script.call_phrase)
-        for step in script.steps:
-            if step.until is not None:
-                phrases.extend(step.until.phrases())
-    return list(dict.fromkeys(phrases))

@@ -18,6 +18,7 @@ import onnx
 
 from lookout import __version__
 from lookout.errors import DataError, ModelBuildError, ModelError
+from lookout.recording import write_json_atomic
 from lookout.settings import REPO_ROOT, Settings
 from lookout.vision.darknet import darknet_to_onnx
 from lookout.vision.mobilenet import mobilenetv2_to_onnx
@@ -378,9 +379,7 @@ def _entry(
 
 def _write_manifest(models_dir: Path, models: Mapping[str, Any]) -> None:
     data = {"builder": f"lookout {__version__}", "models": dict(sorted(models.items()))}
-    tmp = models_dir / (MANIFEST + ".tmp")
-    tmp.write_text(json.dumps(data, indent=2) + "\n")
-    tmp.replace(models_dir / MANIFEST)
+    write_json_atomic(models_dir / MANIFEST, data)
 
 
 def _convert_darknet(files: Mapping[str, bytes], options: Mapping[str, Any]) -> onnx.ModelProto:

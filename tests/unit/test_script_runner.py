@@ -8,8 +8,8 @@ import pytest
 
 from lookout.control.request import PanMotion
 from lookout.errors import ScriptError
+from lookout.runtime.lookout_state import script_phrases
 from lookout.script.loader import parse_script
-from lookout.script.model import all_phrases
 from lookout.script.runner import RunnerOutput, ScriptRunner, Transition
 from tests.unit.script_support import box_at, cue, frame_step, observation, script_data, script_file
 
@@ -278,19 +278,19 @@ def test_pan_request_is_relative_to_the_step_start() -> None:
     assert out.request.pan == PanMotion(-30.0, 5.0, 20.0)
 
 
-def test_all_phrases_lists_commands_calls_and_cues_once() -> None:
+def test_script_phrases_lists_commands_calls_then_cues_once() -> None:
     data = _two_scripts()
     data["scripts"][1]["steps"] = [frame_step(until=SPEECH)]
-    phrases = all_phrases(parse_script(data))
-    assert phrases == [
+    phrases = script_phrases(parse_script(data))
+    assert phrases == (
         "lookout go",
         "lookout stop",
         "lookout next",
         "lookout again",
         "lookout main",
-        "cut to blue",
         "lookout wide",
-    ]
+        "cut to blue",
+    )
 
 
 def test_unknown_command_or_script_is_a_script_error() -> None:
