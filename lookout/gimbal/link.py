@@ -51,10 +51,9 @@ class EventSink:
 class DriverStreams:
     """The Gimbal interface's stream half, the same in every driver: latest(), telemetry(), events()."""
 
-    def __init__(self, clock: Clock, telemetry_backlog: int = 256) -> None:
-        """`telemetry_backlog`: samples kept for a subscriber that lags before the oldest are dropped."""
+    def __init__(self, clock: Clock) -> None:
         self._events = EventSink(clock)
-        self._telemetry: Fanout[Telemetry] = Fanout(telemetry_backlog)
+        self._telemetry: Fanout[Telemetry] = Fanout()
         self._latest: Telemetry | None = None
 
     def latest(self) -> Telemetry | None:
