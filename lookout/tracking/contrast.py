@@ -80,18 +80,22 @@ class Bystanders:
         boxes: npt.NDArray[np.float64],
         people: npt.NDArray[np.bool_],
         claims: dict[int, int],
-        taken: set[int],
+        taken: dict[int, str],
         t: float,
     ) -> None:
-        """Move each track to the detection it claimed; a track whose detection an actor took is that
-        actor (dropped); the `people` no track claimed and no actor took start tracks; a track unseen
-        for longer than hold_s ends."""
+        """Move each track to the detection it claimed; a track whose detection an actor took (`taken`:
+        detection -> actor) is that actor (dropped) unless it is that actor's companion: seen apart from
+        it, so someone else, whose box the actor's now covers (held, unseen, so that the actor's next
+        take of it needs the contrast test again); the `people` no track claimed and no actor took start
+        tracks; a track unseen for longer than hold_s ends."""
         by_track = {i: j for j, i in claims.items()}
         kept: list[Bystander] = []
         for i, track in enumerate(self.tracks):
             j = by_track.get(i)
             if j is not None and j in taken:
-                continue
+                if taken[j] not in track.beside:
+                    continue
+                j = None
             if j is None:
                 track.detection = None
                 if t - track.seen_at <= self.hold_s + TIME_TOLERANCE_S:

@@ -190,7 +190,8 @@ class Tracker:
                 out[track.actor] = ActorObservation(track.actor, None, track.status.state)
         looks: list[list[tuple[Bystander, int]]] = []
         if cfg.contrast_ratio > 0:
-            self._bystanders.update(boxes, people, claims, set(matches.values()), t)
+            taken = {j: tracks[i].actor for i, j in matches.items()}
+            self._bystanders.update(boxes, people, claims, taken, t)
             looks = self._learn_companions(tracks, matches, boxes, t)
         self._keep_looks(offers, looks, lazy, t)
         self.embedded_last_update = lazy.computed

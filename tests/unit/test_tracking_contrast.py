@@ -110,17 +110,48 @@ def test_an_identity_switch_onto_a_companion_s_track_needs_evidence() -> None:
     assert all(box is None for box in _companion_steps_into_the_actor_s_place(1.0))
 
 
+def _companion_passes_in_front(ratio: float) -> list[tuple[float, float, float, float]]:
+    """The companion, seen apart, walks through the actor's place: one merged box holds both for three
+    updates (the actor's look), then the companion walks on alone (the detector misses the hidden
+    actor). The actor's last matched boxes from the split on."""
+    rng = np.random.default_rng(3)
+    a, b = _pair(0.85)
+    tracker = Tracker(_config(ratio))
+    tracker.enroll("red", (200, 100, 40, 100), _look(rng, a))
+    last = []
+    for t in range(14):
+        x = 100 + 10 * t  # the companion, 100 px/s to the right
+        if t < 6:
+            dets = [Detection((200, 100, 40, 100), 0.9), Detection((x, 100, 40, 100), 0.9)]
+            looks = np.stack([_look(rng, a), _look(rng, b)])
+        elif t < 9:  # merged: one box over both, which the actor's look dominates
+            dets, looks = [Detection((x, 100, 240 - x, 100), 0.9)], _look(rng, a)[None, :]
+        else:
+            dets, looks = [Detection((x, 100, 40, 100), 0.9)], _look(rng, b)[None, :]
+        _update(tracker, dets, looks, FRAME)
+        if t >= 9:
+            last.append(tracker.last_detection("red"))
+    return last
+
+
+def test_a_companion_merged_with_the_actor_is_still_someone_else_when_it_walks_out() -> None:
+    # The actor took the merged box that continued the companion's track: the track is held, not taken
+    # for the actor's, so the companion walking out of the actor's place is tested against its looks.
+    assert all(box[2] != 40 for box in _companion_passes_in_front(1.0))
+    assert _companion_passes_in_front(0.0)[-1] == (230, 100, 40, 100)  # without the test: a switch
+
+
 def test_anonymous_tracks_follow_detections_no_actor_took() -> None:
     people = Bystanders(min_iou=0.3, hold_s=0.15)
     first = np.array([[0, 0, 10, 20], [100, 0, 10, 20], [50, 0, 10, 20]], dtype=np.float64)
     persons = np.array([True, True, False])  # the third is not a person: it never starts a track
-    people.update(first, persons, people.claims(first, persons, 0.0), taken=set(), t=0.0)
+    people.update(first, persons, people.claims(first, persons, 0.0), taken={}, t=0.0)
     assert len(people.tracks) == 2
     moved = np.array([[102, 0, 10, 20], [2, 0, 10, 20]], dtype=np.float64)
     both = np.array([True, True])
     claims = people.claims(moved, both, 0.1)
     assert claims == {0: 1, 1: 0}
-    people.update(moved, both, claims, taken={0}, t=0.1)  # an actor took the second track's detection
+    people.update(moved, both, claims, taken={0: "red"}, t=0.1)  # red took the second track's detection
     assert [t.box[0] for t in people.tracks] == [2.0]
     assert people.tracks[0].velocity[0] == pytest.approx(20.0)  # 2 px in 0.1 s
     assert people.tracks[0].predicted(0.2)[0] == pytest.approx(4.0)
@@ -129,6 +160,20 @@ def test_anonymous_tracks_follow_detections_no_actor_took() -> None:
     assert len(people.tracks) == 1  # unseen for 0.1 s: held
     people.update(np.empty((0, 4)), none, {}, set(), t=0.3)
     assert people.tracks == []  # unseen for longer than hold_s
+
+
+def test_a_companion_whose_detection_its_actor_took_is_held_unseen() -> None:
+    people = Bystanders(min_iou=0.3, hold_s=0.15)
+    boxes = np.array([[0, 0, 10, 20], [100, 0, 10, 20]], dtype=np.float64)
+    both = np.array([True, True])
+    people.update(boxes, both, {}, taken={}, t=0.0)
+    people.tracks[0].beside.add("red")  # the first was seen apart from red: not red
+    claims = people.claims(boxes, both, 0.1)
+    people.update(boxes, both, claims, taken={0: "red", 1: "red"}, t=0.1)
+    assert [(t.box[0], t.detection) for t in people.tracks] == [(0.0, None)]  # the other one was red
+    one, alone = boxes[:1], both[:1]
+    people.update(one, alone, people.claims(one, alone, 0.2), taken={0: "blue"}, t=0.2)
+    assert people.tracks == []  # blue took it, and it was never seen apart from blue: it was blue
 
 
 def test_nearest_orders_boxes_by_centre_distance() -> None:
