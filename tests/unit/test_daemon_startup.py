@@ -279,12 +279,18 @@ async def test_a_trigger_with_an_unclear_sound_is_said_and_asked_again() -> None
     assert recogniser.thresholds.phone == DEFAULT_PHONE_THRESHOLD  # never lowered for one phrase
 
 
-async def test_the_recogniser_listens_for_a_cue_only_on_its_step() -> None:
-    clock = FakeClock()
+def _lookout_hearing_the_script(clock: FakeClock) -> tuple[LookOut, EchoRecogniser]:
+    """A LookOut on SCRIPT whose recogniser knows every phrase of the script."""
     mic = QueuedMicrophone()
     recogniser = EchoRecogniser(mic)
     recogniser.phrases = script_phrases(parse_script(SCRIPT))
     lo, _, _, _ = _lookout(clock, microphone=mic, recogniser=recogniser)
+    return lo, recogniser
+
+
+async def test_the_recogniser_listens_for_a_cue_only_on_its_step() -> None:
+    clock = FakeClock()
+    lo, recogniser = _lookout_hearing_the_script(clock)
     async with lo:
         assert recogniser.active is not None
         assert "cut to blue" in recogniser.active
@@ -296,10 +302,7 @@ async def test_the_recogniser_listens_for_a_cue_only_on_its_step() -> None:
 
 async def test_the_recogniser_is_told_once_per_step_not_once_per_frame() -> None:
     clock = FakeClock()
-    mic = QueuedMicrophone()
-    recogniser = EchoRecogniser(mic)
-    recogniser.phrases = script_phrases(parse_script(SCRIPT))
-    lo, _, _, _ = _lookout(clock, microphone=mic, recogniser=recogniser)
+    lo, recogniser = _lookout_hearing_the_script(clock)
     async with lo:
         await run_for(clock, 0.5)
         frames = lo.results_seen
